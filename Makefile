@@ -1,0 +1,35 @@
+# The two commands of the README. Both create .venv on a fresh machine and install everything;
+# torch is pinned to the CPU wheel (2.13.0) that lies on this machine's disk.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+OUT ?= out
+export MUJOCO_GL ?= egl
+
+.PHONY: run test install lint bench clean
+
+$(STAMP): pyproject.toml setup.py
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet torch==2.13.0
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+run: $(STAMP)
+	$(VENV)/bin/cirl-mujoco run office-supplies --theta 0.49 --human best-response --seed 0 \
+		--rrd $(OUT)/office-supplies.rrd --json $(OUT)/office-supplies.json
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+bench: $(STAMP)
+	$(PY) scripts/bench_office.py --json $(OUT)/bench_office.json
+
+clean:
+	rm -rf $(VENV) $(OUT) build *.egg-info

@@ -1,0 +1,72 @@
+"""Task specs are data: tasks/<name>-v<N>.toml, checked against the domain's `default_config()`.
+
+The defaults are the schema: a spec may only use keys the defaults have, with values of the same
+type (ints are accepted where floats are expected). Anything else is rejected with the dotted key
+named, so a typo never silently falls back to a default. Overrides (from the CLI or from code)
+go through the same check and are recorded in the resolved config that results carry.
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from cirl_mujoco.errors import SpecError
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """A resolved task spec: its name, its kind, and the full config (defaults merged with file)."""
+
+    name: str
+    kind: str
+    config: dict
+    source: str
+
+
+def read_toml(path: Path) -> dict:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as err:
+        raise SpecError(f"{path.name}: malformed TOML: {err}") from None
+
+
+def _type_ok(default: Any, value: Any) -> bool:
+    if isinstance(default, bool) or isinstance(value, bool):
+        return isinstance(default, bool) and isinstance(value, bool)
+    if isinstance(default, float):
+        return isinstance(value, (int, float))
+    if isinstance(default, list):
+        return isinstance(value, list)
+    return isinstance(value, type(default))
+
+
+def merge_config(defaults: dict, overrides: dict, where: str, prefix: str = "") -> dict:
+    """Deep-merge `overrides` into a copy of `defaults`, rejecting unknown keys and wrong types."""
+    merged = copy.deepcopy(defaults)
+    for key, value in overrides.items():
+        dotted = f"{prefix}{key}"
+        if key not in defaults:
+            raise SpecError(f"{where}: unknown key '{dotted}'")
+        default = defaults[key]
+        if isinstance(default, dict):
+            if not isinstance(value, dict):
+                raise SpecError(f"{where}: '{dotted}' must be a table")
+            merged[key] = merge_config(default, value, where, prefix=f"{dotted}.")
+        elif not _type_ok(default, value):
+            raise SpecError(
+                f"{where}: '{dotted}' must be of type {type(default).__name__}, got {value!r}"
+            )
+        else:
+            merged[key] = float(value) if isinstance(default, float) else copy.deepcopy(value)
+    return merged
+
+
+def require(condition: bool, where: str, key: str, message: str) -> None:
+    """Raise SpecError naming `key` unless `condition` holds (for range checks in domains)."""
+    if not condition:
+        raise SpecError(f"{where}: '{key}' {message}")

@@ -1,0 +1,13 @@
+"""Errors that are the user's to fix; the CLI prints them as one line and exits non-zero."""
+
+
+class UserError(Exception):
+    """Bad input: an unknown name, a malformed spec, a value out of range, a missing file."""
+
+
+class SpecError(UserError):
+    """A task spec (tasks/*.toml or an override) has an unknown key or a bad value."""
+
+
+class UnknownNameError(UserError):
+    """A task, human model, robot policy, solver or experiment name that does not exist."""

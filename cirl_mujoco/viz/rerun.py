@@ -1,0 +1,130 @@
+"""Rerun logging: the only module that imports rerun.
+
+One `EpisodeRecording` per .rrd file. The scene's geometry is logged once (static) through
+rerun-loader-mjcf; body transforms, paths and counts arrive in bulk after each executed action as
+column sends (one `send_columns` per entity instead of one `rr.log` per frame, which at ~77 µs a call
+would dominate a physical episode). Beliefs and decisions are logged per decision, which is rare.
+
+Time lines: `sim_time` (seconds of simulated physics) for everything physical, and `decision`
+(an integer step of the abstract game) for beliefs and decisions, so the belief plots line up with
+the physical motion that produced each observation.
+"""
+
+from __future__ import annotations
+
+import os
+import types
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+from rerun_loader_mjcf import MJCFLogger, MJCFRecorder
+
+SCENE = "scene"
+TIMELINE = "sim_time"
+DECISION = "decision"
+
+
+def default_blueprint() -> rrb.Blueprint:
+    """The 3D scene beside R's belief (before/after bar charts, mean over time) and the counts."""
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial3DView(name="scene", origin="/", contents=[f"{SCENE}/**", "paths/**"]),
+                rrb.TextLogView(name="decisions", origin="decisions"),
+                row_shares=[4, 1],
+            ),
+            rrb.Vertical(
+                rrb.BarChartView(name="belief before", origin="belief/before"),
+                rrb.BarChartView(name="belief after", origin="belief/after"),
+                rrb.TimeSeriesView(name="belief mean", origin="belief/mean"),
+                rrb.TimeSeriesView(name="tray counts", origin="counts"),
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+class EpisodeRecording:
+    """Writes one episode's .rrd: scene, transforms, paths, beliefs, counts, decisions.
+
+    The file is written to a temporary name and moved into place by `close()`, so a failed run
+    never leaves a half-written .rrd where the user asked for one.
+    """
+
+    def __init__(self, path: str | Path, model, application_id: str = "cirl-mujoco", recording_id: str = "0"):
+        self.path = Path(path)
+        self._partial = self.path.with_name(self.path.name + ".partial")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        self.rec.save(str(self._partial), default_blueprint=default_blueprint())
+        self.rec.set_time(TIMELINE, duration=0.0)
+        self._mjcf = MJCFLogger(model, entity_path_prefix=SCENE)
+        self._mjcf.log_model(recording=self.rec)
+        self._paths: dict[str, list[np.ndarray]] = {}
+
+    # --- physics, in bulk -------------------------------------------------------------------
+    def log_frames(self, times: np.ndarray, xpos: np.ndarray, xquat: np.ndarray) -> None:
+        """Every body's pose at each recorded time (xquat in MuJoCo's wxyz; converted inside)."""
+        if len(times) == 0:
+            return
+        recorder = MJCFRecorder(self._mjcf, timeline_name=TIMELINE, recording=self.rec)
+        for t, pos, quat in zip(times, xpos, xquat, strict=True):
+            recorder.record(types.SimpleNamespace(time=float(t), xpos=pos, xquat=quat))
+        recorder.flush()
+
+    def log_path(self, name: str, times: np.ndarray, points: np.ndarray, color) -> None:
+        """Grow the line strip `paths/<name>` over time (the full path so far at each time)."""
+        if len(times) == 0:
+            return
+        pieces = self._paths.setdefault(name, [])
+        pieces.append(np.asarray(points, dtype=np.float32))
+        strip = np.concatenate(pieces)
+        self.rec.set_time(TIMELINE, duration=float(times[-1]))
+        self.rec.log(f"paths/{name}", rr.LineStrips3D([strip], colors=[color], radii=[0.004]))
+
+    def log_counts(self, times: np.ndarray, counts: dict[str, np.ndarray]) -> None:
+        """Tray counts over sim time, one series per tray."""
+        if len(times) == 0:
+            return
+        index = [rr.TimeColumn(TIMELINE, duration=np.asarray(times, dtype=np.float64))]
+        for name, values in counts.items():
+            self.rec.send_columns(
+                f"counts/{name}", indexes=index, columns=rr.Scalars.columns(scalars=np.asarray(values, float))
+            )
+
+    # --- decisions, rare --------------------------------------------------------------------
+    def _at(self, step: int, sim_time: float) -> None:
+        self.rec.set_time(DECISION, sequence=step)
+        self.rec.set_time(TIMELINE, duration=sim_time)
+
+    def log_belief(self, label: str, step: int, sim_time: float, probs: np.ndarray, theta, mean) -> None:
+        """R's belief as a bar chart over the Θ grid (`belief/<label>`) and its mean as a series."""
+        self._at(step, sim_time)
+        self.rec.log(f"belief/{label}", rr.BarChart(np.asarray(probs, float), abscissa=np.asarray(theta, float)))
+        for i, m in enumerate(np.atleast_1d(mean)):
+            suffix = "" if np.ndim(mean) == 0 else f"/{i}"
+            self.rec.log(f"belief/mean{suffix}", rr.Scalars([float(m)]))
+
+    def log_decision(self, step: int, sim_time: float, text: str) -> None:
+        self._at(step, sim_time)
+        self.rec.log("decisions", rr.TextLog(text, level="INFO"))
+
+    def close(self) -> None:
+        self.rec.flush()
+        self.rec.disconnect()
+        os.replace(self._partial, self.path)
+
+    def abandon(self) -> None:
+        """Drop the partial file (the run failed; nothing half-written is left behind)."""
+        self.rec.disconnect()
+        self._partial.unlink(missing_ok=True)
+
+
+def entity_paths(path: str | Path) -> set[str]:
+    """Every entity path in an .rrd file (for tests and for checking a run's output)."""
+    from rerun.chunk import RrdReader
+
+    return {str(chunk.entity_path) for chunk in RrdReader(str(path)).stream()}
