@@ -30,7 +30,8 @@ def brute_force_robot_reply(theta, prior, rule_choice):
         value = 0.0
         for k, th in enumerate(theta):
             a_h = rule_choice[k]
-            value += prior[k] * (_office_reward(th, HUMAN_ACTIONS[a_h]) + _office_reward(th, ROBOT_ACTIONS[mapping[a_h]]))
+            r_h = _office_reward(th, HUMAN_ACTIONS[a_h])
+            value += prior[k] * (r_h + _office_reward(th, ROBOT_ACTIONS[mapping[a_h]]))
         if value > best + 1e-12:
             best, best_map = value, mapping
     return best, best_map
@@ -53,7 +54,8 @@ def test_office_best_responses_match_brute_force(resolution):
     human = acirl.human_best_response(game, robot, EXPERT_TIE_PREFERENCE)
     for k, th in enumerate(theta):
         returns = [
-            _office_reward(th, HUMAN_ACTIONS[a]) + _office_reward(th, ROBOT_ACTIONS[robot.action(START, a, 1, after_human(a))])
+            _office_reward(th, HUMAN_ACTIONS[a])
+            + _office_reward(th, ROBOT_ACTIONS[robot.action(START, a, 1, after_human(a))])
             for a in range(3)
         ]
         assert returns[human[START, k].argmax()] == pytest.approx(max(returns), abs=1e-12)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 from cirl_mujoco.domains import registry
 from cirl_mujoco.results import write_json
 

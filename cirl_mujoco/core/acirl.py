@@ -107,7 +107,16 @@ def posterior(game: CIRLGame, rule: np.ndarray, s0: int, a_h: int) -> Belief:
     return prior.update_with_probs(rule[s0, :, a_h])
 
 
-def _mean_reward_plan(game: CIRLGame, belief: Belief) -> np.ndarray:
+def state_likelihood(game: CIRLGame, rule: np.ndarray, s0: int, s1: int) -> np.ndarray:
+    """P(s1 | s0, θ) under the rule: what R learns from seeing the world state H's action produced.
+
+    In physics R does not see a_H itself but the state it left behind; where the transition is
+    deterministic and one-to-one (the office game) this is the likelihood of a_H.
+    """
+    return rule[s0] @ game.transition[s0, :, ROBOT_NOOP, s1]
+
+
+def deployment_plan(game: CIRLGame, belief: Belief) -> np.ndarray:
     """Theorem 2: optimal deployment policy of the MDP with reward E_b[R] (ties: lowest index)."""
     reward = np.tensordot(game.reward[:, ROBOT_NOOP, :, :], belief.probs, axes=(2, 0))  # [s, a_R]
     T = game.transition[:, ROBOT_NOOP]  # [s, a_R, s']
@@ -131,7 +140,7 @@ def robot_best_response(game: CIRLGame, rule: np.ndarray) -> RobotPolicy:
             likelihood = rule[s0, :, a_h] * game.initial[s0]
             belief = posterior(game, rule, s0, a_h) if likelihood.any() else Belief.from_probs(game.initial[s0])
             beliefs[(int(s0), a_h)] = belief
-            plans[(int(s0), a_h)] = _mean_reward_plan(game, belief)
+            plans[(int(s0), a_h)] = deployment_plan(game, belief)
     return RobotPolicy(beliefs=beliefs, plans=plans)
 
 

@@ -12,7 +12,9 @@ the physical motion that produced each observation.
 
 from __future__ import annotations
 
+import functools
 import os
+import time
 import types
 from pathlib import Path
 
@@ -47,13 +49,31 @@ def default_blueprint() -> rrb.Blueprint:
     )
 
 
+def _timed(method):
+    """Adds the wall time of each call to `self.seconds`: the logging cost an episode pays."""
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return method(self, *args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - start
+
+    return wrapper
+
+
 class EpisodeRecording:
     """Writes one episode's .rrd: scene, transforms, paths, beliefs, counts, decisions.
 
     The file is written to a temporary name and moved into place by `close()`, so a failed run
-    never leaves a half-written .rrd where the user asked for one.
+    never leaves a half-written .rrd where the user asked for one. `seconds` is the wall time spent
+    in this object so far, opening and the final flush included.
     """
 
+    seconds = 0.0
+
+    @_timed
     def __init__(self, path: str | Path, model, application_id: str = "cirl-mujoco", recording_id: str = "0"):
         self.path = Path(path)
         self._partial = self.path.with_name(self.path.name + ".partial")
@@ -66,6 +86,7 @@ class EpisodeRecording:
         self._paths: dict[str, list[np.ndarray]] = {}
 
     # --- physics, in bulk -------------------------------------------------------------------
+    @_timed
     def log_frames(self, times: np.ndarray, xpos: np.ndarray, xquat: np.ndarray) -> None:
         """Every body's pose at each recorded time (xquat in MuJoCo's wxyz; converted inside)."""
         if len(times) == 0:
@@ -75,6 +96,7 @@ class EpisodeRecording:
             recorder.record(types.SimpleNamespace(time=float(t), xpos=pos, xquat=quat))
         recorder.flush()
 
+    @_timed
     def log_path(self, name: str, times: np.ndarray, points: np.ndarray, color) -> None:
         """Grow the line strip `paths/<name>` over time (the full path so far at each time)."""
         if len(times) == 0:
@@ -85,6 +107,7 @@ class EpisodeRecording:
         self.rec.set_time(TIMELINE, duration=float(times[-1]))
         self.rec.log(f"paths/{name}", rr.LineStrips3D([strip], colors=[color], radii=[0.004]))
 
+    @_timed
     def log_counts(self, times: np.ndarray, counts: dict[str, np.ndarray]) -> None:
         """Tray counts over sim time, one series per tray."""
         if len(times) == 0:
@@ -100,6 +123,7 @@ class EpisodeRecording:
         self.rec.set_time(DECISION, sequence=step)
         self.rec.set_time(TIMELINE, duration=sim_time)
 
+    @_timed
     def log_belief(self, label: str, step: int, sim_time: float, probs: np.ndarray, theta, mean) -> None:
         """R's belief as a bar chart over the Θ grid (`belief/<label>`) and its mean as a series."""
         self._at(step, sim_time)
@@ -108,10 +132,12 @@ class EpisodeRecording:
             suffix = "" if np.ndim(mean) == 0 else f"/{i}"
             self.rec.log(f"belief/mean{suffix}", rr.Scalars([float(m)]))
 
+    @_timed
     def log_decision(self, step: int, sim_time: float, text: str) -> None:
         self._at(step, sim_time)
         self.rec.log("decisions", rr.TextLog(text, level="INFO"))
 
+    @_timed
     def close(self) -> None:
         self.rec.flush()
         self.rec.disconnect()
@@ -128,3 +154,48 @@ def entity_paths(path: str | Path) -> set[str]:
     from rerun.chunk import RrdReader
 
     return {str(chunk.entity_path) for chunk in RrdReader(str(path)).stream()}
+
+
+class GameBeliefLog:
+    """The episode loop's log (episode.EpisodeLog) written into an `EpisodeRecording`."""
+
+    def __init__(self, recording: EpisodeRecording, game):
+        self.recording, self.theta = recording, game.theta_values
+        self._executed = 0  # executions so far: the decision step each one belongs to
+
+    def belief(self, label, step, sim_time, belief) -> None:
+        self.recording.log_belief(label, step, sim_time, belief.probs, self.theta, belief.mean(self.theta))
+
+    def decision(self, step, sim_time, text) -> None:
+        self.recording.log_decision(step, sim_time, text)
+
+    def executed(self, execution) -> None:
+        self.recording.log_decision(
+            self._executed, execution.sim_time,
+            f"{execution.actor} finished: {execution.status} ({execution.physics_steps} physics steps)",
+        )
+        self._executed += 1
+
+
+HAND_COLOR = (230, 150, 60)
+ARM_COLOR = (60, 140, 230)
+
+
+def log_physics(recording: EpisodeRecording, scene, frames: dict, results) -> None:
+    """After an episode: all body transforms, the tray counts and both agents' paths, in bulk.
+
+    `frames` is `FrameRecorder.arrays()`; `results` the executor's results in execution order, whose
+    cumulative sim time splits the paths so each grows at the end of the action that drew it.
+    """
+    from cirl_mujoco.sim.abstraction import tray_counts_series
+
+    times = frames["time"]
+    recording.log_frames(times, frames["xpos"], frames["xquat"])
+    recording.log_counts(times, tray_counts_series(scene, frames["xpos"]))
+    start = 0.0
+    for result in results:
+        end = start + result.sim_seconds
+        window = (times > start - 1e-12) & (times <= end + 1e-12)
+        recording.log_path("human_hand", times[window], frames["hand"][window], HAND_COLOR)
+        recording.log_path("robot_end_effector", times[window], frames["ee"][window], ARM_COLOR)
+        start = end

@@ -1,0 +1,1 @@
+"""Everything that touches MuJoCo, and nothing that decides: scene, controllers, executor, abstraction."""
