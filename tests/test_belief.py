@@ -49,7 +49,7 @@ def test_random_update_sequences_stay_normalised_and_finite(data):
     belief = Belief.from_probs(prior)
     for _ in range(data.draw(st.integers(1, 8))):
         lik = data.draw(arrays(np.float64, k, elements=st.floats(0.0, 1.0, allow_subnormal=False)))
-        if not np.any((lik > 0) & (belief.probs > 0)):
+        if not np.any((lik > 0) & (belief.log_probs > -np.inf)):
             with pytest.raises(ImpossibleObservationError):
                 belief.update_with_probs(lik)
             continue

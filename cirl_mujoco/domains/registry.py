@@ -19,6 +19,7 @@ from cirl_mujoco.paths import tasks_dir
 
 DOMAIN_MODULES = {
     "office-supplies": "cirl_mujoco.domains.office_supplies",
+    "chef-world": "cirl_mujoco.domains.chef_world",
 }
 
 
