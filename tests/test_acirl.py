@@ -147,3 +147,20 @@ def test_human_best_response_is_no_worse_than_expert_against_same_robot(game):
     robot = acirl.robot_best_response(game, expert)
     human = acirl.human_best_response(game, robot)
     assert acirl.pair_value(game, human, robot) >= acirl.pair_value(game, expert, robot) - 1e-9
+
+
+@settings(max_examples=60, deadline=None)
+@given(apprenticeship_games(), st.integers(0, 10**6), st.integers(1, 6))
+def test_beliefs_from_random_games_stay_normalised_and_finite(game, seed, rounds):
+    """Repeated observations of random states under a random human rule: b stays a distribution."""
+    rng = np.random.default_rng(seed)
+    rule = rng.dirichlet(np.full(game.num_human_actions, 0.3), size=(game.num_states, game.num_theta))
+    belief = acirl.Belief.from_probs(game.initial[0])
+    theta = rng.choice(game.num_theta, p=belief.probs)
+    for _ in range(rounds):
+        a_h = rng.choice(game.num_human_actions, p=rule[0, theta])
+        s1 = rng.choice(game.num_states, p=game.transition[0, a_h, 0])
+        belief = belief.update_with_probs(acirl.state_likelihood(game, rule, 0, s1))
+        assert np.all(np.isfinite(belief.log_probs[belief.log_probs > -np.inf]))
+        assert belief.probs.sum() == pytest.approx(1.0, abs=1e-12)
+        assert belief.log_probs[theta] > -np.inf  # the θ that generated the data is never ruled out
