@@ -1,6 +1,7 @@
-<!-- Office-supply workspace: floor, table, the two trays, stock pads, lights, camera and the human-hand
-     proxy. This is the root model of the scene: cirl_mujoco/sim/scene.py loads it and attaches the
-     Jaco arm (from the installed dm_control package) and one item model per stocked item.
+<!-- Office-supply workspace: floor, table, the two trays, stock pads, lights and camera. This is the
+     root model of the scene: cirl_mujoco/sim/scene.py loads it, merges in the
+     human-hand proxy (common/hand_proxy.xml, shared with the kitchen) and attaches the Jaco arm (from
+     the installed dm_control package) and one item model per stocked item.
      World frame: the table top is the plane z = 0, the robot base sits at the origin and faces +x,
      the human stands across the table at x ~ 1.1. Lengths in metres. -->
 <mujoco model="office">
@@ -18,7 +19,6 @@
     <material name="paperclip_tray" rgba="0.25 0.45 0.85 1"/>
     <material name="staple_tray" rgba="0.85 0.30 0.25 1"/>
     <material name="stock_pad" rgba="0.35 0.35 0.35 0.35"/>
-    <material name="skin" rgba="0.93 0.76 0.62 1"/>
   </asset>
 
   <default>
@@ -33,24 +33,31 @@
   <worldbody>
     <light name="key" pos="0.4 -0.6 2.2" dir="0 0.3 -1" diffuse="0.6 0.6 0.6" castshadow="false"/>
     <camera name="overview" pos="1.9 -1.4 1.5" xyaxes="0.6 0.8 0 -0.38 0.28 0.88"/>
-    <geom name="floor" type="plane" pos="0 0 -0.75" size="3 3 0.1" material="floor"/>
-    <geom name="table_top" type="box" pos="0.45 0 -0.02" size="0.70 0.65 0.02" material="wood"/>
+    <!-- Floor and table in static bodies of their own (collision geoms only), apart from the
+         world body's visual-only stock pads: a viewer that draws a body's visual geoms in place of
+         its collision geoms (rerun-loader-mjcf does) then still draws them. -->
+    <body name="floor">
+      <geom name="floor" type="plane" pos="0 0 -0.75" size="3 3 0.1" material="floor"/>
+    </body>
+    <body name="table">
+      <geom name="table_top" type="box" pos="0.45 0 -0.02" size="0.70 0.65 0.02" material="wood"/>
+    </body>
 
     <!-- Trays: the floor geom spans exactly the inner area (30 cm x 30 cm); scene.py reads each
          tray's region from it. Walls stand outside that area. -->
     <body name="paperclip_tray" pos="0.50 -0.21 0">
       <geom name="paperclip_tray_floor" class="tray" pos="0 0 0.0025" size="0.15 0.15 0.0025" material="paperclip_tray"/>
-      <geom class="tray" pos="0.155 0 0.0175" size="0.005 0.16 0.0175" material="paperclip_tray"/>
-      <geom class="tray" pos="-0.155 0 0.0175" size="0.005 0.16 0.0175" material="paperclip_tray"/>
-      <geom class="tray" pos="0 0.155 0.0175" size="0.15 0.005 0.0175" material="paperclip_tray"/>
-      <geom class="tray" pos="0 -0.155 0.0175" size="0.15 0.005 0.0175" material="paperclip_tray"/>
+      <geom name="paperclip_tray_wall_px" class="tray" pos="0.155 0 0.0175" size="0.005 0.16 0.0175" material="paperclip_tray"/>
+      <geom name="paperclip_tray_wall_nx" class="tray" pos="-0.155 0 0.0175" size="0.005 0.16 0.0175" material="paperclip_tray"/>
+      <geom name="paperclip_tray_wall_py" class="tray" pos="0 0.155 0.0175" size="0.15 0.005 0.0175" material="paperclip_tray"/>
+      <geom name="paperclip_tray_wall_ny" class="tray" pos="0 -0.155 0.0175" size="0.15 0.005 0.0175" material="paperclip_tray"/>
     </body>
     <body name="staple_tray" pos="0.50 0.21 0">
       <geom name="staple_tray_floor" class="tray" pos="0 0 0.0025" size="0.15 0.15 0.0025" material="staple_tray"/>
-      <geom class="tray" pos="0.155 0 0.0175" size="0.005 0.16 0.0175" material="staple_tray"/>
-      <geom class="tray" pos="-0.155 0 0.0175" size="0.005 0.16 0.0175" material="staple_tray"/>
-      <geom class="tray" pos="0 0.155 0.0175" size="0.15 0.005 0.0175" material="staple_tray"/>
-      <geom class="tray" pos="0 -0.155 0.0175" size="0.15 0.005 0.0175" material="staple_tray"/>
+      <geom name="staple_tray_wall_px" class="tray" pos="0.155 0 0.0175" size="0.005 0.16 0.0175" material="staple_tray"/>
+      <geom name="staple_tray_wall_nx" class="tray" pos="-0.155 0 0.0175" size="0.005 0.16 0.0175" material="staple_tray"/>
+      <geom name="staple_tray_wall_py" class="tray" pos="0 0.155 0.0175" size="0.15 0.005 0.0175" material="staple_tray"/>
+      <geom name="staple_tray_wall_ny" class="tray" pos="0 -0.155 0.0175" size="0.15 0.005 0.0175" material="staple_tray"/>
     </body>
 
     <!-- Stock pads: visual markers only (no collision) under the robot's crates and the human's tokens. -->
@@ -59,12 +66,5 @@
     <geom name="human_paperclip_stock" class="pad" pos="0.90 -0.21 0.0005" size="0.04 0.10 0.0005"/>
     <geom name="human_staple_stock" class="pad" pos="0.90 0.21 0.0005" size="0.04 0.10 0.0005"/>
 
-    <!-- Human-hand proxy: a mocap body (moved kinematically by the hand controller) with no collision,
-         so it carries tokens by a weld constraint without shoving other items. Its origin is the palm
-         centre; tokens are held just below it. -->
-    <body name="hand_proxy" mocap="true" pos="1.05 0 0.25">
-      <geom name="hand_palm" type="box" size="0.045 0.035 0.012" pos="0 0 0.015" contype="0" conaffinity="0" material="skin"/>
-      <geom name="hand_forearm" type="capsule" fromto="0.04 0 0.02 0.30 0 0.10" size="0.028" contype="0" conaffinity="0" material="skin"/>
-    </body>
   </worldbody>
 </mujoco>

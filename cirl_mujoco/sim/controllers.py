@@ -138,13 +138,17 @@ class ArmController:
 
 
 class HandController:
-    """Minimum-jerk Cartesian motion of the human-hand mocap body at a configured peak speed."""
+    """Minimum-jerk Cartesian motion of the human-hand mocap body at a configured peak speed.
+
+    In a scene without a hand proxy (scene.has_hand false) it is inert: apply() does nothing and
+    move_to() is refused.
+    """
 
     def __init__(self, scene: Scene):
         self.scene = scene
         self.speed = float(scene.config["hand"]["speed"])
         self.min_time = float(scene.config["hand"]["min_move_time"])
-        self.p0 = scene.hand_pos()
+        self.p0 = scene.hand_pos() if scene.has_hand else np.zeros(3)
         self.dp = np.zeros(3)
         self.duration = self.min_time
         self.t0 = 0.0
@@ -156,7 +160,14 @@ class HandController:
         self.t0 = t_now
         return self.duration
 
+    def stop(self, t_now: float) -> None:
+        """Hold the hand where it is (no-op without a hand proxy)."""
+        if self.scene.has_hand:
+            self.move_to(self.scene.hand_pos(), t_now)
+
     def apply(self, t_now: float) -> None:
+        if not self.scene.has_hand:
+            return
         phase, _ = min_jerk((t_now - self.t0) / self.duration)
         self.scene.data.mocap_pos[self.scene.hand_mocap_id] = self.p0 + phase * self.dp
 

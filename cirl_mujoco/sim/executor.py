@@ -1,15 +1,16 @@
 """Runs one motion plan in physics until it is done or fails, and says how it went.
 
-A plan is a sequence of primitives (move the arm's pinch site or the hand proxy to a point, attach an
-item to a carrier, release, let things settle) plus the tray each manipulated item must end in. The
+A plan is a sequence of primitives (move the arm's pinch site or the hand proxy to a point, place the
+arm at a point instantly, attach an item to a carrier, release, let things settle) plus the region
+(tray, pot) each manipulated item must end in. The
 executor steps physics in chunks of `control_period / timestep` steps between control updates
 (mujoco.mj_step with nstep), which keeps Python out of the inner loop: throughput stays close to raw
 mj_step on the same model. Status, in the order checked:
   unstable  a MuJoCo warning (bad qacc/qpos/qvel, full contact or constraint buffers) or a NaN;
   timeout   the arm did not reach a target (IK did not converge, or tracking did not settle in
             time), or items did not come to rest;
-  dropped   a grasp missed its item, a carried item left its grasp, an item ended outside the tray
-            the plan meant for it, or an item the plan did not touch entered or left a tray;
+  dropped   a grasp missed its item, a carried item left its grasp, an item ended outside the region
+            the plan meant for it, or an item the plan did not touch entered or left a region;
   ok        otherwise.
 Nothing is corrected after the fact: the physics state is what it is, and the caller reads counts
 from it.
@@ -23,9 +24,9 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from cirl_mujoco.sim.abstraction import tray_of
+from cirl_mujoco.sim.abstraction import region_of
 from cirl_mujoco.sim.controllers import ArmController, HandController, attach, carry_offset, release
-from cirl_mujoco.sim.scene import CARRIERS, Item, Scene
+from cirl_mujoco.sim.scene import Item, Scene
 
 _UNSTABLE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
@@ -48,6 +49,16 @@ class MoveArm:
 @dataclass(frozen=True)
 class MoveArmHome:
     """Bring the arm back to its home joint angles."""
+
+
+@dataclass(frozen=True)
+class PlaceArm:
+    """Put the pinch site at `target` (tool axis down) at once: joint angles from IK solved from the
+    home pose (so the result does not depend on where the arm was), written into qpos with zero
+    joint velocity, no simulated time spent. For starting an episode or a phase at a given point
+    (e.g. the goal-reaching deployment start cell); the arm must hold nothing. IK failure: timeout."""
+
+    target: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -77,12 +88,52 @@ class Settle:
     """Hold still until every item is at rest (at least executor.settle_time)."""
 
 
-Primitive = MoveArm | MoveArmHome | MoveHand | Attach | Release | Settle
+Primitive = MoveArm | MoveArmHome | PlaceArm | MoveHand | Attach | Release | Settle
+
+
+class PlanError(ValueError):
+    """The requested action cannot be made from what is in stock (or where things are now)."""
+
+
+def _point(p) -> tuple[float, float, float]:
+    return (float(p[0]), float(p[1]), float(p[2]))
+
+
+def pick_and_place(
+    carrier: str,
+    item: str,
+    grasp,
+    place,
+    lift: float | None = None,
+    transit_z: float | None = None,
+) -> list[Primitive]:
+    """The eight primitives of one carry: above the grasp point, down, attach, up, over the place point,
+    down, release, up. "Up" is `lift` above each point (office) or the absolute height `transit_z`
+    (kitchen); give exactly one. Points are the carrier's tool point (pinch site / palm), world m."""
+    if (lift is None) == (transit_z is None):
+        raise ValueError("give exactly one of lift and transit_z")
+    move = MoveArm if carrier == "arm" else MoveHand
+    grasp, place = np.asarray(grasp, dtype=float), np.asarray(place, dtype=float)
+
+    def up(p: np.ndarray) -> np.ndarray:
+        return p + np.array([0.0, 0.0, lift]) if lift is not None else np.array([p[0], p[1], transit_z])
+
+    return [
+        move(_point(up(grasp))),
+        move(_point(grasp)),
+        Attach(carrier, item),
+        move(_point(up(grasp))),
+        move(_point(up(place))),
+        move(_point(place)),
+        Release(carrier),
+        move(_point(up(place))),
+    ]
 
 
 @dataclass(frozen=True)
 class Plan:
-    """What to do, who does it (for reports), and the tray kind each manipulated item must end in."""
+    """What to do, who does it (for reports), and the region key (scene.regions) each manipulated
+    item must end in. An empty `steps` is a valid plan (nothing happens, status ok)."""
 
     actor: str
     steps: tuple[Primitive, ...]
@@ -118,8 +169,10 @@ class FrameRecorder:
     can follow a whole episode; call record() yourself for a frame of the initial state.
 
     arrays() gives, for F frames and B = model.nbody bodies (body_names gives their order):
-      time (F,), xpos (F, B, 3), xquat (F, B, 4) as w x y z, hand (F, 3) hand-proxy position,
-      ee (F, 3) pinch-site position; all float64, in world coordinates, ready for column sends.
+      time (F,), xpos (F, B, 3), xquat (F, B, 4) as w x y z, hand (F, 3) hand-proxy position (only
+      in scenes with a hand proxy), ee (F, 3) pinch-site position; all float64, in world
+      coordinates, ready for column sends. A PlaceArm jump takes no physics steps, so it is only
+      sampled with the next frame (call record() after it for a frame of the placed arm).
     """
 
     def __init__(self, scene: Scene, every: int | None = None, capacity: int = 1024):
@@ -159,7 +212,8 @@ class FrameRecorder:
         self._time[i] = d.time
         self._xpos[i] = d.xpos
         self._xquat[i] = d.xquat
-        self._hand[i] = d.mocap_pos[self.scene.hand_mocap_id]
+        if self.scene.hand_mocap_id is not None:
+            self._hand[i] = d.mocap_pos[self.scene.hand_mocap_id]
         self._ee[i] = d.site_xpos[self.scene.ee_site_id]
         self._n += 1
 
@@ -172,13 +226,11 @@ class FrameRecorder:
 
     def arrays(self) -> dict[str, np.ndarray]:
         n = self._n
-        return {
-            "time": self._time[:n],
-            "xpos": self._xpos[:n],
-            "xquat": self._xquat[:n],
-            "hand": self._hand[:n],
-            "ee": self._ee[:n],
-        }
+        frames = {"time": self._time[:n], "xpos": self._xpos[:n], "xquat": self._xquat[:n]}
+        if self.scene.hand_mocap_id is not None:
+            frames["hand"] = self._hand[:n]
+        frames["ee"] = self._ee[:n]
+        return frames
 
 
 class Executor:
@@ -196,7 +248,9 @@ class Executor:
         self.hand = HandController(scene)
         self.carried: dict[str, Item] = {}
         self._arm_cfg, self._grasp_cfg, self._exec_cfg = cfg["arm"], cfg["grasp"], cfg["executor"]
-        self._item_dofs = np.concatenate([np.arange(it.dof_adr, it.dof_adr + 6) for it in scene.items])
+        self._item_dofs = np.array(
+            [dof for it in scene.items for dof in range(it.dof_adr, it.dof_adr + 6)], dtype=np.int64
+        )
         self._recorder: FrameRecorder | None = None
         self._warnings0 = self._warning_count()
         self._steps = 0
@@ -207,7 +261,7 @@ class Executor:
         self.scene.reset()
         self.carried.clear()
         self.arm.hold()
-        self.hand.move_to(self.scene.hand_pos(), self.scene.data.time)
+        self.hand.stop(self.scene.data.time)
 
     def run(self, plan: Plan, recorder: FrameRecorder | None = None) -> ExecutionResult:
         d = self.scene.data
@@ -252,7 +306,11 @@ class Executor:
         elif isinstance(primitive, MoveArmHome):
             home = self.scene.home_qpos[self.scene.arm_qpos_adr]
             self._move_arm(home, None)
+        elif isinstance(primitive, PlaceArm):
+            self._place_arm(np.asarray(primitive.target, dtype=float))
         elif isinstance(primitive, MoveHand):
+            if not self.scene.has_hand:
+                raise ValueError(f"malformed plan: the {self.scene.kind} scene has no hand proxy to move")
             duration = self.hand.move_to(np.asarray(primitive.target, dtype=float), d.time)
             self._run_for(duration)
         elif isinstance(primitive, Attach):
@@ -287,9 +345,33 @@ class Executor:
                 raise _Failure("timeout", f"arm did not settle at {goal} (error {error:.4f})")
             self._tick()
 
+    def _place_arm(self, target: np.ndarray) -> None:
+        if "arm" in self.carried:
+            raise ValueError(f"malformed plan: arm told to jump while holding {self.carried['arm'].name}")
+        scene, d = self.scene, self.scene.data
+        solution = self.arm.ik.solve(scene.home_qpos[scene.arm_qpos_adr], target)
+        if not solution.converged:
+            raise _Failure(
+                "timeout",
+                f"IK did not converge for arm placement {target.round(3).tolist()} "
+                f"(position error {solution.position_error:.4f} m)",
+            )
+        d.qpos[scene.arm_qpos_adr] = solution.q
+        d.qvel[scene.arm_dof_adr] = 0.0
+        d.qpos[scene.finger_qpos_adr] = self.arm.finger_target
+        d.qvel[scene.finger_dof_adr] = 0.0
+        mujoco.mj_forward(scene.model, d)
+        self.arm.hold()
+        error = float(np.linalg.norm(scene.ee_pos() - target))
+        if error >= self._arm_cfg["position_tolerance"]:
+            raise _Failure("timeout", f"arm placed {error:.4f} m from {target.round(3).tolist()}")
+
     def _attach(self, primitive: Attach) -> None:
-        if primitive.carrier not in CARRIERS:
-            raise ValueError(f"carrier must be one of {CARRIERS}, got {primitive.carrier!r}")
+        if primitive.carrier not in self.scene.carrier_body:
+            raise ValueError(
+                f"carrier must be one of {tuple(self.scene.carrier_body)} in the {self.scene.kind} scene, "
+                f"got {primitive.carrier!r}"
+            )
         if primitive.carrier in self.carried:
             held = self.carried[primitive.carrier].name
             raise ValueError(f"malformed plan: {primitive.carrier} told to grasp while holding {held}")
@@ -310,7 +392,8 @@ class Executor:
         d, cfg = self.scene.data, self._exec_cfg
         start = d.time
         while True:
-            resting = float(np.max(np.abs(d.qvel[self._item_dofs]))) < cfg["settle_speed"]
+            speeds = d.qvel[self._item_dofs]
+            resting = speeds.size == 0 or float(np.max(np.abs(speeds))) < cfg["settle_speed"]
             if d.time - start >= cfg["settle_time"] and resting:
                 return
             if d.time - start >= cfg["max_settle_time"]:
@@ -352,16 +435,17 @@ class Executor:
     # --- outcome ----------------------------------------------------------------------------------
 
     def _membership(self) -> dict[str, str | None]:
-        """Which tray (kind) each item's origin lies in, or None."""
-        return {item.name: tray_of(self.scene, item) for item in self.scene.items}
+        """Which region (key of scene.regions) each item's origin lies in, or None."""
+        return {item.name: region_of(self.scene, item) for item in self.scene.items}
 
     def _final_check(self, plan: Plan, before: dict[str, str | None]) -> tuple[str, str]:
         after = self._membership()
+        regions = self.scene.regions
         problems = []
-        for name, kind in plan.targets.items():
-            if after[name] != kind:
-                where = "no tray" if after[name] is None else f"the {after[name]} tray"
-                problems.append(f"{name} ended in {where}, not the {kind} tray")
+        for name, key in plan.targets.items():
+            if after[name] != key:
+                where = "no tray" if after[name] is None else f"the {regions[after[name]].label}"
+                problems.append(f"{name} ended in {where}, not the {regions[key].label}")
         for name in after:
             if name not in plan.targets and after[name] != before[name]:
                 problems.append(

@@ -14,12 +14,10 @@ from itertools import combinations
 import numpy as np
 
 from cirl_mujoco.sim.abstraction import tray_of
-from cirl_mujoco.sim.executor import Attach, MoveArm, MoveArmHome, MoveHand, Plan, Primitive, Release, Settle
+from cirl_mujoco.sim.executor import MoveArmHome, MoveHand, Plan, PlanError, Primitive, Settle, pick_and_place
 from cirl_mujoco.sim.scene import KINDS, Item, Scene
 
-
-class PlanError(ValueError):
-    """The requested action cannot be made from what is in stock."""
+__all__ = ["PlanError", "human_plan", "robot_plan"]
 
 
 def _in_stock(scene: Scene, owner: str, kind: str) -> list[Item]:
@@ -46,27 +44,12 @@ def _pick_and_place(scene: Scene, carrier: str, item: Item, slot: np.ndarray) ->
     """Approach from above, grasp at the item's top, lift, carry over the slot, lower, release, lift."""
     cfg = scene.config["plan"]
     clearance = cfg["arm_clearance" if carrier == "arm" else "hand_clearance"]
-    move = MoveArm if carrier == "arm" else MoveHand
     pos = scene.item_pos(item)
     grasp = pos + np.array([0.0, 0.0, item.half_height + clearance])
     floor_top = scene.trays[item.kind].lo[2] + 0.005
     place_z = floor_top + cfg["release_gap"] + 2 * item.half_height + clearance
     place = np.array([slot[0], slot[1], place_z])
-    lift = np.array([0.0, 0.0, cfg["approach_height"]])
-
-    def point(p: np.ndarray) -> tuple[float, float, float]:
-        return (float(p[0]), float(p[1]), float(p[2]))
-
-    return [
-        move(point(grasp + lift)),
-        move(point(grasp)),
-        Attach(carrier, item.name),
-        move(point(grasp + lift)),
-        move(point(place + lift)),
-        move(point(place)),
-        Release(carrier),
-        move(point(place + lift)),
-    ]
+    return pick_and_place(carrier, item.name, grasp, place, lift=cfg["approach_height"])
 
 
 def human_plan(scene: Scene, action: tuple[int, int]) -> Plan:

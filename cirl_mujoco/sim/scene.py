@@ -1,8 +1,13 @@
-"""The office-supply scene: our MJCF (assets/office/) plus dm_control's Jaco arm and hand, composed with
-dm_control.mjcf and compiled once into a plain mujoco.MjModel / MjData.
+"""Scene composition shared by every physical task, and the office-supply scene.
+
+Our MJCF (assets/) plus dm_control's Jaco arm and hand, composed with dm_control.mjcf and compiled once
+into a plain mujoco.MjModel / MjData. `compose_scene` is the one path every scene takes (office here,
+kitchen in kitchen.py, goal reaching in reach.py): a task builds its root MJCF (table, containers,
+markers), then `compose_scene` attaches the Jaco, instantiates the stocked items from their templates,
+generates the grasp welds and collects every handle into a `Scene`.
 
 Why composition rather than one big XML: the Jaco comes from the installed dm_control package (never
-copied), items are instantiated from two small templates as many times as the config stocks them, and
+copied), items are instantiated from small templates as many times as the config stocks them, and
 the grasp welds are generated per (carrier, item) pair. Everything downstream (controllers, executor,
 abstraction) works on the compiled model through the named handles collected in `Scene`, never on
 names or MJCF elements.
@@ -17,6 +22,7 @@ from __future__ import annotations
 
 import copy
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -36,6 +42,7 @@ OWNERS = ("human", "robot")
 CARRIERS = ("arm", "hand")
 ARM_JOINTS = ("joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6")
 FINGER_JOINTS = ("finger_1", "finger_2", "finger_3")
+HAND_PROXY_BODY = "hand_proxy"
 _ITEM_TEMPLATE = {"human": "office/token.xml", "robot": "office/crate.xml"}
 _KIND_RGBA = {"paperclip": (0.55, 0.75, 1.0, 1.0), "staple": (1.0, 0.55, 0.45, 1.0)}
 _ARM_PREFIX = "jaco_arm/"
@@ -46,13 +53,10 @@ def _item(name: str, kind: str, units: int, owner: str, xy: list[float]) -> dict
     return {"name": name, "kind": kind, "units": units, "owner": owner, "xy": xy}
 
 
-def default_scene_config() -> dict:
-    """Every tunable of the physical layer, as plain TOML-friendly data (the domain spec overrides it).
-
-    Sections: physics (integration), layout (arm base, home pose, stocked items), ik, arm (joint
-    tracking), hand (mocap motion), grasp (attach reach), plan (heights used by the office plans),
-    executor (tolerances, timeouts, instability checks).
-    """
+def common_config() -> dict:
+    """The sections every scene shares: physics, ik, arm, hand, grasp, executor (see
+    `default_scene_config` for what each setting does). Each task's default config starts from a
+    fresh copy of this and adds its own layout and plan sections."""
     return {
         "physics": {
             # 4 ms steps with the implicitfast integrator: the Jaco's stiff contacts (solref 0.01)
@@ -60,27 +64,9 @@ def default_scene_config() -> dict:
             "timestep": 0.004,
             # Control updates at 50 Hz; physics runs 5 steps per update in one mj_step call.
             "control_period": 0.02,
-        },
-        "layout": {
-            "arm_base": [0.0, 0.0, 0.0],
-            # Joint angles (rad) of a home pose with the pinch site ~0.35 m in front of the base and
-            # 0.25 m up, pointing down, touching nothing (at qpos0 the Jaco is folded into itself).
-            "arm_home": [2.97, 3.40, 1.21, -0.30, 1.12, -0.33],
-            "finger_home": 0.3,
-            "hand_home": [1.05, 0.0, 0.25],
-            # Robot crates: one of 50 and one of 40 units per kind, so each robot action
-            # (90,0), (50,50), (0,90) is exactly two pick-and-place moves. Human tokens: one unit each,
-            # two per kind so any human action (0,2), (1,1), (2,0) can be made from stock.
-            "items": [
-                _item("paperclip_crate_50", "paperclip", 50, "robot", [0.11, -0.47]),
-                _item("paperclip_crate_40", "paperclip", 40, "robot", [0.25, -0.47]),
-                _item("staple_crate_50", "staple", 50, "robot", [0.11, 0.47]),
-                _item("staple_crate_40", "staple", 40, "robot", [0.25, 0.47]),
-                _item("paperclip_token_0", "paperclip", 1, "human", [0.90, -0.27]),
-                _item("paperclip_token_1", "paperclip", 1, "human", [0.90, -0.15]),
-                _item("staple_token_0", "staple", 1, "human", [0.90, 0.15]),
-                _item("staple_token_1", "staple", 1, "human", [0.90, 0.27]),
-            ],
+            # MuJoCo island sleeping for bodies at rest (see compose_scene). Off unless a scene
+            # config turns it on (the kitchen does: dozens of resting units).
+            "sleep": False,
         },
         "ik": {
             "max_iters": 60,
@@ -106,17 +92,6 @@ def default_scene_config() -> dict:
             "hand_reach": 0.03,
             "carry_tolerance": 0.02,
         },
-        "plan": {
-            "approach_height": 0.08,
-            "arm_clearance": 0.008,
-            "hand_clearance": 0.004,
-            "release_gap": 0.004,
-            # Drop-off points relative to the tray centre (x, y): crates on the robot's side of the
-            # tray, tokens on the human's, spaced so open fingers clear both neighbours and walls.
-            "crate_slots": [[-0.07, -0.075], [-0.07, 0.075]],
-            "token_slots": [[0.08, -0.075], [0.08, 0.075]],
-            "slot_clearance": 0.05,
-        },
         "executor": {
             "settle_time": 0.3,
             "settle_speed": 0.02,
@@ -127,12 +102,56 @@ def default_scene_config() -> dict:
     }
 
 
+def default_scene_config() -> dict:
+    """Every tunable of the office scene, as plain TOML-friendly data (the domain spec overrides it).
+
+    Sections: physics (integration), layout (arm base, home pose, stocked items), ik, arm (joint
+    tracking), hand (mocap motion), grasp (attach reach), plan (heights used by the office plans),
+    executor (tolerances, timeouts, instability checks).
+    """
+    config = common_config()
+    config["layout"] = {
+        "arm_base": [0.0, 0.0, 0.0],
+        # Joint angles (rad) of a home pose with the pinch site ~0.35 m in front of the base and
+        # 0.25 m up, pointing down, touching nothing (at qpos0 the Jaco is folded into itself).
+        "arm_home": [2.97, 3.40, 1.21, -0.30, 1.12, -0.33],
+        "finger_home": 0.3,
+        "hand_home": [1.05, 0.0, 0.25],
+        # Robot crates: one of 50 and one of 40 units per kind, so each robot action
+        # (90,0), (50,50), (0,90) is exactly two pick-and-place moves. Human tokens: one unit each,
+        # two per kind so any human action (0,2), (1,1), (2,0) can be made from stock.
+        "items": [
+            _item("paperclip_crate_50", "paperclip", 50, "robot", [0.11, -0.47]),
+            _item("paperclip_crate_40", "paperclip", 40, "robot", [0.25, -0.47]),
+            _item("staple_crate_50", "staple", 50, "robot", [0.11, 0.47]),
+            _item("staple_crate_40", "staple", 40, "robot", [0.25, 0.47]),
+            _item("paperclip_token_0", "paperclip", 1, "human", [0.90, -0.27]),
+            _item("paperclip_token_1", "paperclip", 1, "human", [0.90, -0.15]),
+            _item("staple_token_0", "staple", 1, "human", [0.90, 0.15]),
+            _item("staple_token_1", "staple", 1, "human", [0.90, 0.27]),
+        ],
+    }
+    config["plan"] = {
+        "approach_height": 0.08,
+        "arm_clearance": 0.008,
+        "hand_clearance": 0.004,
+        "release_gap": 0.004,
+        # Drop-off points relative to the tray centre (x, y): crates on the robot's side of the
+        # tray, tokens on the human's, spaced so open fingers clear both neighbours and walls.
+        "crate_slots": [[-0.07, -0.075], [-0.07, 0.075]],
+        "token_slots": [[0.08, -0.075], [0.08, 0.075]],
+        "slot_clearance": 0.05,
+    }
+    return config
+
+
 @dataclass(frozen=True)
 class Item:
     """One stocked item: a free body carrying `units` units of `kind`.
 
-    owner is who makes it ("human": single-unit token, "robot": crate). half_height is the body's
-    half extent along z, so the top face is at xpos[2] + half_height while it sits upright.
+    owner is who makes it (office: "human" single-unit token, "robot" crate; kitchen: "shared", either
+    agent may take it). half_height is the body's half extent along z, so the top face is at
+    xpos[2] + half_height while it sits upright.
     """
 
     name: str
@@ -146,6 +165,23 @@ class Item:
 
 
 @dataclass(frozen=True)
+class ItemSpec:
+    """What `compose_scene` instantiates: the template's geoms named "shell*" are coloured `rgba`, and
+    the z half-size of the one named "shell" is the item's half height; the body rests with its
+    bottom face at z = `base_z` (the top of whatever it stands on) at (x, y) = `xy`. The body is
+    named `name + "/"` (dm_control's attachment naming), which is also its Rerun entity name."""
+
+    name: str
+    kind: str
+    units: int
+    owner: str
+    template: str
+    rgba: tuple[float, float, float, float]
+    xy: tuple[float, float]
+    base_z: float = 0.0
+
+
+@dataclass(frozen=True)
 class Region:
     """An axis-aligned box in world coordinates; a point is inside when lo <= p <= hi."""
 
@@ -156,30 +192,43 @@ class Region:
     def contains(self, point: np.ndarray) -> bool:
         return bool(np.all(point >= self.lo) and np.all(point <= self.hi))
 
+    def contains_many(self, points: np.ndarray) -> np.ndarray:
+        """Boolean mask over points [..., 3]."""
+        return np.all((points >= self.lo) & (points <= self.hi), axis=-1)
+
     @property
     def centre(self) -> np.ndarray:
         return 0.5 * (self.lo + self.hi)
+
+    @property
+    def label(self) -> str:
+        """For messages: "paperclip tray", "pot", "bin 3"."""
+        return self.name.replace("_", " ")
 
 
 @dataclass
 class Scene:
     """The compiled model and data with every handle the controllers and plans need.
 
-    trays maps kind -> Region (the inner floor area, extended upward); welds maps (carrier, item name)
-    -> equality id; carrier_body maps carrier ("arm" | "hand") -> body id holding the weld.
-    ee_site_id is the Jaco's pinch site (the arm's tool point); hand_mocap_id indexes mocap_pos for
-    the human-hand proxy. arm_joint_ids / arm_qpos_adr / arm_dof_adr / arm_actuators index the six
-    arm joints in joint_1..joint_6 order; finger_* likewise for the three finger joints.
-    home_qpos is the full qpos `reset()` restores. xml and assets are the composed MJCF (as
-    dm_control.mjcf wrote it) and its asset files, for tools that load MJCF, e.g. a Rerun logger.
+    kind names the builder ("office", "kitchen", "reach"). regions maps a key -> Region, the named
+    areas where items count (office: tray kind -> the tray's inner floor area extended upward;
+    kitchen: "pot" and one "bin_<i>" per ingredient; reach: none). welds maps (carrier, item name)
+    -> equality id; carrier_body maps carrier ("arm" | "hand") -> body id holding the weld (no
+    "hand" where the scene has no hand proxy). ee_site_id is the Jaco's pinch site (the arm's tool
+    point); hand_mocap_id indexes mocap_pos for the human-hand proxy (None: no hand in this scene).
+    arm_joint_ids / arm_qpos_adr / arm_dof_adr / arm_actuators index the six arm joints in
+    joint_1..joint_6 order; finger_* likewise for the three finger joints. home_qpos is the full qpos
+    `reset()` restores. xml and assets are the composed MJCF (as dm_control.mjcf wrote it) and its
+    asset files, for tools that load MJCF, e.g. a Rerun logger. extra holds the handles a task's own
+    module defines (kitchen.KitchenInfo, reach.ReachInfo; None for office).
     """
 
     model: mujoco.MjModel
     data: mujoco.MjData
     config: dict
     items: tuple[Item, ...]
-    trays: dict[str, Region]
-    hand_mocap_id: int
+    regions: dict[str, Region]
+    hand_mocap_id: int | None
     ee_site_id: int
     carrier_body: dict[str, int]
     welds: dict[tuple[str, str], int]
@@ -188,11 +237,23 @@ class Scene:
     arm_dof_adr: np.ndarray
     arm_actuators: np.ndarray
     finger_qpos_adr: np.ndarray
+    finger_dof_adr: np.ndarray
     finger_actuators: np.ndarray
     home_qpos: np.ndarray
-    hand_home: np.ndarray
+    hand_home: np.ndarray | None
     xml: str
     assets: dict[str, bytes]
+    kind: str = "office"
+    extra: object = None
+
+    @property
+    def trays(self) -> dict[str, Region]:
+        """The office name for `regions` (kind -> tray)."""
+        return self.regions
+
+    @property
+    def has_hand(self) -> bool:
+        return self.hand_mocap_id is not None
 
     def item(self, name: str) -> Item:
         for item in self.items:
@@ -207,6 +268,8 @@ class Scene:
         return self.data.site_xpos[self.ee_site_id].copy()
 
     def hand_pos(self) -> np.ndarray:
+        if self.hand_mocap_id is None:
+            raise ValueError(f"the {self.kind} scene has no hand proxy")
         return self.data.mocap_pos[self.hand_mocap_id].copy()
 
     def arm_q(self) -> np.ndarray:
@@ -216,7 +279,8 @@ class Scene:
         """Back to the home state: arm at home, items in stock, hand proxy home, all welds off."""
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = self.home_qpos
-        self.data.mocap_pos[self.hand_mocap_id] = self.hand_home
+        if self.hand_mocap_id is not None:
+            self.data.mocap_pos[self.hand_mocap_id] = self.hand_home
         self.data.ctrl[:] = 0.0
         mujoco.mj_forward(self.model, self.data)
 
@@ -259,6 +323,159 @@ def build_arm_model(config: dict) -> mujoco.MjModel:
     return _compile(root)[0]
 
 
+def load_root(relative: str) -> mjcf.RootElement:
+    """An asset MJCF as a dm_control root (its <include>s resolved); MissingAssetError if absent."""
+    return mjcf.from_path(str(asset_path(relative)))
+
+
+def include_hand_proxy(root: mjcf.RootElement) -> None:
+    """Merge assets/common/hand_proxy.xml (the human-hand mocap body and its material) into `root`."""
+    root.include_copy(load_root("common/hand_proxy.xml"))
+
+
+def floor_region(
+    model: mujoco.MjModel, data: mujoco.MjData, geom: str, name: str, height: float = 0.15
+) -> Region:
+    """The area above a container's floor geom: its x-y extent, from 5 mm below the floor's top face
+    to `height` above it. Items count for the container when their origin lies in it."""
+    gid = model.geom(geom).id
+    centre, half = data.geom_xpos[gid], model.geom_size[gid]
+    top = centre[2] + half[2]
+    lo = np.array([centre[0] - half[0], centre[1] - half[1], top - 0.005])
+    hi = np.array([centre[0] + half[0], centre[1] + half[1], top + height])
+    return Region(name=name, lo=lo, hi=hi)
+
+
+def _add_items(root: mjcf.RootElement, items: list[ItemSpec]) -> dict[str, float]:
+    """Attach one template copy per item on a free joint, resting at base_z; returns half heights."""
+    half_heights = {}
+    for spec in items:
+        model = load_root(spec.template)
+        model.model = spec.name
+        shell = model.find("geom", "shell")
+        for geom in model.find_all("geom"):
+            if geom.name and geom.name.startswith("shell"):
+                geom.rgba = spec.rgba
+        half_height = float(shell.size[2])
+        frame = root.attach(model)
+        frame.pos = [spec.xy[0], spec.xy[1], spec.base_z + half_height]
+        frame.add("freejoint")
+        half_heights[spec.name] = half_height
+    return half_heights
+
+
+def _add_welds(root: mjcf.RootElement, items: list[ItemSpec], carrier_body: dict[str, str]) -> None:
+    for carrier, body1 in carrier_body.items():
+        for spec in items:
+            root.equality.add(
+                "weld",
+                name=f"grasp_{carrier}_{spec.name}",
+                body1=body1,
+                body2=spec.name + "/",
+                active="false",
+                solref=[0.01, 1.0],
+            )
+
+
+def compose_scene(
+    root: mjcf.RootElement,
+    config: dict,
+    items: list[ItemSpec],
+    regions: Callable[[mujoco.MjModel, mujoco.MjData], dict[str, Region]],
+    kind: str,
+    extra: Callable[[mujoco.MjModel, mujoco.MjData], object] | None = None,
+) -> Scene:
+    """Attach the Jaco (config.layout.arm_base) to `root`, add `items` and their grasp welds, compile,
+    collect the handles and reset to home (config.layout.arm_home / finger_home / hand_home).
+
+    The hand proxy is used when `root` has a mocap body named "hand_proxy" (see include_hand_proxy);
+    then config.layout.hand_home must be given. `regions(model, data)` and `extra(model, data)` are
+    called on the compiled model after a forward pass to produce Scene.regions and Scene.extra.
+    """
+    layout = config["layout"]
+    names = [spec.name for spec in items]
+    if len(set(names)) != len(names):
+        raise ValueError(f"item names must be unique, got {names}")
+    has_hand = root.find("body", HAND_PROXY_BODY) is not None
+    carrier_names = {"arm": _HAND_PREFIX + "hand"}
+    if has_hand:
+        carrier_names["hand"] = HAND_PROXY_BODY
+
+    root.option.timestep = config["physics"]["timestep"]
+    if config["physics"].get("sleep", False):
+        # MuJoCo's island sleeping: bodies at rest stop being integrated and collided until
+        # something touches them, a constraint to an awake body (a grasp weld) wakes them, or
+        # they are given velocity. Resting stock then costs almost nothing per step.
+        root.option.flag.sleep = "enable"
+    _attach_arm(root, layout["arm_base"])
+    half_heights = _add_items(root, items)
+    _add_welds(root, items, carrier_names)
+    model, xml, assets = _compile(root)
+    data = mujoco.MjData(model)
+
+    scene_items = []
+    for spec in items:
+        body_id = model.body(spec.name + "/").id
+        jnt = model.body_jntadr[body_id]
+        scene_items.append(
+            Item(
+                name=spec.name,
+                kind=spec.kind,
+                units=spec.units,
+                owner=spec.owner,
+                body_id=body_id,
+                qpos_adr=int(model.jnt_qposadr[jnt]),
+                dof_adr=int(model.jnt_dofadr[jnt]),
+                half_height=half_heights[spec.name],
+            )
+        )
+
+    def joint_ids(prefix: str, joint_names: tuple[str, ...]) -> np.ndarray:
+        return np.array([model.joint(prefix + n).id for n in joint_names])
+
+    arm_joints = joint_ids(_ARM_PREFIX, ARM_JOINTS)
+    finger_joints = joint_ids(_HAND_PREFIX, FINGER_JOINTS)
+    home_qpos = model.qpos0.copy()
+    home_qpos[model.jnt_qposadr[arm_joints]] = layout["arm_home"]
+    home_qpos[model.jnt_qposadr[finger_joints]] = layout["finger_home"]
+
+    mujoco.mj_forward(model, data)
+    carrier_body = {carrier: model.body(body).id for carrier, body in carrier_names.items()}
+    scene = Scene(
+        model=model,
+        data=data,
+        config=config,
+        items=tuple(scene_items),
+        regions=regions(model, data),
+        hand_mocap_id=int(model.body_mocapid[carrier_body["hand"]]) if has_hand else None,
+        ee_site_id=model.site(_HAND_PREFIX + "pinchsite").id,
+        carrier_body=carrier_body,
+        welds={
+            (carrier, spec.name): model.equality(f"grasp_{carrier}_{spec.name}").id
+            for carrier in carrier_names
+            for spec in items
+        },
+        arm_joint_ids=arm_joints,
+        arm_qpos_adr=model.jnt_qposadr[arm_joints].copy(),
+        arm_dof_adr=model.jnt_dofadr[arm_joints].copy(),
+        arm_actuators=np.array([model.actuator(_ARM_PREFIX + n).id for n in ARM_JOINTS]),
+        finger_qpos_adr=model.jnt_qposadr[finger_joints].copy(),
+        finger_dof_adr=model.jnt_dofadr[finger_joints].copy(),
+        finger_actuators=np.array([model.actuator(_HAND_PREFIX + n).id for n in FINGER_JOINTS]),
+        home_qpos=home_qpos,
+        hand_home=np.array(layout["hand_home"], dtype=float) if has_hand else None,
+        xml=xml,
+        assets=assets,
+        kind=kind,
+        extra=None if extra is None else extra(model, data),
+    )
+    scene.reset()
+    return scene
+
+
+# --- the office scene ---------------------------------------------------------------------------
+
+
 def _check_items(items: list[dict]) -> None:
     names = [entry["name"] for entry in items]
     if len(set(names)) != len(names):
@@ -272,111 +489,28 @@ def _check_items(items: list[dict]) -> None:
             raise ValueError(f"item '{entry['name']}': units must be a positive integer")
 
 
-def _add_items(root: mjcf.RootElement, items: list[dict]) -> dict[str, float]:
-    """Attach one template copy per item on a free joint, resting on the table; returns half heights."""
-    half_heights = {}
-    for entry in items:
-        model = mjcf.from_path(str(asset_path(_ITEM_TEMPLATE[entry["owner"]])))
-        model.model = entry["name"]
-        shell = model.find("geom", "shell")
-        shell.rgba = _KIND_RGBA[entry["kind"]]
-        half_height = float(shell.size[2])
-        frame = root.attach(model)
-        frame.pos = [entry["xy"][0], entry["xy"][1], half_height]
-        frame.add("freejoint")
-        half_heights[entry["name"]] = half_height
-    return half_heights
-
-
-def _add_welds(root: mjcf.RootElement, items: list[dict]) -> None:
-    carrier_body = {"arm": _HAND_PREFIX + "hand", "hand": "hand_proxy"}
-    for carrier, body1 in carrier_body.items():
-        for entry in items:
-            root.equality.add(
-                "weld",
-                name=f"grasp_{carrier}_{entry['name']}",
-                body1=body1,
-                body2=entry["name"] + "/",
-                active="false",
-                solref=[0.01, 1.0],
-            )
-
-
-def _tray_region(model: mujoco.MjModel, data: mujoco.MjData, kind: str) -> Region:
-    """Inner floor area of the tray, from its floor geom, extended 15 cm up: where items count."""
-    gid = model.geom(f"{kind}_tray_floor").id
-    centre, half = data.geom_xpos[gid], model.geom_size[gid]
-    top = centre[2] + half[2]
-    lo = np.array([centre[0] - half[0], centre[1] - half[1], top - 0.005])
-    hi = np.array([centre[0] + half[0], centre[1] + half[1], top + 0.15])
-    return Region(name=f"{kind}_tray", lo=lo, hi=hi)
-
-
 def build_scene(config: dict | None = None) -> Scene:
     """Compose, compile and reset the office scene. A missing asset raises MissingAssetError."""
     config = copy.deepcopy(default_scene_config() if config is None else config)
     layout = config["layout"]
     _check_items(layout["items"])
-
-    root = mjcf.from_path(str(asset_path("office/table.xml")))
-    root.option.timestep = config["physics"]["timestep"]
-    _attach_arm(root, layout["arm_base"])
-    half_heights = _add_items(root, layout["items"])
-    _add_welds(root, layout["items"])
-    model, xml, assets = _compile(root)
-    data = mujoco.MjData(model)
-
-    items = []
-    for entry in layout["items"]:
-        body_id = model.body(entry["name"] + "/").id
-        jnt = model.body_jntadr[body_id]
-        items.append(
-            Item(
-                name=entry["name"],
-                kind=entry["kind"],
-                units=entry["units"],
-                owner=entry["owner"],
-                body_id=body_id,
-                qpos_adr=int(model.jnt_qposadr[jnt]),
-                dof_adr=int(model.jnt_dofadr[jnt]),
-                half_height=half_heights[entry["name"]],
-            )
+    items = [
+        ItemSpec(
+            name=entry["name"],
+            kind=entry["kind"],
+            units=entry["units"],
+            owner=entry["owner"],
+            template=_ITEM_TEMPLATE[entry["owner"]],
+            rgba=_KIND_RGBA[entry["kind"]],
+            xy=(entry["xy"][0], entry["xy"][1]),
         )
+        for entry in layout["items"]
+    ]
+    root = load_root("office/table.xml")
+    include_hand_proxy(root)
 
-    def joint_ids(prefix: str, names: tuple[str, ...]) -> np.ndarray:
-        return np.array([model.joint(prefix + n).id for n in names])
+    def trays(model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, Region]:
+        # Inner floor area of each tray, from its floor geom, extended 15 cm up: where items count.
+        return {kind: floor_region(model, data, f"{kind}_tray_floor", f"{kind}_tray") for kind in KINDS}
 
-    arm_joints = joint_ids(_ARM_PREFIX, ARM_JOINTS)
-    finger_joints = joint_ids(_HAND_PREFIX, FINGER_JOINTS)
-    home_qpos = model.qpos0.copy()
-    home_qpos[model.jnt_qposadr[arm_joints]] = layout["arm_home"]
-    home_qpos[model.jnt_qposadr[finger_joints]] = layout["finger_home"]
-
-    mujoco.mj_forward(model, data)
-    scene = Scene(
-        model=model,
-        data=data,
-        config=config,
-        items=tuple(items),
-        trays={kind: _tray_region(model, data, kind) for kind in KINDS},
-        hand_mocap_id=int(model.body_mocapid[model.body("hand_proxy").id]),
-        ee_site_id=model.site(_HAND_PREFIX + "pinchsite").id,
-        carrier_body={"arm": model.body(_HAND_PREFIX + "hand").id, "hand": model.body("hand_proxy").id},
-        welds={
-            (carrier, entry["name"]): model.equality(f"grasp_{carrier}_{entry['name']}").id
-            for carrier in CARRIERS
-            for entry in layout["items"]
-        },
-        arm_joint_ids=arm_joints,
-        arm_qpos_adr=model.jnt_qposadr[arm_joints].copy(),
-        arm_dof_adr=model.jnt_dofadr[arm_joints].copy(),
-        arm_actuators=np.array([model.actuator(_ARM_PREFIX + n).id for n in ARM_JOINTS]),
-        finger_qpos_adr=model.jnt_qposadr[finger_joints].copy(),
-        finger_actuators=np.array([model.actuator(_HAND_PREFIX + n).id for n in FINGER_JOINTS]),
-        home_qpos=home_qpos,
-        hand_home=np.array(layout["hand_home"], dtype=float),
-        xml=xml,
-        assets=assets,
-    )
-    scene.reset()
-    return scene
+    return compose_scene(root, config, items, trays, kind="office")

@@ -182,20 +182,25 @@ ARM_COLOR = (60, 140, 230)
 
 
 def log_physics(recording: EpisodeRecording, scene, frames: dict, results) -> None:
-    """After an episode: all body transforms, the tray counts and both agents' paths, in bulk.
+    """After an episode: all body transforms, the scene's counts and both agents' paths, in bulk.
 
     `frames` is `FrameRecorder.arrays()`; `results` the executor's results in execution order, whose
     cumulative sim time splits the paths so each grows at the end of the action that drew it.
+    Counts are `sim.abstraction.counts_series` (office trays, kitchen pot; none for goal reaching);
+    the hand path is skipped in scenes without a hand proxy.
     """
-    from cirl_mujoco.sim.abstraction import tray_counts_series
+    from cirl_mujoco.sim.abstraction import counts_series
 
     times = frames["time"]
     recording.log_frames(times, frames["xpos"], frames["xquat"])
-    recording.log_counts(times, tray_counts_series(scene, frames["xpos"]))
+    counts = counts_series(scene, frames["xpos"])
+    if counts:
+        recording.log_counts(times, counts)
     start = 0.0
     for result in results:
         end = start + result.sim_seconds
         window = (times > start - 1e-12) & (times <= end + 1e-12)
-        recording.log_path("human_hand", times[window], frames["hand"][window], HAND_COLOR)
+        if "hand" in frames:
+            recording.log_path("human_hand", times[window], frames["hand"][window], HAND_COLOR)
         recording.log_path("robot_end_effector", times[window], frames["ee"][window], ARM_COLOR)
         start = end

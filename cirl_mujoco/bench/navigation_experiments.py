@@ -1,0 +1,310 @@
+"""The paper's navigation experiments (PAPERS.md §6), each a function of one config dict.
+
+figure0                the ground-truth reward, the expert demonstration on the reward R infers
+                       from it, the instructive demonstration on the reward R infers from that one;
+instructive-vs-expert  Experiment 1: both human models on the same θ_GT for each feature count,
+                       three measures, mixed ANOVA and Tukey HSD;
+lambda-sweep           Experiment 2: the instructive human's regret as R's assumed λ varies.
+
+Every run keeps its rows in a `ResultsStore` under its output folder, so a killed run restarted on
+the same folder resumes, and writes <name>.json (atomically) and <name>.png beside run.json. η is
+cross-validated on validation trials (a separate seed stream from the test trials) by the mean
+regret over its grid, per feature count and λ, on the abstract game: H settles η before playing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from cirl_mujoco.bench import factorial_stats, navigation_plots
+from cirl_mujoco.bench.results_store import ResultsStore
+from cirl_mujoco.bench.runner import Unit, chunked, run_units
+from cirl_mujoco.domains.navigation_game import NavigationGame
+from cirl_mujoco.results import write_json
+
+EXPERIMENTS = ("figure0", "instructive-vs-expert", "lambda-sweep")
+CHUNK_SIZE = 50
+MEASURES = ("regret", "kl", "l2")
+DEFAULT_LAMBDAS = [float(x) for x in np.logspace(-3, 1, 9)]
+
+
+def experiment_config(
+    name: str,
+    task_name: str,
+    task_config: dict,
+    seed: int,
+    samples: int,
+    features: list[int],
+    eta: float | None = None,
+    physics: bool = False,
+    lambdas: list[float] | None = None,
+) -> dict:
+    """Everything a run's results depend on; stored with them and compared on resume."""
+    config = {
+        "experiment": name,
+        "task": task_name,
+        "task_config": task_config,
+        "seed": seed,
+        "samples": samples,
+        "features": list(features),
+        "eta": eta,
+        "physics": physics,
+        "chunk_size": CHUNK_SIZE,
+    }
+    if name == "lambda-sweep":
+        config["lambdas"] = list(lambdas or DEFAULT_LAMBDAS)
+    return config
+
+
+def default_out(config: dict) -> Path:
+    """out/<experiment>-<hash of the config>: the same config resumes, a different one starts afresh."""
+    digest = hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()[:10]
+    return Path("out") / f"{config['experiment']}-{digest}"
+
+
+def run(config: dict, out: Path, workers: int = 1, executor: str | None = None) -> dict:
+    """Run (or resume) the experiment into `out`; returns the result also written to <out>/<name>.json."""
+    store = ResultsStore(out, {"experiment": config["experiment"], "seed": config["seed"], "config": config})
+    experiment = {
+        "figure0": _figure0,
+        "instructive-vs-expert": _instructive_vs_expert,
+        "lambda-sweep": _lambda_sweep,
+    }[config["experiment"]]
+    result = experiment(config, store, workers, executor)
+    write_json(out / f"{config['experiment']}.json", result)
+    return result
+
+
+def _choose_etas(config: dict, store: ResultsStore, workers: int, settings, alongside=()) -> dict:
+    """η per (k, λ) in `settings`: the fixed --eta, or the grid value of least validation regret.
+
+    `alongside` are units that do not depend on η, run in the same pool to keep every worker busy.
+    """
+    task = config["task_config"]
+    grid = task["instructive"]["eta_grid"]
+    n_val = task["instructive"]["validation_samples"]
+    if config["eta"] is not None:
+        units = {}
+    else:
+        units = {
+            s: chunked("play", "validation", "instructive", *s, grid, n_val, config["chunk_size"])
+            for s in settings
+        }
+    rows = run_units(
+        [u for us in units.values() for u in us] + list(alongside),
+        task,
+        config["seed"],
+        store,
+        workers,
+        desc="cross-validating η" if units else "trials",
+    )
+    if not units:
+        return {s: {"eta": config["eta"], "source": "fixed"} for s in settings}
+    chosen = {}
+    for s, us in units.items():
+        curve = []
+        for eta in grid:
+            regrets = [r["regret"] for u in us for r in rows[u.uid] if r["eta"] == float(eta)]
+            curve.append({"eta": float(eta), **_prefixed("regret", factorial_stats.mean_sem(regrets))})
+        best = min(curve, key=lambda c: c["regret_mean"])  # first (smallest η) among equal means
+        chosen[s] = {
+            "eta": best["eta"],
+            "source": "cross-validation",
+            "validation_samples": n_val,
+            "curve": curve,
+        }
+    return chosen
+
+
+def _prefixed(prefix: str, stats: dict) -> dict:
+    return {f"{prefix}_{k}": v for k, v in stats.items()}
+
+
+def _test_units(config, human, k, lam, etas, executor) -> list[Unit]:
+    return chunked("play", "test", human, k, lam, etas, config["samples"], config["chunk_size"], executor)
+
+
+def _instructive_vs_expert(config: dict, store: ResultsStore, workers: int, executor: str | None) -> dict:
+    task, ks = config["task_config"], config["features"]
+    lam = task["rationality"]
+    expert = {k: _test_units(config, "expert", k, lam, (), executor) for k in ks}
+    etas = _choose_etas(
+        config, store, workers, [(k, lam) for k in ks], [u for us in expert.values() for u in us]
+    )
+    eta = {k: etas[(k, lam)]["eta"] for k in ks}
+    instructive = {k: _test_units(config, "instructive", k, lam, (eta[k],), executor) for k in ks}
+    gaps = {}
+    if task["instructive"]["search"] == "exact":
+        n_val = task["instructive"]["validation_samples"]
+        gaps = {
+            k: chunked("gap", "validation", "instructive", k, lam, (eta[k],), n_val, config["chunk_size"])
+            for k in ks
+        }
+    units = [u for us in (*gaps.values(), *instructive.values()) for u in us]  # slowest (beam) first
+    run_units(units, task, config["seed"], store, workers, desc="instructive trials")
+
+    records = []
+    for k in ks:
+        for human, units_k in (("expert", expert[k]), ("instructive", instructive[k])):
+            for r in (r for u in units_k for r in store.done[u.uid]):
+                records.append(
+                    {"subject": f"{k}/{r['index']}", "human": human, "num_features": k}
+                    | {m: r[m] for m in MEASURES}
+                )
+    frame = pd.DataFrame.from_records(records)
+    conditions = []
+    for k in ks:
+        for human in ("expert", "instructive"):
+            part = frame[(frame["num_features"] == k) & (frame["human"] == human)]
+            conditions.append(
+                {
+                    "human": human,
+                    "num_features": k,
+                    "n": len(part),
+                    **{m: factorial_stats.mean_sem(part[m]) for m in MEASURES},
+                }
+            )
+    result = {
+        "conditions": conditions,
+        "anova": {m: factorial_stats.anova(frame, m) for m in MEASURES},
+        "tukey": {m: factorial_stats.tukey(frame, m) for m in MEASURES},
+        "eta": {str(k): eta[k] for k in ks},
+        "eta_selection": {str(k): etas[(k, lam)] for k in ks},
+        "search_gap": {
+            str(k): _gap_summary(task, [r for u in gaps[k] for r in store.done[u.uid]]) for k in gaps
+        },
+        "config": config,
+    }
+    navigation_plots.measure_bars(conditions, store.directory / "instructive-vs-expert.png")
+    return result
+
+
+def _gap_summary(task: dict, rows: list[dict]) -> dict:
+    """How far the beam search falls short of the exact instructive argmax (objective units)."""
+    gap = np.array([r["exact_objective"] - r["beam_objective"] for r in rows])
+    return {
+        "horizon": task["learning_steps"],
+        "beam_width": task["instructive"]["beam_width"],
+        "eta": rows[0]["eta"],
+        "n": len(rows),
+        "mean_gap": float(gap.mean()),
+        "max_gap": float(gap.max()),
+        "exact_match_rate": float(np.mean(np.abs(gap) <= 1e-9)),
+    }
+
+
+def _lambda_sweep(config: dict, store: ResultsStore, workers: int, executor: str | None) -> dict:
+    task, ks, lambdas = config["task_config"], config["features"], config["lambdas"]
+    settings = [(k, float(lam)) for k in ks for lam in lambdas]
+    etas = _choose_etas(config, store, workers, settings)
+    units = {s: _test_units(config, "instructive", *s, (etas[s]["eta"],), executor) for s in settings}
+    rows = run_units(
+        [u for us in units.values() for u in us],
+        task,
+        config["seed"],
+        store,
+        workers,
+        desc="instructive trials",
+    )
+    points = []
+    for (k, lam), us in units.items():
+        regrets = [r["regret"] for u in us for r in rows[u.uid]]
+        points.append(
+            {
+                "lambda": lam,
+                "num_features": k,
+                "eta": etas[(k, lam)]["eta"],
+                "n": len(regrets),
+                **_prefixed("regret", factorial_stats.mean_sem(regrets)),
+            }
+        )
+    navigation_plots.lambda_curve(points, store.directory / "lambda-sweep.png")
+    return {
+        "points": points,
+        "eta_selection": {f"{k}/{lam!r}": etas[(k, lam)] for k, lam in settings},
+        "config": config,
+    }
+
+
+def _figure0(config: dict, store: ResultsStore, workers: int, executor: str | None) -> dict:
+    task, (k,) = config["task_config"], config["features"]
+    lam = task["rationality"]
+    eta = _choose_etas(config, store, workers, [(k, lam)])[(k, lam)]
+    game = NavigationGame.from_config(task)
+    units = {
+        human: Unit("play", "figure", human, k, float(lam), etas, 0, 1, executor)
+        for human, etas in (("expert", ()), ("instructive", (eta["eta"],)))
+    }
+    rows = run_units(list(units.values()), task, config["seed"], store, 1, desc="figure trial")
+    figure = {human: rows[unit.uid][0] for human, unit in units.items()}
+    trial = game.sample_trial(k, "figure", 0, config["seed"])
+    theta_text = ", ".join(f"{x:+.2f}" for x in trial.theta)
+    panels = [
+        {
+            "title": f"ground truth θ = ({theta_text})",
+            "reward": game.reward_map(trial.centres, trial.theta),
+            "path": None,
+        }
+    ]
+    for human, label in (("expert", "expert"), ("instructive", f"instructive (η = {eta['eta']:g})")):
+        row = figure[human]
+        panels.append(
+            {
+                "title": f"{label} demonstration on inferred reward",
+                "reward": game.reward_map(trial.centres, np.asarray(row["theta_hat"])),
+                "path": row["demo"],
+            }
+        )
+    navigation_plots.reward_panels(panels, trial.centres, game.positions, store.directory / "figure0.png")
+    keep = ("demo", "theta_hat", "regret", "kl", "l2", "irl_iterations")
+    return {
+        "theta": trial.theta.tolist(),
+        "centres": trial.centres.tolist(),
+        "eta": eta["eta"],
+        "eta_selection": eta,
+        **{human: {key: figure[human][key] for key in keep} for human in figure},
+        "config": config,
+    }
+
+
+def summary(result: dict) -> str:
+    """A few lines for the terminal: the headline numbers of the result."""
+    name = result["config"]["experiment"]
+    if name == "figure0":
+        lines = [f"figure0: θ = {np.round(result['theta'], 3).tolist()}, η = {result['eta']:g}"]
+        for human in ("expert", "instructive"):
+            r = result[human]
+            lines.append(
+                f"  {human:<11} θ̂ = {np.round(r['theta_hat'], 3).tolist()}  regret {r['regret']:.4f}"
+            )
+        return "\n".join(lines)
+    if name == "lambda-sweep":
+        return "\n".join(
+            ["lambda-sweep: instructive regret by λ"]
+            + [
+                f"  k={p['num_features']:<3} λ={p['lambda']:<9.4g} η={p['eta']:<6g} regret "
+                f"{p['regret_mean']:.4f} ± {p['regret_sem'] or 0:.4f}"
+                for p in result["points"]
+            ]
+        )
+    lines = ["instructive-vs-expert (mean ± SEM)"]
+    for c in result["conditions"]:
+        cells = "  ".join(f"{m} {c[m]['mean']:.4f} ± {c[m]['sem'] or 0:.4f}" for m in MEASURES)
+        lines.append(f"  {c['human']:<11} k={c['num_features']:<3} n={c['n']:<4} {cells}")
+    for m in MEASURES:
+        a = result["anova"][m]
+        lines.append(
+            f"  ANOVA {m}: human F={_g(a['human_F'])}, p={_g(a['human_p'])}; "
+            f"interaction F={_g(a['interaction_F'])}, p={_g(a['interaction_p'])}"
+        )
+    lines.append(f"  η: {result['eta']}")
+    return "\n".join(lines)
+
+
+def _g(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.3g}"

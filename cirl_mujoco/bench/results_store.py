@@ -1,0 +1,88 @@
+"""An experiment's output folder: run.json (what was run) and trials.jsonl (one row per trial).
+
+Rows arrive a work unit at a time, each unit's rows in one appended write, so a run killed at any
+moment leaves complete units plus at most one partly written one. Reopening the folder keeps the
+complete units (and rewrites the file without the broken tail), which is how a restarted run skips
+finished work. A folder made for a different experiment, seed or config is refused rather than
+mixed in. Floats are written by `json` as the shortest repr that round-trips, so resumed rows are
+bit-identical to freshly computed ones.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from importlib import metadata
+from pathlib import Path
+
+from cirl_mujoco.errors import UserError
+from cirl_mujoco.results import package_versions, write_json
+
+# The analysis stack behind the statistics and figures, recorded beside the core packages.
+_ANALYSIS_PACKAGES = ("scipy", "pandas", "statsmodels", "pingouin", "matplotlib", "tqdm")
+
+
+def run_versions() -> dict:
+    versions = package_versions()
+    for name in _ANALYSIS_PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+class ResultsStore:
+    """run.json + trials.jsonl in `directory`; `done` maps each complete unit id to its rows."""
+
+    def __init__(self, directory: Path, run: dict):
+        self.directory = Path(directory)
+        self.rows_path = self.directory / "trials.jsonl"
+        self.directory.mkdir(parents=True, exist_ok=True)
+        info_path = self.directory / "run.json"
+        if info_path.exists():
+            previous = json.loads(info_path.read_text())
+            if {k: previous.get(k) for k in run} != run:
+                raise UserError(
+                    f"{self.directory} holds results of a different run (experiment, seed or config differ); "
+                    "use another --out"
+                )
+        else:
+            write_json(info_path, {**run, "versions": run_versions()})
+        self.done = self._load()
+
+    def _load(self) -> dict[str, list[dict]]:
+        if not self.rows_path.exists():
+            return {}
+        units: dict[str, list[dict]] = {}
+        for line in self.rows_path.read_text().splitlines():
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError:
+                continue  # the torn last line of a killed write
+            units.setdefault(row["unit"], []).append(row)
+        done = {uid: rows for uid, rows in units.items() if len(rows) == rows[0]["unit_size"]}
+        if sum(map(len, done.values())) != sum(map(len, units.values())) or self._has_torn_tail():
+            self._rewrite(done)
+        return done
+
+    def _has_torn_tail(self) -> bool:
+        text = self.rows_path.read_bytes()
+        return bool(text) and not text.endswith(b"\n")
+
+    def _rewrite(self, done: dict[str, list[dict]]) -> None:
+        fd, tmp = tempfile.mkstemp(prefix=".trials.", dir=self.directory)
+        with os.fdopen(fd, "w") as fh:
+            for rows in done.values():
+                fh.write("".join(json.dumps(r) + "\n" for r in rows))
+        os.replace(tmp, self.rows_path)
+
+    def append(self, uid: str, rows: list[dict]) -> None:
+        """Record a finished unit: all its rows in one write, flushed to disk before returning."""
+        tagged = [{"unit": uid, "unit_size": len(rows), **row} for row in rows]
+        with open(self.rows_path, "a") as fh:
+            fh.write("".join(json.dumps(r, allow_nan=False) + "\n" for r in tagged))
+            fh.flush()
+            os.fsync(fh.fileno())
+        self.done[uid] = tagged

@@ -1,0 +1,129 @@
+"""`cirl-mujoco experiment NAME`: the paper's navigation experiments (figure0, Experiments 1 and 2).
+
+Options that change the task (σ, λ, grid, search, η grid, ...) go through `--set KEY=VALUE` into the
+goal-reaching spec's overrides, so they are validated and recorded exactly like a spec file's keys.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+from cirl_mujoco.errors import UnknownNameError, UserError
+
+DEFAULT_SAMPLES = {"figure0": 1, "instructive-vs-expert": 500, "lambda-sweep": 100}
+DEFAULT_FEATURES = {"figure0": [3], "instructive-vs-expert": [3, 10], "lambda-sweep": [3]}
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("experiment", help="run a navigation experiment of the paper (resumable)")
+    p.add_argument("name", help="figure0, instructive-vs-expert or lambda-sweep")
+    p.add_argument("--samples", type=int, help="θ_GT samples per condition (default 500; lambda-sweep 100)")
+    p.add_argument("--features", type=int, nargs="+", help="RBF feature counts (default 3 10; others 3)")
+    p.add_argument("--eta", type=float, help="fix the instructive human's η instead of cross-validating it")
+    p.add_argument(
+        "--lambdas", type=float, nargs="+", help="λ values of lambda-sweep (default 9 from 1e-3 to 1e1)"
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a goal-reaching spec key, e.g. --set sigma=1.5 --set rationality=0.5",
+    )
+    p.add_argument("--task", default="goal-reaching", help="the goal-reaching task spec to use")
+    p.add_argument("--workers", type=int, default=1, help="local worker processes")
+    p.add_argument(
+        "--physics", action="store_true", help="run every trial's demonstration and deployment in MuJoCo"
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--out", metavar="DIR", help="results folder; rerunning into it resumes (default out/NAME-HASH)"
+    )
+    p.add_argument("--json", metavar="PATH", help="also write the result JSON here")
+    p.set_defaults(func=run)
+
+
+def parse_overrides(items: list[str]) -> dict:
+    """["a.b=1", "c=x"] -> {"a": {"b": 1}, "c": "x"}; values are TOML, bare words are strings."""
+    overrides: dict = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise UserError(f"--set expects KEY=VALUE, got '{item}'")
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text
+        *parents, leaf = key.split(".")
+        node = overrides
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = value
+    return overrides
+
+
+def run(args) -> int:
+    from cirl_mujoco.bench import navigation_experiments as experiments
+
+    if args.name not in experiments.EXPERIMENTS:
+        raise UnknownNameError(
+            f"unknown experiment '{args.name}' (known: {', '.join(experiments.EXPERIMENTS)})"
+        )
+    samples = DEFAULT_SAMPLES[args.name] if args.samples is None else args.samples
+    features = DEFAULT_FEATURES[args.name] if args.features is None else args.features
+    _check(args, samples, features)
+    executor = _physics_executor() if args.physics else None
+    from cirl_mujoco.domains import registry
+    from cirl_mujoco.domains.goal_reaching import KIND, check_num_features
+
+    spec = registry.load_spec(args.task, parse_overrides(args.set))
+    if spec.kind != KIND:
+        raise UserError(f"experiment {args.name} needs a {KIND} task, '{spec.name}' is {spec.kind}")
+    grid = spec.config["grid"]
+    for k in features:
+        check_num_features(k, grid["width"] * grid["height"], "--features")
+    config = experiments.experiment_config(
+        args.name, spec.name, spec.config, args.seed, samples, features, args.eta, args.physics, args.lambdas
+    )
+    out = Path(args.out) if args.out else experiments.default_out(config)
+    result = experiments.run(config, out, workers=args.workers, executor=executor)
+    if args.json:
+        from cirl_mujoco.results import write_json
+
+        write_json(args.json, result)
+    print(experiments.summary(result))
+    print(f"results: {out}/{args.name}.json, {out}/{args.name}.png (rows: {out}/trials.jsonl)")
+    return 0
+
+
+def _check(args, samples: int, features: list[int]) -> None:
+    if args.name == "figure0":
+        if len(features) != 1:
+            raise UserError(f"figure0 draws one game: give one --features value, got {features}")
+    elif samples < 2:
+        raise UserError(f"--samples must be ≥ 2 (the statistics need two samples), got {samples}")
+    if any(k < 1 for k in features):
+        raise UserError(f"--features must be ≥ 1, got {features}")
+    if len(set(features)) != len(features):
+        raise UserError(f"--features has repeated values: {features}")
+    if args.eta is not None and not args.eta >= 0:
+        raise UserError(f"--eta must be ≥ 0, got {args.eta}")
+    if args.lambdas is not None:
+        if args.name != "lambda-sweep":
+            raise UserError("--lambdas applies to lambda-sweep only")
+        if not all(lam > 0 for lam in args.lambdas):
+            raise UserError(f"--lambdas (λ) must all be > 0, got {args.lambdas}")
+    if args.workers < 1:
+        raise UserError(f"--workers must be ≥ 1, got {args.workers}")
+    if args.seed < 0:
+        raise UserError(f"--seed must be ≥ 0, got {args.seed}")
+
+
+def _physics_executor() -> str:
+    """The physics executor factory's name, once it is known to import (else a one-line error)."""
+    from cirl_mujoco.bench.runner import load_executor_factory
+    from cirl_mujoco.domains.goal_reaching import PHYSICS_EXECUTOR
+
+    load_executor_factory(PHYSICS_EXECUTOR)
+    return PHYSICS_EXECUTOR

@@ -1,0 +1,215 @@
+"""The navigation experiments end to end through the CLI, bad input, and resuming after a kill."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+
+from cirl_mujoco.bench import factorial_stats
+from cirl_mujoco.bench.results_store import ResultsStore
+from cirl_mujoco.bench.runner import load_executor_factory
+from cirl_mujoco.cli import main
+from cirl_mujoco.errors import UserError
+
+SMALL = ["--set", "instructive.validation_samples=3", "--set", "instructive.eta_grid=[0.0, 1.0, 10.0]"]
+
+
+def _run(capsys, *args):
+    code = main(["experiment", *args])
+    return code, capsys.readouterr()
+
+
+def test_instructive_vs_expert_end_to_end(tmp_path, capsys):
+    out, target = tmp_path / "run", tmp_path / "result.json"
+    code, _ = _run(
+        capsys,
+        "instructive-vs-expert",
+        "--samples",
+        "4",
+        "--features",
+        "2",
+        "3",
+        "--out",
+        str(out),
+        "--json",
+        str(target),
+        "--seed",
+        "5",
+        *SMALL,
+    )
+    assert code == 0
+    result = json.loads(target.read_text())
+    assert result == json.loads((out / "instructive-vs-expert.json").read_text())
+    assert [(c["human"], c["num_features"], c["n"]) for c in result["conditions"]] == [
+        ("expert", 2, 4),
+        ("instructive", 2, 4),
+        ("expert", 3, 4),
+        ("instructive", 3, 4),
+    ]
+    for c in result["conditions"]:
+        assert set(c) == {"human", "num_features", "n", "regret", "kl", "l2"}
+        assert c["regret"]["mean"] >= 0 and c["kl"]["sem"] >= 0
+    for measure in ("regret", "kl", "l2"):
+        assert set(result["anova"][measure]) >= {"human_F", "human_p", "interaction_F", "interaction_p"}
+        assert len(result["tukey"][measure]) == 6  # every pair of the four conditions
+    assert set(result["eta"]) == {"2", "3"} and all(e in (0.0, 1.0, 10.0) for e in result["eta"].values())
+    assert result["eta_selection"]["2"]["source"] == "cross-validation"
+    assert result["search_gap"]["2"]["n"] == 3 and result["search_gap"]["2"]["mean_gap"] >= -1e-12
+    assert (
+        result["config"]["seed"] == 5
+        and result["config"]["task_config"]["instructive"]["validation_samples"] == 3
+    )
+    run = json.loads((out / "run.json").read_text())
+    assert run["seed"] == 5 and run["config"] == result["config"] and "torch" in run["versions"]
+    assert (out / "instructive-vs-expert.png").stat().st_size > 1000
+    rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    test_rows = [r for r in rows if r["stream"] == "test"]
+    assert len(test_rows) == 16
+    assert all(len(r["centres"]) == r["num_features"] == len(r["theta"]) for r in test_rows)
+    # within subjects: both human models saw the same θ_GT and centres for each test index
+    by_subject = {}
+    for r in test_rows:
+        by_subject.setdefault((r["num_features"], r["index"]), set()).add(
+            json.dumps([r["theta"], r["centres"]])
+        )
+    assert all(len(v) == 1 for v in by_subject.values())
+
+
+def test_lambda_sweep_and_figure0(tmp_path, capsys):
+    code, _ = _run(
+        capsys,
+        "lambda-sweep",
+        "--samples",
+        "3",
+        "--lambdas",
+        "0.1",
+        "1",
+        "--out",
+        str(tmp_path / "l"),
+        *SMALL,
+    )
+    assert code == 0
+    sweep = json.loads((tmp_path / "l" / "lambda-sweep.json").read_text())
+    assert [p["lambda"] for p in sweep["points"]] == [0.1, 1.0]
+    assert all(p["n"] == 3 and p["regret_mean"] >= 0 for p in sweep["points"])
+    assert (tmp_path / "l" / "lambda-sweep.png").exists()
+    code, captured = _run(capsys, "figure0", "--eta", "1.0", "--out", str(tmp_path / "f"))
+    assert code == 0 and "figure0" in captured.out
+    figure = json.loads((tmp_path / "f" / "figure0.json").read_text())
+    assert figure["eta"] == 1.0 and len(figure["theta"]) == 3
+    assert len(figure["expert"]["demo"]) == len(figure["instructive"]["demo"]) == 9
+    assert (tmp_path / "f" / "figure0.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["instructive-vs-expert", "--features", "0"], "--features must be ≥ 1"),
+        (["instructive-vs-expert", "--features", "101"], "num_features"),
+        (["instructive-vs-expert", "--set", "sigma=0"], "'sigma' (RBF width σ) must be > 0"),
+        (["instructive-vs-expert", "--set", "rationality=-1"], "'rationality' (λ) must be > 0"),
+        (["lambda-sweep", "--lambdas", "0.1", "0"], "--lambdas (λ) must all be > 0"),
+        (["instructive-vs-expert", "--eta", "-0.5"], "--eta must be ≥ 0"),
+        (["instructive-vs-expert", "--set", "instructive.eta_grid=[0.0, -1.0]"], "η must be ≥ 0"),
+        (["instructive-vs-expert", "--samples", "1"], "--samples must be ≥ 2"),
+        (["bogus"], "unknown experiment 'bogus'"),
+        (["instructive-vs-expert", "--set", "nosuchkey=1"], "unknown key 'nosuchkey'"),
+        (["lambda-sweep", "--set", "learning_steps=12", "--set", "horizon=20"], "use 'beam'"),
+    ],
+)
+def test_bad_input_is_one_clear_line(capsys, tmp_path, args, message):
+    code, captured = _run(capsys, *args, "--out", str(tmp_path / "x"))
+    assert code == 2
+    assert message in captured.err and captured.err.count("\n") == 1
+    assert not (tmp_path / "x" / "trials.jsonl").exists()
+
+
+def test_statistics_of_identical_human_models_are_null_not_nan():
+    frame = pd.DataFrame(
+        {
+            "subject": ["a", "a", "b", "b", "c", "c", "d", "d"],
+            "human": ["expert", "instructive"] * 4,
+            "num_features": [2] * 4 + [3] * 4,
+            "regret": [0.1, 0.1, 0.2, 0.2, 0.4, 0.4, 0.3, 0.3],
+        }
+    )
+    for part in (frame, frame[frame["num_features"] == 2]):
+        result = factorial_stats.anova(part, "regret")
+        assert result["human_F"] is None and result["human_p"] is None
+        json.dumps(factorial_stats.tukey(part, "regret"), allow_nan=False)
+    assert factorial_stats.anova(frame, "regret")["features_F"] is not None
+
+
+def test_a_missing_physics_executor_is_a_clear_error():
+    with pytest.raises(UserError, match="physics mode not available yet"):
+        load_executor_factory("cirl_mujoco.sim.no_such_executor:make_executor")
+
+
+def test_store_keeps_complete_units_and_refuses_another_run(tmp_path):
+    run = {"experiment": "e", "seed": 0, "config": {"a": 1}}
+    store = ResultsStore(tmp_path, run)
+    store.append("u1", [{"v": 1.0}, {"v": 0.1 + 0.2}])
+    with open(tmp_path / "trials.jsonl", "a") as fh:  # a killed write: half a unit, then a torn line
+        fh.write(json.dumps({"unit": "u2", "unit_size": 2, "v": 3.0}) + "\n" + '{"unit": "u2", "uni')
+    again = ResultsStore(tmp_path, run)
+    assert list(again.done) == ["u1"] and again.done["u1"][1]["v"] == 0.1 + 0.2
+    assert (tmp_path / "trials.jsonl").read_text().count("\n") == 2
+    again.append("u2", [{"v": 3.0}, {"v": 4.0}])
+    assert list(ResultsStore(tmp_path, run).done) == ["u1", "u2"]
+    with pytest.raises(UserError, match="different run"):
+        ResultsStore(tmp_path, {**run, "seed": 1})
+
+
+RESUMABLE = [
+    "experiment",
+    "instructive-vs-expert",
+    "--samples",
+    "150",
+    "--features",
+    "2",
+    "--seed",
+    "3",
+    "--set",
+    "instructive.validation_samples=50",
+    "--set",
+    "instructive.eta_grid=[0.0, 1.0]",
+]
+
+
+def _cli(*args, **kwargs):
+    code = "import sys; from cirl_mujoco.cli import main; sys.exit(main(sys.argv[1:]))"
+    return subprocess.Popen(
+        [sys.executable, "-c", code, *args], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, **kwargs
+    )
+
+
+def test_a_killed_run_resumes_without_redoing_units_and_matches_an_uninterrupted_one(tmp_path):
+    killed, whole = tmp_path / "killed", tmp_path / "whole"
+    uninterrupted = _cli(*RESUMABLE, "--out", str(whole), "--workers", "2")
+    proc = _cli(*RESUMABLE, "--out", str(killed))
+    rows = killed / "trials.jsonl"
+    deadline = time.monotonic() + 60
+    while not (rows.exists() and rows.read_text().count("\n") >= 1) and time.monotonic() < deadline:
+        time.sleep(0.005)
+    assert proc.poll() is None, "the run finished before it could be killed"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = rows.read_text().splitlines()
+    units_before = {json.loads(line)["unit"] for line in before if line.endswith("}")}
+    assert 1 <= len(units_before) < 8 and not (killed / "instructive-vs-expert.json").exists()
+
+    assert _cli(*RESUMABLE, "--out", str(killed)).wait() == 0
+    after = rows.read_text().splitlines()
+    complete = [line for line in before if json.loads(line)["unit"] in units_before]
+    assert after[: len(complete)] == complete  # finished units kept as they were, not recomputed
+    assert len(after) == len(set(after)) == 150 * 2 + 50 * 2 + 50  # expert, instructive, CV (2 η), gap
+
+    assert uninterrupted.wait() == 0
+    assert (killed / "instructive-vs-expert.json").read_text() == (
+        whole / "instructive-vs-expert.json"
+    ).read_text()
