@@ -44,12 +44,15 @@ def test_identity_executor_changes_nothing_and_a_perturbing_one_is_what_r_learns
     assert sorted(calls) == sorted([(i, p, 5) for i in range(3) for p in ("demonstration", "deployment")])
     for a, b in zip(plain, same, strict=True):
         assert b.pop("planned_demo") == a["demo"]
+        assert b.pop("physics_failures") == 0  # an executor without statuses reports no failures
         assert a == b
 
     def stay_put(trial, phase, path):
         return np.full_like(path, path[0]) if phase == "demonstration" else path
 
+    stay_put.last_statuses = ["ok", "timeout"]  # as a physical executor reports them, per path
     moved = game.play(trials, "instructive", (0.5,), executor=stay_put)
+    assert [row["physics_failures"] for row in moved] == [2, 2, 2]  # one per phase
     for row in moved:
         assert row["demo"] == [game.start] * 5 and row["planned_demo"] != row["demo"]
     assert any(m["theta_hat"] != p["theta_hat"] for m, p in zip(moved, plain, strict=True))

@@ -155,6 +155,7 @@ def _instructive_vs_expert(config: dict, store: ResultsStore, workers: int, exec
                 records.append(
                     {"subject": f"{k}/{r['index']}", "human": human, "num_features": k}
                     | {m: r[m] for m in MEASURES}
+                    | {"deploy_regret": r["deploy_regret"], "physics_failures": r.get("physics_failures", 0)}
                 )
     frame = pd.DataFrame.from_records(records)
     conditions = []
@@ -168,6 +169,7 @@ def _instructive_vs_expert(config: dict, store: ResultsStore, workers: int, exec
                     "n": len(part),
                     **{m: factorial_stats.mean_sem(part[m]) for m in MEASURES},
                 }
+                | (_physics_summary(part) if config["physics"] else {})
             )
     result = {
         "conditions": conditions,
@@ -182,6 +184,15 @@ def _instructive_vs_expert(config: dict, store: ResultsStore, workers: int, exec
     }
     navigation_plots.measure_bars(conditions, store.directory / "instructive-vs-expert.png")
     return result
+
+
+def _physics_summary(part: pd.DataFrame) -> dict:
+    """Under --physics: the regret of R's deployment as the arm executed it from the trial's start,
+    and how many moves (demonstration and deployment) ended in a status other than ok."""
+    return {
+        "executed_deploy_regret": factorial_stats.mean_sem(part["deploy_regret"]),
+        "failed_moves": int(part["physics_failures"].sum()),
+    }
 
 
 def _gap_summary(task: dict, rows: list[dict]) -> dict:

@@ -22,13 +22,14 @@ def register(subparsers) -> None:
     p.add_argument("--recipe", type=int, help="the human's recipe index θ (chef-world)")
     p.add_argument("--solver", help="CIRL solver for the robot (chef-world)")
     p.add_argument("--beta", type=float, help="Boltzmann rationality β of the human model")
+    p.add_argument("--eta", type=float, help="instructive human's η (goal-reaching; default: cross-validated)")
     p.add_argument("--rrd", metavar="PATH", help="write the Rerun recording here")
     p.add_argument("--json", metavar="PATH", help="write the episode's results here")
     p.add_argument("--out", metavar="DIR", help="directory for <task>.rrd and <task>.json when not given")
     p.set_defaults(func=run)
 
 
-_TASK_OPTIONS = ("theta", "human", "robot", "features", "recipe", "solver", "beta")
+_TASK_OPTIONS = ("theta", "human", "robot", "features", "recipe", "solver", "beta", "eta")
 
 
 def run(args) -> int:

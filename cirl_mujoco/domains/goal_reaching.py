@@ -11,8 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
-from cirl_mujoco.domains.navigation_game import NavigationGame, Trial
-from cirl_mujoco.domains.spec import TaskSpec, require
+from cirl_mujoco.domains.navigation_game import HUMANS, NavigationGame, Trial
+from cirl_mujoco.domains.spec import TaskSpec, merge_config, require
+from cirl_mujoco.errors import UserError
+from cirl_mujoco.results import package_versions, write_json
 
 KIND = "goal-reaching"
 SEARCHES = ("exact", "beam")
@@ -40,7 +42,22 @@ def default_config() -> dict:
             "validation_samples": 100,
         },
         "irl": {"tol": 1e-7, "max_iters": 100},
+        "episode": {"human": "expert"},
+        "scene": scene_defaults(),
     }
+
+
+def scene_defaults() -> dict:
+    """The reach scene's tunables a spec may set (sim.reach.default_reach_config), less what the game
+    fixes: the grid's rows and columns and the RBF markers' centres and θ come from the trial."""
+    from cirl_mujoco.sim.reach import default_reach_config
+
+    scene = default_reach_config()
+    for key in ("rows", "cols"):
+        del scene["grid"][key]
+    for key in ("centres", "theta"):
+        del scene["rbf"][key]
+    return scene
 
 
 def validate(config: dict, where: str) -> None:
@@ -89,6 +106,8 @@ def validate(config: dict, where: str) -> None:
         "instructive.validation_samples",
         f"must be ≥ 2, got {inst['validation_samples']}",
     )
+    human = config["episode"]["human"]
+    require(human in HUMANS, where, "episode.human", f"must be one of {', '.join(HUMANS)}, got '{human}'")
     require(config["irl"]["tol"] > 0, where, "irl.tol", f"must be > 0, got {config['irl']['tol']}")
     require(
         config["irl"]["max_iters"] >= 1,
@@ -130,3 +149,36 @@ class GoalReachingTask:
     def trial(self) -> Trial:
         """The episode's centres and θ_GT, drawn from the seed with the spec's number of features."""
         return self.game.sample_trial(self.config["num_features"], "run", 0, self.seed)
+
+    def run_episode(self, rrd=None, json_path=None, human=None, features=None, eta=None, **other) -> dict:
+        """One physical episode (see goal_reaching_episode); writes the .rrd and JSON if asked."""
+        from cirl_mujoco.domains import goal_reaching_episode
+
+        if other:
+            raise UserError(f"{self.name} does not take --{', --'.join(sorted(other))}")
+        config = self.config
+        if features is not None:
+            config = merge_config(config, {"num_features": int(features)}, f"{self.name} (--features)")
+        where = self.name
+        check_num_features(config["num_features"], config["grid"]["width"] * config["grid"]["height"], where)
+        human = human or config["episode"]["human"]
+        require(human in HUMANS, where, "human", f"must be one of {', '.join(HUMANS)}, got '{human}'")
+        factory = None
+        if rrd:
+            from cirl_mujoco.viz.rerun import EpisodeRecording, goal_reaching_blueprint
+
+            def factory(model):
+                return EpisodeRecording(rrd, model, recording_id=f"{self.name}-seed{self.seed}",
+                                        blueprint=goal_reaching_blueprint())
+
+        result = goal_reaching_episode.run_physical_episode(config, self.seed, human, eta, factory)
+        result = {"task": self.name, "seed": self.seed, **result, "config": config, "versions": package_versions()}
+        if json_path:
+            write_json(json_path, result)
+        return result
+
+    @staticmethod
+    def format_result(result: dict) -> str:
+        from cirl_mujoco.domains.goal_reaching_episode import format_result
+
+        return format_result(result)

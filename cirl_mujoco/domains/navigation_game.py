@@ -64,6 +64,8 @@ class PathExecutor(Protocol):
 
     `phase` is "demonstration" (H teleoperates along `path`) or "deployment" (R drives along it);
     `path` holds cell indices [T+1], start included; the result must have the same length.
+    A physical executor also sets `last_statuses`, the executor status of each cell of the latest
+    path, so that failed moves are counted in the rows rather than hidden in the realized cells.
     """
 
     def __call__(self, trial: Trial, phase: str, path: np.ndarray) -> np.ndarray: ...
@@ -187,7 +189,8 @@ class NavigationGame:
         owner = [trial for trial in trials for _ in row_etas]
         features = trial_features.repeat_interleave(len(row_etas), dim=0)
         theta = trial_theta.repeat_interleave(len(row_etas), dim=0)
-        demo = planned if executor is None else self._execute_all(executor, owner, "demonstration", planned)
+        failures = torch.zeros(len(owner), dtype=torch.int64)
+        demo = planned if executor is None else self._execute_all(executor, owner, "demonstration", planned, failures)
         fit = fit_maxent_irl(
             mdp,
             features,
@@ -207,7 +210,7 @@ class NavigationGame:
         if executor is None:
             deploy_regret = by_start[torch.arange(len(owner), device=mdp.device), deploy_start]
         else:
-            deploy_regret = self._executed_deployment_regret(executor, owner, true_reward, est_reward)
+            deploy_regret = self._executed_deployment_regret(executor, owner, true_reward, est_reward, failures)
         rows = []
         for i, trial in enumerate(owner):
             row = {
@@ -230,6 +233,7 @@ class NavigationGame:
             }
             if executor is not None:
                 row["planned_demo"] = planned[i].tolist()
+                row["physics_failures"] = int(failures[i])
             rows.append(row)
         return rows
 
@@ -260,11 +264,13 @@ class NavigationGame:
             for i, t in enumerate(trials)
         ]
 
-    def _execute_all(self, executor: PathExecutor, owner: list[Trial], phase: str, paths: torch.Tensor):
-        """Each row's path run by the executor, checked to be a path of cells of the same length."""
+    def _execute_all(self, executor: PathExecutor, owner: list[Trial], phase: str, paths: torch.Tensor, failures):
+        """Each row's path run by the executor, checked to be a path of cells of the same length;
+        `failures[i]` grows by the number of row i's moves whose status was not ok."""
         realized = []
-        for trial, path in zip(owner, paths, strict=True):
+        for i, (trial, path) in enumerate(zip(owner, paths, strict=True)):
             cells = np.asarray(executor(trial, phase, path.cpu().numpy()), dtype=np.int64)
+            failures[i] += sum(status != "ok" for status in getattr(executor, "last_statuses", ()))
             if cells.shape != tuple(path.shape) or cells.min() < 0 or cells.max() >= self.num_cells:
                 raise ValueError(
                     f"executor returned {cells.tolist()} for the {phase} path {path.tolist()}: "
@@ -273,12 +279,12 @@ class NavigationGame:
             realized.append(torch.as_tensor(cells, device=self.mdp.device))
         return torch.stack(realized)
 
-    def _executed_deployment_regret(self, executor, owner, true_reward, est_reward):
+    def _executed_deployment_regret(self, executor, owner, true_reward, est_reward, failures):
         """V*_GT(s_0) minus the true reward of R's deployment path as executed, per row."""
         steps = self.deployment_steps
         deploy_start = torch.as_tensor([t.deploy_start for t in owner], device=self.mdp.device)
         planned = rollout(self.mdp, value_iteration(self.mdp, est_reward, steps).policy, deploy_start)
-        realized = self._execute_all(executor, owner, "deployment", planned)
+        realized = self._execute_all(executor, owner, "deployment", planned, failures)
         best = value_iteration(self.mdp, true_reward, steps).value[0]
         earned = torch.gather(true_reward, 1, realized[:, 1:]).sum(dim=1)
         return best[torch.arange(len(owner), device=self.mdp.device), deploy_start] - earned

@@ -83,7 +83,8 @@ class PathRun:
 class ReachPathExecutor:
     """Runs abstract cell paths in the reach scene (see the module docstring). `last` is the latest
     PathRun; `status_counts` tallies every status seen; `keep_history` keeps every PathRun in
-    `history` (off by default: the benchmark runs thousands)."""
+    `history` (off by default: the benchmark runs thousands). `recorder`, when set, is handed to
+    every plan run (a FrameRecorder of the scene `executor_for` returns, for Rerun logs)."""
 
     def __init__(self, task_config: dict, keep_history: bool = False):
         self.task_config = copy.deepcopy(task_config)
@@ -93,6 +94,7 @@ class ReachPathExecutor:
         self.last: PathRun | None = None
         self.status_counts: dict[str, int] = {}
         self._executors: dict[int, Executor] = {}
+        self.recorder = None
 
     def executor_for(self, num_features: int) -> Executor:
         """The (cached) executor of the scene built with `num_features` markers."""
@@ -100,6 +102,11 @@ class ReachPathExecutor:
             scene = build_reach_scene(reach_config_for(self.task_config, num_features))
             self._executors[num_features] = Executor(scene)
         return self._executors[num_features]
+
+    @property
+    def last_statuses(self) -> list[str]:
+        """Executor status of each cell of the latest path (navigation_game.PathExecutor)."""
+        return list(self.last.statuses) if self.last else []
 
     def _cell(self, index: int) -> tuple[int, int]:
         row, col = divmod(int(index), self.width)
@@ -119,7 +126,7 @@ class ReachPathExecutor:
         for i, index in enumerate(path):
             cell = self._cell(index)
             plan = start_plan(scene, cell, actor) if i == 0 else move_plan(scene, cell, actor)
-            result = ex.run(plan)
+            result = ex.run(plan, self.recorder)
             statuses.append(result.status)
             details.append(result.detail)
             wall += result.wall_seconds

@@ -28,6 +28,28 @@ TIMELINE = "sim_time"
 DECISION = "decision"
 
 
+def goal_reaching_blueprint() -> rrb.Blueprint:
+    """The 3D scene (arm, grid, RBF markers, paths) beside the reward maps and R's θ̂ per IRL step."""
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial3DView(name="scene", origin="/", contents=[f"{SCENE}/**", "paths/**", "rbf/**"]),
+                rrb.TextLogView(name="decisions", origin="decisions"),
+                row_shares=[4, 1],
+            ),
+            rrb.Vertical(
+                rrb.Horizontal(
+                    rrb.Spatial2DView(name="true reward", origin="reward/true"),
+                    rrb.Spatial2DView(name="inferred reward", origin="reward/inferred"),
+                ),
+                rrb.TimeSeriesView(name="θ̂ per IRL iteration", origin="irl/theta_hat"),
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
 def default_blueprint() -> rrb.Blueprint:
     """The 3D scene beside R's belief (before/after bar charts, mean over time) and the counts."""
     return rrb.Blueprint(
@@ -74,12 +96,19 @@ class EpisodeRecording:
     seconds = 0.0
 
     @_timed
-    def __init__(self, path: str | Path, model, application_id: str = "cirl-mujoco", recording_id: str = "0"):
+    def __init__(
+        self,
+        path: str | Path,
+        model,
+        application_id: str = "cirl-mujoco",
+        recording_id: str = "0",
+        blueprint: rrb.Blueprint | None = None,
+    ):
         self.path = Path(path)
         self._partial = self.path.with_name(self.path.name + ".partial")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
-        self.rec.save(str(self._partial), default_blueprint=default_blueprint())
+        self.rec.save(str(self._partial), default_blueprint=blueprint or default_blueprint())
         self.rec.set_time(TIMELINE, duration=0.0)
         self._mjcf = MJCFLogger(model, entity_path_prefix=SCENE)
         self._mjcf.log_model(recording=self.rec)
@@ -106,6 +135,35 @@ class EpisodeRecording:
         strip = np.concatenate(pieces)
         self.rec.set_time(TIMELINE, duration=float(times[-1]))
         self.rec.log(f"paths/{name}", rr.LineStrips3D([strip], colors=[color], radii=[0.004]))
+
+    @_timed
+    def log_static_path(self, name: str, points: np.ndarray, color) -> None:
+        """A whole path at once (e.g. an abstract path through cell centres), `paths/<name>`."""
+        strip = np.asarray(points, dtype=np.float32)
+        self.rec.log(f"paths/{name}", rr.LineStrips3D([strip], colors=[color], radii=[0.003]), static=True)
+
+    @_timed
+    def log_markers(self, name: str, positions: np.ndarray, colors, radii, labels) -> None:
+        self.rec.log(
+            name, rr.Points3D(positions, colors=colors, radii=radii, labels=labels, show_labels=True), static=True
+        )
+
+    @_timed
+    def log_image(self, name: str, values: np.ndarray, vmin: float, vmax: float) -> None:
+        """A scalar map as a colour image (row 0 at the bottom, like the grid's y axis)."""
+        from matplotlib import colormaps
+
+        scaled = (np.asarray(values, float) - vmin) / max(vmax - vmin, 1e-12)
+        rgb = (colormaps["RdYlGn"](np.clip(scaled, 0, 1))[..., :3] * 255).astype(np.uint8)
+        self.rec.log(name, rr.Image(np.ascontiguousarray(rgb[::-1])), static=True)
+
+    @_timed
+    def log_series(self, name: str, timeline: str, values: np.ndarray) -> None:
+        """values [N, d] as d scalar series `name/<i>` over the integer time line `timeline`."""
+        values = np.asarray(values, dtype=np.float64)
+        index = [rr.TimeColumn(timeline, sequence=np.arange(len(values)))]
+        for i in range(values.shape[1]):
+            self.rec.send_columns(f"{name}/{i}", indexes=index, columns=rr.Scalars.columns(scalars=values[:, i]))
 
     @_timed
     def log_counts(self, times: np.ndarray, counts: dict[str, np.ndarray]) -> None:

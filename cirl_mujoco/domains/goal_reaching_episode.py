@@ -1,0 +1,180 @@
+"""One physical goal-reaching episode (issue 3): teleoperated demonstration, IRL, deployment, in MuJoCo.
+
+H's demonstration (expert or instructive, chosen on the abstract game) is executed by the arm's
+controller as teleoperation; R observes the end-effector's physical path read back and discretised
+to cells, fits θ̂ by MaxEnt IRL on those cells, then drives the arm from its random start along the
+path optimal for θ̂. Regret is reported twice: abstractly (cells) and physically (the true RBF reward
+of the end-effector's actual positions). η for the instructive human is cross-validated on the
+abstract game's validation trials, as in the experiments, unless given.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import torch
+
+from cirl_mujoco.core.features import rbf_features
+from cirl_mujoco.core.irl import fit_maxent_irl, path_feature_counts
+from cirl_mujoco.core.metrics import deployment_kl, regret_by_start, reward_l2
+from cirl_mujoco.core.solvers.mdp import rollout, value_iteration
+from cirl_mujoco.domains.navigation_game import HUMANS, NavigationGame, Trial
+from cirl_mujoco.errors import SpecError
+
+DEMO_COLOR, DEPLOY_COLOR = (230, 150, 60), (60, 140, 230)
+
+
+def cross_validated_eta(game: NavigationGame, num_features: int, config: dict, seed: int) -> tuple[float, list]:
+    """η of least mean regret on the validation stream (ties: the smallest η), with its curve."""
+    inst = config["instructive"]
+    trials = [game.sample_trial(num_features, "validation", i, seed) for i in range(inst["validation_samples"])]
+    rows = game.play(trials, "instructive", etas=inst["eta_grid"])
+    curve = [
+        {"eta": float(eta), "regret_mean": float(np.mean([r["regret"] for r in rows if r["eta"] == float(eta)]))}
+        for eta in inst["eta_grid"]
+    ]
+    return min(curve, key=lambda c: c["regret_mean"])["eta"], curve
+
+
+def run_physical_episode(config: dict, seed: int, human: str, eta: float | None, recording_factory=None) -> dict:
+    """The episode's results dict; `recording_factory(model)` opens an EpisodeRecording if logging."""
+    from cirl_mujoco.sim.executor import FrameRecorder
+    from cirl_mujoco.sim.reach_executor import ReachPathExecutor
+
+    if human not in HUMANS:
+        raise SpecError(f"unknown human model '{human}' for goal-reaching (known: {', '.join(HUMANS)})")
+    if eta is not None and eta < 0:
+        raise SpecError(f"η must be ≥ 0, got {eta}")
+    wall0 = time.perf_counter()
+    game = NavigationGame.from_config(config)
+    k = config["num_features"]
+    trial: Trial = game.sample_trial(k, "run", 0, seed)
+    eta_info = {"eta": None, "source": "not used (expert)"}
+    if human == "instructive":
+        if eta is None:
+            eta, curve = cross_validated_eta(game, k, config, seed)
+            eta_info = {"eta": eta, "source": "cross-validation", "curve": curve}
+        else:
+            eta_info = {"eta": float(eta), "source": "given"}
+    features, theta = game.batch([trial])
+    planned_demo = game.demonstrations(features, theta, human, (eta or 0.0,))[0, 0]
+
+    executor = ReachPathExecutor(config)
+    scene = executor.executor_for(k).scene
+    recordings = []
+
+    def run_phase(phase: str, path: torch.Tensor):
+        executor.recorder = FrameRecorder(scene)
+        realized = executor(trial, phase, path.cpu().numpy())
+        recordings.append((executor.last, executor.recorder.arrays()))
+        return torch.as_tensor(realized)
+
+    realized_demo = run_phase("demonstration", planned_demo)
+    mdp, lam = game.mdp, game.rationality
+    fit = fit_maxent_irl(
+        mdp, features, path_feature_counts(features, realized_demo[None]), realized_demo[:1],
+        game.learning_steps, lam, tol=game.irl_tol, max_iters=game.irl_max_iters, record_history=True,
+    )
+    true_reward = torch.einsum("bsk,bk->bs", features, theta)
+    est_reward = torch.einsum("bsk,bk->bs", features, fit.theta)
+    steps = game.deployment_steps
+    start = torch.as_tensor([trial.deploy_start])
+    planned_deploy = rollout(mdp, value_iteration(mdp, est_reward, steps).policy, start)[0]
+    realized_deploy = run_phase("deployment", planned_deploy)
+
+    best = float(value_iteration(mdp, true_reward, steps).value[0][0, trial.deploy_start])
+    by_start = regret_by_start(mdp, true_reward, est_reward, steps)[0]
+    deploy_run, _ = recordings[1]
+    physical_reward = rbf_features(deploy_run.grid_xy[1:], trial.centres, game.sigma) @ trial.theta
+    abstract_earned = float(true_reward[0, realized_deploy[1:]].sum())
+    result = {
+        "human": human,
+        "num_features": k,
+        "eta": eta_info,
+        "centres": trial.centres.tolist(),
+        "theta": trial.theta.tolist(),
+        "theta_hat": fit.theta[0].tolist(),
+        "irl_iterations": int(fit.iterations[0]),
+        "demonstration": {"planned": planned_demo.tolist(), "realized": realized_demo.tolist()},
+        "deployment": {
+            "start": trial.deploy_start,
+            "planned": planned_deploy.tolist(),
+            "realized": realized_deploy.tolist(),
+        },
+        "regret": {
+            "abstract": best - abstract_earned,
+            "physical": best - float(physical_reward.sum()),
+            "expected_over_starts": float(by_start.mean()),
+        },
+        "kl": float(deployment_kl(mdp, true_reward, est_reward, steps, lam)[0]),
+        "l2": float(reward_l2(true_reward, est_reward)[0]),
+        "statuses": [
+            {"actor": "human" if run.phase == "demonstration" else "robot", "phase": run.phase,
+             "cell": int(cell), "status": status}
+            for run, _ in recordings
+            for cell, status in zip(run.planned, run.statuses, strict=True)
+        ],
+        "sim_seconds": float(sum(run.sim_seconds for run, _ in recordings)),
+    }
+    if recording_factory is not None:
+        recording = recording_factory(scene.model)
+        try:
+            _log(recording, game, scene, trial, recordings, fit, true_reward, est_reward, planned_demo, planned_deploy)
+            recording.close()
+        except BaseException:
+            recording.abandon()
+            raise
+        result["logging_seconds"] = recording.seconds
+    result["wall_seconds"] = time.perf_counter() - wall0
+    return result
+
+
+def _log(recording, game, scene, trial, recordings, fit, true_reward, est_reward, planned_demo, planned_deploy):
+    """Everything issue 3 asks the .rrd to show, the physical phases one after the other in sim time."""
+    from cirl_mujoco.sim.reach import cell_centre, index_cell
+
+    def centres_of(path):
+        return np.array([cell_centre(scene, index_cell(scene, int(i))) for i in path])
+
+    offset = 0.0
+    for (run, frames), name, color in zip(recordings, ("demonstration", "deployment"), (DEMO_COLOR, DEPLOY_COLOR),
+                                          strict=True):
+        times = frames["time"] + offset
+        recording.log_frames(times, frames["xpos"], frames["xquat"])
+        recording.log_path(f"{name}/physical", times, frames["ee"], color)
+        recording.log_decision(0 if name == "demonstration" else 1, float(offset),
+                               f"{name}: {run.statuses.count('ok')}/{len(run.statuses)} moves ok;"
+                               f" cells {run.realized.tolist()}")
+        offset = float(times[-1]) if len(times) else offset
+    recording.log_static_path("demonstration/abstract", centres_of(planned_demo), DEMO_COLOR)
+    recording.log_static_path("deployment/abstract", centres_of(planned_deploy), DEPLOY_COLOR)
+    shape = (game.height, game.width)
+    true_map, est_map = true_reward[0].reshape(shape).numpy(), est_reward[0].reshape(shape).numpy()
+    bound = max(np.abs(true_map).max(), np.abs(est_map).max(), 1e-9)
+    recording.log_image("reward/true", true_map, -bound, bound)
+    recording.log_image("reward/inferred", est_map, -bound, bound)
+    positions = np.array([cell_centre(scene, (int(round(y)), int(round(x)))) for x, y in trial.centres])
+    colors = [(40, 170, 60) if t > 0 else (200, 50, 50) for t in trial.theta]
+    radii = [0.004 + 0.01 * abs(t) for t in trial.theta]
+    labels = [f"θ{i}={t:+.2f}" for i, t in enumerate(trial.theta)]
+    recording.log_markers("rbf/centres", positions, colors, radii, labels)
+    recording.log_series("irl/theta_hat", "irl_iteration", fit.history[:, 0].numpy())
+
+
+def format_result(result: dict) -> str:
+    r = result["regret"]
+    eta = result["eta"]["eta"]
+    ok = sum(s["status"] == "ok" for s in result["statuses"])
+    return "\n".join([
+        f"{result['human']} human, {result['num_features']} RBF features"
+        + (f", η = {eta} ({result['eta']['source']})" if eta is not None else ""),
+        f"θ_GT = {np.round(result['theta'], 3).tolist()}  θ̂ = {np.round(result['theta_hat'], 3).tolist()}"
+        f"  ({result['irl_iterations']} IRL iterations)",
+        f"demonstration cells: {result['demonstration']['realized']}",
+        f"deployment cells:    {result['deployment']['realized']}",
+        f"regret: abstract {r['abstract']:.4f}, physical {r['physical']:.4f}, "
+        f"expected over starts {r['expected_over_starts']:.4f};  KL {result['kl']:.4f}  ℓ2 {result['l2']:.4f}",
+        f"statuses: {ok}/{len(result['statuses'])} moves ok;  sim {result['sim_seconds']:.2f} s in "
+        f"{result['wall_seconds']:.2f} s wall",
+    ])

@@ -1,0 +1,61 @@
+"""The physical goal-reaching episode: what physics realized, both regrets, the .rrd, bad input."""
+
+import json
+
+import numpy as np
+import pytest
+
+import cirl_mujoco
+from cirl_mujoco import cli
+from cirl_mujoco.viz.rerun import entity_paths
+
+
+@pytest.fixture(scope="module")
+def task():
+    return cirl_mujoco.load("goal-reaching", seed=0)
+
+
+@pytest.mark.parametrize("human, eta", [("expert", None), ("instructive", 3.0)])
+def test_physical_episode(task, tmp_path, human, eta):
+    rrd, out = tmp_path / "g.rrd", tmp_path / "g.json"
+    r = task.run_episode(rrd=rrd, json_path=out, human=human, features=3, eta=eta)
+    assert [s["status"] for s in r["statuses"]] == ["ok"] * 18  # 9 demonstration + 9 deployment cells
+    # With every move ok, physics realized exactly the planned cells.
+    assert r["demonstration"]["realized"] == r["demonstration"]["planned"]
+    assert r["deployment"]["realized"] == r["deployment"]["planned"]
+    assert r["deployment"]["realized"][0] == r["deployment"]["start"]
+    # The physical regret scores the arm's actual positions, which sit within a few mm of cell centres.
+    assert r["regret"]["abstract"] >= -1e-9
+    assert r["regret"]["physical"] == pytest.approx(r["regret"]["abstract"], abs=0.05)
+    assert np.all(np.abs(r["theta_hat"]) <= 1.0)
+    assert json.loads(out.read_text())["theta_hat"] == r["theta_hat"]
+    expected = {"/paths/demonstration/physical", "/paths/deployment/abstract", "/reward/true", "/reward/inferred",
+                "/rbf/centres", "/irl/theta_hat/0", "/scene/bodies/jaco_arm"}
+    assert expected <= entity_paths(rrd)
+
+
+def test_same_seed_same_episode(tmp_path):
+    runs = []
+    for i in range(2):
+        path = tmp_path / f"g{i}.json"
+        assert cli.main(["run", "goal-reaching", "--human", "expert", "--features", "2", "--seed", "5",
+                         "--json", str(path)]) == 0
+        runs.append({k: v for k, v in json.loads(path.read_text()).items() if k != "wall_seconds"})
+    assert runs[0] == runs[1]
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--features", "0"], "'num_features' must be in [1, 100]"),
+        (["--human", "teacher"], "'human' must be one of expert, instructive"),
+        (["--human", "instructive", "--eta", "-1"], "η must be ≥ 0"),
+        (["--theta", "0.3"], "does not take --theta"),
+    ],
+)
+def test_bad_input(tmp_path, capsys, extra, message):
+    out = tmp_path / "g.json"
+    assert cli.main(["run", "goal-reaching", "--json", str(out)] + extra) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    assert not out.exists()
