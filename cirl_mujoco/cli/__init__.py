@@ -24,6 +24,8 @@ COMMAND_MODULES = (
     "cirl_mujoco.cli.list_cmd",
     "cirl_mujoco.cli.run_cmd",
     "cirl_mujoco.cli.reproduce_cmd",
+    "cirl_mujoco.cli.solve_cmd",
+    "cirl_mujoco.cli.experiment_cmd",
 )
 
 

@@ -2,5 +2,6 @@
 
 from cirl_mujoco.core.belief import Belief, ImpossibleObservationError
 from cirl_mujoco.core.game import CIRLGame, GameSpecError
+from cirl_mujoco.core.solvers import solve
 
-__all__ = ["Belief", "CIRLGame", "GameSpecError", "ImpossibleObservationError"]
+__all__ = ["Belief", "CIRLGame", "GameSpecError", "ImpossibleObservationError", "solve"]

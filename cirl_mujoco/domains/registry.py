@@ -20,6 +20,7 @@ from cirl_mujoco.paths import tasks_dir
 DOMAIN_MODULES = {
     "office-supplies": "cirl_mujoco.domains.office_supplies",
     "chef-world": "cirl_mujoco.domains.chef_world",
+    "goal-reaching": "cirl_mujoco.domains.goal_reaching",
 }
 
 

@@ -1,0 +1,60 @@
+"""`cirl-mujoco solve TASK`: solve a task's abstract CIRL game and report its value and statistics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cirl_mujoco.core.solvers import solve
+from cirl_mujoco.core.solvers.pomdp import HUMANS, METHODS
+from cirl_mujoco.domains import registry
+from cirl_mujoco.results import package_versions, write_json
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("solve", help="solve a task's abstract CIRL game (no physics)")
+    p.add_argument("task", help="task name (see `cirl-mujoco list`)")
+    p.add_argument(
+        "--solver", default="generalized", help=f"one of {', '.join(METHODS)} (default generalized)"
+    )
+    p.add_argument("--human", default="rational", help=f"human model: {', '.join(HUMANS)} (default rational)")
+    p.add_argument("--beta", type=float, help="Boltzmann rationality β ≥ 0 (default 5; boltzmann only)")
+    p.add_argument("--horizon", type=int, help="solve over this many steps instead of the task's horizon")
+    p.add_argument("--points", type=int, help="belief points for --solver point-based")
+    p.add_argument("--max-actions", type=int, help="coordinator-action limit for --solver naive")
+    p.add_argument("--seed", type=int, default=0, help="task seed (and belief-point seed for point-based)")
+    p.add_argument("--json", metavar="PATH", help="write the result here")
+    p.add_argument("--out", metavar="DIR", help="write DIR/<task>-solve.json (with spec and versions)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    task = registry.load(args.task, seed=args.seed)
+    opts = {"seed": args.seed} if args.solver == "point-based" else {}
+    if args.points is not None:
+        opts["points"] = args.points
+    if args.max_actions is not None:
+        opts["max_actions"] = args.max_actions
+    result = solve(task.game, args.solver, args.human, args.beta, horizon=args.horizon, **opts)
+    game, stats = result.policy.game, result.stats
+    payload = {
+        "value": result.value,
+        "seconds": stats["seconds"],
+        "stats": stats,
+        "game": {"states": game.num_states, "theta": game.num_theta, "horizon": game.horizon},
+        "task": task.name,
+        "seed": args.seed,
+    }
+    print(
+        f"{task.name}: {args.solver} ({args.human}) value {result.value:.9g} in {stats['seconds']:.3f} s, "
+        f"{stats['alpha_vectors']} α-vectors over {stats['state_steps']} (t, s)"
+    )
+    if "gap" in stats:
+        print(f"  upper bound {stats['upper_bound']:.9g}, gap {stats['gap']:.3g}")
+    if args.json:
+        write_json(args.json, payload)
+        print(f"results JSON: {args.json}")
+    if args.out:
+        path = Path(args.out) / f"{task.name}-solve.json"
+        write_json(path, {**payload, "config": task.spec.config, "versions": package_versions()})
+        print(f"results JSON: {path}")
+    return 0
