@@ -126,3 +126,90 @@ def run_apprenticeship_episode(
 
 def _mean(game: CIRLGame, belief: Belief) -> str:
     return np.array2string(np.asarray(belief.mean(game.theta_values)), precision=4)
+
+
+@dataclass(frozen=True)
+class JointOutcome:
+    """A general CIRL step as physics played it: the plans run, the abstract state read back, and
+    H's action as R saw it in the world (None for either: physics matches nothing abstract)."""
+
+    executions: list
+    state: int | None
+    human_action: int | None
+
+
+class JointWorld(Protocol):
+    """A world where both players act every step (general CIRL, e.g. ChefWorld)."""
+
+    def step(self, human_action: int, robot_action: int) -> JointOutcome: ...
+
+    def observe_state(self) -> int | None: ...
+
+
+@dataclass
+class CIRLTrace:
+    theta_index: int
+    states: list = field(default_factory=list)
+    human_actions: list = field(default_factory=list)  # as chosen by H
+    observed_human_actions: list = field(default_factory=list)  # as R saw them in physics
+    robot_actions: list = field(default_factory=list)
+    rewards: list = field(default_factory=list)  # R(s_t, observed a_H, a_R; θ) with s_t read from physics
+    beliefs: list = field(default_factory=list)  # R's belief before each step, and after the last
+    executions: list = field(default_factory=list)
+    stopped_early: str | None = None
+
+    def discounted_return(self, discount: float) -> float:
+        return float(sum(r * discount**t for t, r in enumerate(self.rewards)))
+
+
+def run_cirl_episode(
+    game: CIRLGame,
+    policy,
+    theta_index: int,
+    world: JointWorld,
+    rng: np.random.Generator,
+    log: EpisodeLog | None = None,
+) -> CIRLTrace:
+    """A general CIRL game played with a solved policy (core.solvers result's `.policy`).
+
+    Each step R acts on (t, s, b) and H, knowing θ, draws its action from π_H(· | t, s, b, θ); the
+    world executes both; R updates b with the human action it observed in the world, and the step's
+    reward is the game's reward for the state physics was in and the actions physics shows.
+    """
+    trace = CIRLTrace(theta_index=theta_index)
+    state = world.observe_state()
+    if state is None or game.initial[state, theta_index] <= 0:
+        raise RuntimeError(f"the physical scene does not start in a start state of the game (read {state})")
+    belief = Belief.from_probs(game.initial[state])
+    trace.states.append(state)
+    trace.beliefs.append(belief)
+    sim_time = 0.0
+    if log:
+        log.belief("current", 0, sim_time, belief)
+    for t in range(game.horizon):
+        a_r = policy.robot_action(t, state, belief)
+        probs = policy.human_distribution(t, state, belief, theta_index)
+        a_h = int(np.argmax(probs)) if probs.max() == 1.0 else int(rng.choice(probs.size, p=probs))
+        trace.human_actions.append(a_h)
+        trace.robot_actions.append(a_r)
+        if log:
+            log.decision(t, sim_time, f"t={t} {game.state_names[state]}: H plays "
+                         f"{game.human_action_names[a_h]}, R plays {game.robot_action_names[a_r]}")
+        outcome = world.step(a_h, a_r)
+        trace.executions.extend(outcome.executions)
+        sim_time = outcome.executions[-1].sim_time
+        if log:
+            for execution in outcome.executions:
+                log.executed(execution)
+        trace.observed_human_actions.append(outcome.human_action)
+        if outcome.state is None or outcome.human_action is None:
+            trace.stopped_early = f"after step {t} physics matches no abstract state or human action"
+            break
+        trace.rewards.append(float(game.reward[state, outcome.human_action, a_r, theta_index]))
+        belief = policy.update_belief(t, state, belief, outcome.human_action)
+        state = outcome.state
+        trace.states.append(state)
+        trace.beliefs.append(belief)
+        if log:
+            log.belief("current", t + 1, sim_time, belief)
+    return trace

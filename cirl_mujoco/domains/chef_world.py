@@ -11,7 +11,8 @@ from functools import cached_property
 
 from cirl_mujoco.domains.chef_world_game import DISCOUNT, TURNS, ChefWorld, check_recipes, chef_world
 from cirl_mujoco.domains.spec import TaskSpec, require
-from cirl_mujoco.errors import SpecError
+from cirl_mujoco.errors import SpecError, UserError
+from cirl_mujoco.results import package_versions, write_json
 
 KIND = "chef-world"
 
@@ -24,7 +25,10 @@ def default_config() -> dict:
             "discount": DISCOUNT,
             "first": "human",
         },
-        "episode": {"recipe": 0},
+        "episode": {"recipe": 0, "solver": "generalized", "human": "rational", "beta": 5.0},
+        # The physical kitchen (sim.kitchen): units stocked per ingredient bin (≥ horizon, so no bin
+        # can run out before the episode ends).
+        "scene": {"units_per_bin": 8},
     }
 
 
@@ -45,6 +49,17 @@ def validate(config: dict, where: str) -> None:
         f"must be one of {', '.join(TURNS)}, got '{game['first']}'",
     )
     check_recipe_index(episode["recipe"], len(recipes), where)
+    _check_episode(where, episode["solver"], episode["human"], episode["beta"])
+    units = config["scene"]["units_per_bin"]
+    require(units >= game["horizon"], where, "scene.units_per_bin", f"must be ≥ game.horizon, got {units}")
+
+
+def _check_episode(where: str, solver: str, human: str, beta: float) -> None:
+    from cirl_mujoco.core.solvers.pomdp import HUMANS, METHODS
+
+    require(solver in METHODS, where, "solver", f"must be one of {', '.join(METHODS)}, got '{solver}'")
+    require(human in HUMANS, where, "human", f"must be one of {', '.join(HUMANS)}, got '{human}'")
+    require(beta >= 0, where, "beta", f"(Boltzmann β) must be ≥ 0, got {beta}")
 
 
 def check_recipe_index(recipe: int, count: int, where: str) -> None:
@@ -77,3 +92,106 @@ class ChefWorldTask:
     def recipe(self) -> int:
         """The θ index of the human's recipe in an episode."""
         return self.config["episode"]["recipe"]
+
+    def run_episode(self, rrd=None, json_path=None, recipe=None, solver=None, human=None, beta=None, **other):
+        """One physical episode: solve the game, then play the policy in the kitchen (see
+        chef_world_episode); returns the results dict and writes the .rrd / JSON if asked."""
+        import time
+
+        import numpy as np
+
+        from cirl_mujoco.core.solvers import solve
+        from cirl_mujoco.domains.chef_world_episode import KitchenWorld
+        from cirl_mujoco.episode import run_cirl_episode
+        from cirl_mujoco.sim.executor import FrameRecorder
+        from cirl_mujoco.sim.kitchen import build_kitchen_scene, default_kitchen_config
+
+        if other:
+            raise UserError(f"{self.name} does not take --{', --'.join(sorted(other))}")
+        ep = self.config["episode"]
+        recipe = ep["recipe"] if recipe is None else recipe
+        solver, human = solver or ep["solver"], human or ep["human"]
+        beta = (ep["beta"] if beta is None else beta) if human == "boltzmann" else beta
+        check_recipe_index(recipe, self.game.num_theta, self.name)
+        _check_episode(self.name, solver, human, 0.0 if beta is None else beta)
+        wall0 = time.perf_counter()
+        solved = solve(self.game, method=solver, human=human, beta=beta)
+        scene_config = default_kitchen_config(self.world.ingredients, self.config["scene"]["units_per_bin"])
+        scene = build_kitchen_scene(scene_config)
+        recorder = FrameRecorder(scene, every=None if rrd else 0)
+        if recorder.enabled:
+            recorder.record()
+        world = KitchenWorld(self.world, scene, recorder, self.config["game"]["first"])
+        recording = log = None
+        if rrd:
+            from cirl_mujoco.viz.rerun import EpisodeRecording, GameBeliefLog, chef_world_blueprint
+
+            recording = EpisodeRecording(rrd, scene.model, recording_id=f"{self.name}-seed{self.seed}",
+                                         blueprint=chef_world_blueprint())
+            log = GameBeliefLog(recording, self.game, plot_mean=False)
+        try:
+            trace = run_cirl_episode(self.game, solved.policy, recipe, world, np.random.default_rng(self.seed), log)
+            if recording:
+                from cirl_mujoco.viz.rerun import log_physics
+
+                log_physics(recording, scene, recorder.arrays(), world.results)
+                recording.close()
+        except BaseException:
+            if recording:
+                recording.abandon()
+            raise
+        contents = world.contents()
+        names = self.game.human_action_names
+        result = {
+            "task": self.name,
+            "seed": self.seed,
+            "recipe": recipe,
+            "recipe_counts": self.world.recipes[recipe].tolist(),
+            "solver": solver,
+            "human": human,
+            "beta": beta,
+            "solver_value": solved.value,
+            "solver_stats": solved.stats,
+            "pot": {name: int(c) for name, c in zip(scene.extra.ingredient_names, contents, strict=True)},
+            "dish_complete": bool(np.array_equal(contents, self.world.recipes[recipe])) and not world.ruined,
+            "return": trace.discounted_return(self.game.discount),
+            "rewards": trace.rewards,
+            "steps": [
+                {"t": t, "state": self.game.state_names[s], "human": names[h], "robot": names[r],
+                 "observed_human": None if o is None else names[o]}
+                for t, (s, h, r, o) in enumerate(zip(trace.states, trace.human_actions, trace.robot_actions,
+                                                     trace.observed_human_actions, strict=False))
+            ],
+            "beliefs": [b.probs.tolist() for b in trace.beliefs],
+            "statuses": [{"actor": e.actor, "action": names[e.action], "status": e.status}
+                         for e in trace.executions],
+            "stopped_early": trace.stopped_early,
+            "sim_seconds": float(scene.data.time),
+            "wall_seconds": time.perf_counter() - wall0,
+            "config": self.config,
+            "versions": package_versions(),
+        }
+        if recording:
+            result["logging_seconds"] = recording.seconds
+        if json_path:
+            write_json(json_path, result)
+        return result
+
+    @staticmethod
+    def format_result(result: dict) -> str:
+        ok = sum(s["status"] == "ok" for s in result["statuses"])
+        lines = [
+            f"recipe {result['recipe']} {result['recipe_counts']}, {result['human']} human, "
+            f"{result['solver']} solver (value {result['solver_value']:.4f})",
+        ]
+        lines += [f"  t={s['t']} {s['state']}: H {s['human']} (R saw {s['observed_human']}), R {s['robot']}"
+                  for s in result["steps"]]
+        lines += [
+            f"pot: {result['pot']}  dish complete: {result['dish_complete']}  return {result['return']:.4f}",
+            f"R's final belief over recipes: {[round(p, 3) for p in result['beliefs'][-1]]}",
+            f"statuses: {ok}/{len(result['statuses'])} ok;  sim {result['sim_seconds']:.2f} s in "
+            f"{result['wall_seconds']:.2f} s wall",
+        ]
+        if result["stopped_early"]:
+            lines.append(f"stopped early: {result['stopped_early']}")
+        return "\n".join(lines)

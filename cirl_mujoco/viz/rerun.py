@@ -50,6 +50,27 @@ def goal_reaching_blueprint() -> rrb.Blueprint:
     )
 
 
+def chef_world_blueprint() -> rrb.Blueprint:
+    """The kitchen beside R's belief over recipes (now, and each recipe's probability over time) and
+    the pot's contents."""
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial3DView(name="kitchen", origin="/", contents=[f"{SCENE}/**", "paths/**"]),
+                rrb.TextLogView(name="decisions", origin="decisions"),
+                row_shares=[4, 1],
+            ),
+            rrb.Vertical(
+                rrb.BarChartView(name="belief over recipes", origin="belief/current"),
+                rrb.TimeSeriesView(name="recipe probabilities", origin="belief/theta"),
+                rrb.TimeSeriesView(name="pot contents", origin="counts"),
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
 def default_blueprint() -> rrb.Blueprint:
     """The 3D scene beside R's belief (before/after bar charts, mean over time) and the counts."""
     return rrb.Blueprint(
@@ -182,10 +203,16 @@ class EpisodeRecording:
         self.rec.set_time(TIMELINE, duration=sim_time)
 
     @_timed
-    def log_belief(self, label: str, step: int, sim_time: float, probs: np.ndarray, theta, mean) -> None:
-        """R's belief as a bar chart over the Θ grid (`belief/<label>`) and its mean as a series."""
+    def log_belief(self, label: str, step: int, sim_time: float, probs: np.ndarray, theta, mean=None) -> None:
+        """R's belief as a bar chart over Θ (`belief/<label>`), and as series: its mean when `mean`
+        is given (a Θ with coordinates), else each θ's probability (`belief/theta/<i>`, a finite Θ
+        of labels such as recipes)."""
         self._at(step, sim_time)
         self.rec.log(f"belief/{label}", rr.BarChart(np.asarray(probs, float), abscissa=np.asarray(theta, float)))
+        if mean is None:
+            for i, p in enumerate(probs):
+                self.rec.log(f"belief/theta/{i}", rr.Scalars([float(p)]))
+            return
         for i, m in enumerate(np.atleast_1d(mean)):
             suffix = "" if np.ndim(mean) == 0 else f"/{i}"
             self.rec.log(f"belief/mean{suffix}", rr.Scalars([float(m)]))
@@ -217,12 +244,13 @@ def entity_paths(path: str | Path) -> set[str]:
 class GameBeliefLog:
     """The episode loop's log (episode.EpisodeLog) written into an `EpisodeRecording`."""
 
-    def __init__(self, recording: EpisodeRecording, game):
-        self.recording, self.theta = recording, game.theta_values
+    def __init__(self, recording: EpisodeRecording, game, plot_mean: bool = True):
+        self.recording, self.theta, self.plot_mean = recording, game.theta_values, plot_mean
         self._executed = 0  # executions so far: the decision step each one belongs to
 
     def belief(self, label, step, sim_time, belief) -> None:
-        self.recording.log_belief(label, step, sim_time, belief.probs, self.theta, belief.mean(self.theta))
+        mean = belief.mean(self.theta) if self.plot_mean else None
+        self.recording.log_belief(label, step, sim_time, belief.probs, self.theta, mean)
 
     def decision(self, step, sim_time, text) -> None:
         self.recording.log_decision(step, sim_time, text)
