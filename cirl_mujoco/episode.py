@@ -90,13 +90,7 @@ def run_apprenticeship_episode(
     trace.human_action = a_h
     if log:
         log.decision(0, sim_time, f"H ({human.name}) plays {game.human_action_names[a_h]}")
-    execution = world.execute("human", a_h)
-    trace.executions.append(execution)
-    sim_time = execution.sim_time
-    if log:
-        log.executed(execution)
-    state = world.observe_state()
-    trace.states.append(state)
+    state, sim_time = _execute_and_observe(world, "human", a_h, trace, log)
     if state is None:
         trace.stopped_early = "after the human's action physics matches no abstract state"
         return trace
@@ -111,17 +105,22 @@ def run_apprenticeship_episode(
         trace.robot_actions.append(a_r)
         if log:
             log.decision(t, sim_time, f"R plays {game.robot_action_names[a_r]} (belief mean {_mean(game, belief)})")
-        execution = world.execute("robot", a_r)
-        trace.executions.append(execution)
-        sim_time = execution.sim_time
-        if log:
-            log.executed(execution)
-        state = world.observe_state()
-        trace.states.append(state)
+        state, sim_time = _execute_and_observe(world, "robot", a_r, trace, log)
         if state is None:
             trace.stopped_early = f"after the robot's action at round {t} physics matches no abstract state"
             break
     return trace
+
+
+def _execute_and_observe(world: World, actor: str, action: int, trace: EpisodeTrace, log) -> tuple[int | None, float]:
+    """Run one abstract action in the world and read back the abstract state it reached."""
+    execution = world.execute(actor, action)
+    trace.executions.append(execution)
+    if log:
+        log.executed(execution)
+    state = world.observe_state()
+    trace.states.append(state)
+    return state, execution.sim_time
 
 
 def _mean(game: CIRLGame, belief: Belief) -> str:

@@ -13,7 +13,11 @@ import tempfile
 from importlib import metadata
 from pathlib import Path
 
-_PACKAGES = ("cirl-mujoco", "numpy", "torch", "mujoco", "dm-control", "rerun-sdk")
+# The core stack, then the analysis stack behind statistics and figures.
+_PACKAGES = (
+    "cirl-mujoco", "numpy", "torch", "mujoco", "dm-control", "rerun-sdk",
+    "scipy", "pandas", "statsmodels", "pingouin", "matplotlib", "tqdm",
+)
 
 
 def package_versions() -> dict[str, str]:

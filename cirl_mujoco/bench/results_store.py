@@ -13,24 +13,10 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from importlib import metadata
 from pathlib import Path
 
 from cirl_mujoco.errors import UserError
 from cirl_mujoco.results import package_versions, write_json
-
-# The analysis stack behind the statistics and figures, recorded beside the core packages.
-_ANALYSIS_PACKAGES = ("scipy", "pandas", "statsmodels", "pingouin", "matplotlib", "tqdm")
-
-
-def run_versions() -> dict:
-    versions = package_versions()
-    for name in _ANALYSIS_PACKAGES:
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            versions[name] = "not installed"
-    return versions
 
 
 class ResultsStore:
@@ -49,7 +35,7 @@ class ResultsStore:
                     "use another --out"
                 )
         else:
-            write_json(info_path, {**run, "versions": run_versions()})
+            write_json(info_path, {**run, "versions": package_versions()})
         self.done = self._load()
 
     def _load(self) -> dict[str, list[dict]]:

@@ -28,43 +28,16 @@ TIMELINE = "sim_time"
 DECISION = "decision"
 
 
-def goal_reaching_blueprint() -> rrb.Blueprint:
-    """The 3D scene (arm, grid, RBF markers, paths) beside the reward maps and R's θ̂ per IRL step."""
+def _beside_scene(scene_name: str, extra_contents: list[str], plots: list) -> rrb.Blueprint:
+    """Every task's layout: the 3D scene over the decision log, beside a column of plots."""
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                rrb.Spatial3DView(name="scene", origin="/", contents=[f"{SCENE}/**", "paths/**", "rbf/**"]),
+                rrb.Spatial3DView(name=scene_name, origin="/", contents=[f"{SCENE}/**", "paths/**", *extra_contents]),
                 rrb.TextLogView(name="decisions", origin="decisions"),
                 row_shares=[4, 1],
             ),
-            rrb.Vertical(
-                rrb.Horizontal(
-                    rrb.Spatial2DView(name="true reward", origin="reward/true"),
-                    rrb.Spatial2DView(name="inferred reward", origin="reward/inferred"),
-                ),
-                rrb.TimeSeriesView(name="θ̂ per IRL iteration", origin="irl/theta_hat"),
-            ),
-            column_shares=[3, 2],
-        ),
-        collapse_panels=True,
-    )
-
-
-def chef_world_blueprint() -> rrb.Blueprint:
-    """The kitchen beside R's belief over recipes (now, and each recipe's probability over time) and
-    the pot's contents."""
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(
-                rrb.Spatial3DView(name="kitchen", origin="/", contents=[f"{SCENE}/**", "paths/**"]),
-                rrb.TextLogView(name="decisions", origin="decisions"),
-                row_shares=[4, 1],
-            ),
-            rrb.Vertical(
-                rrb.BarChartView(name="belief over recipes", origin="belief/current"),
-                rrb.TimeSeriesView(name="recipe probabilities", origin="belief/theta"),
-                rrb.TimeSeriesView(name="pot contents", origin="counts"),
-            ),
+            rrb.Vertical(*plots),
             column_shares=[3, 2],
         ),
         collapse_panels=True,
@@ -72,24 +45,33 @@ def chef_world_blueprint() -> rrb.Blueprint:
 
 
 def default_blueprint() -> rrb.Blueprint:
-    """The 3D scene beside R's belief (before/after bar charts, mean over time) and the counts."""
-    return rrb.Blueprint(
+    """Office supplies: R's belief (before/after bar charts, mean over time) and the tray counts."""
+    return _beside_scene("scene", [], [
+        rrb.BarChartView(name="belief before", origin="belief/before"),
+        rrb.BarChartView(name="belief after", origin="belief/after"),
+        rrb.TimeSeriesView(name="belief mean", origin="belief/mean"),
+        rrb.TimeSeriesView(name="tray counts", origin="counts"),
+    ])
+
+
+def goal_reaching_blueprint() -> rrb.Blueprint:
+    """Goal reaching: the grid and RBF markers in 3D, the reward maps and R's θ̂ per IRL step."""
+    return _beside_scene("scene", ["rbf/**"], [
         rrb.Horizontal(
-            rrb.Vertical(
-                rrb.Spatial3DView(name="scene", origin="/", contents=[f"{SCENE}/**", "paths/**"]),
-                rrb.TextLogView(name="decisions", origin="decisions"),
-                row_shares=[4, 1],
-            ),
-            rrb.Vertical(
-                rrb.BarChartView(name="belief before", origin="belief/before"),
-                rrb.BarChartView(name="belief after", origin="belief/after"),
-                rrb.TimeSeriesView(name="belief mean", origin="belief/mean"),
-                rrb.TimeSeriesView(name="tray counts", origin="counts"),
-            ),
-            column_shares=[3, 2],
+            rrb.Spatial2DView(name="true reward", origin="reward/true"),
+            rrb.Spatial2DView(name="inferred reward", origin="reward/inferred"),
         ),
-        collapse_panels=True,
-    )
+        rrb.TimeSeriesView(name="θ̂ per IRL iteration", origin="irl/theta_hat"),
+    ])
+
+
+def chef_world_blueprint() -> rrb.Blueprint:
+    """ChefWorld: R's belief over recipes (now, and each recipe's probability over time), the pot."""
+    return _beside_scene("kitchen", [], [
+        rrb.BarChartView(name="belief over recipes", origin="belief/current"),
+        rrb.TimeSeriesView(name="recipe probabilities", origin="belief/theta"),
+        rrb.TimeSeriesView(name="pot contents", origin="counts"),
+    ])
 
 
 def _timed(method):
