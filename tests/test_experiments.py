@@ -213,3 +213,20 @@ def test_a_killed_run_resumes_without_redoing_units_and_matches_an_uninterrupted
     assert (killed / "instructive-vs-expert.json").read_text() == (
         whole / "instructive-vs-expert.json"
     ).read_text()
+
+
+def test_instructive_vs_expert_in_physics(tmp_path, capsys):
+    """--physics: every trial's demonstration and deployment run in MuJoCo, and what R learned from is
+    the path physics realized (here, with every move ok, the planned one)."""
+    out = tmp_path / "phys"
+    args = ["instructive-vs-expert", "--samples", "2", "--features", "2", "3", "--physics", "--eta", "1.0"]
+    code, _ = _run(capsys, *args, "--out", str(out), "--seed", "2", *SMALL)
+    assert code == 0
+    result = json.loads((out / "instructive-vs-expert.json").read_text())
+    assert result["config"]["physics"] is True
+    for c in result["conditions"]:
+        assert c["n"] == 2 and c["failed_moves"] == 0
+        assert c["executed_deploy_regret"]["mean"] >= -0.05  # physical positions, near the abstract optimum
+    rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    test_rows = [r for row in rows for r in row.get("rows", [row]) if r.get("stream") == "test"]
+    assert test_rows and all(r["physics_failures"] == 0 and r["planned_demo"] == r["demo"] for r in test_rows)
