@@ -47,6 +47,10 @@ def worker(job: dict) -> dict:
         start = time.perf_counter()
         value = pomdp_py_value(game)
         return {"value": value, "seconds": time.perf_counter() - start, "stats": {}}
+    # The pruning LPs import scipy on first use; import it before the clock starts, as for pomdp-py,
+    # so no timed solve pays a one-off import that the others do not.
+    import scipy.optimize  # noqa: F401
+
     result = solve(game, job["method"], **job.get("options", {}))
     return {"value": result.value, "seconds": result.stats["seconds"], "stats": result.stats}
 
