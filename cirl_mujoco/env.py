@@ -22,6 +22,8 @@ class CIRLEnvironment(dm_env.Environment):
     """The joint two-player step of a CIRLGame; (s0, θ) are drawn from P0 at each reset."""
 
     def __init__(self, game: CIRLGame, seed: int = 0, theta_index: int | None = None):
+        if theta_index is not None and not 0 <= theta_index < game.num_theta:
+            raise ValueError(f"theta index {theta_index} is outside 0..{game.num_theta - 1}")
         self.game = game
         self._rng = np.random.default_rng(seed)
         self._fixed_theta = theta_index

@@ -13,6 +13,8 @@ import tempfile
 from importlib import metadata
 from pathlib import Path
 
+from cirl_mujoco.errors import UserError
+
 # The core stack, then the analysis stack behind statistics and figures.
 _PACKAGES = (
     "cirl-mujoco", "numpy", "torch", "mujoco", "dm-control", "rerun-sdk",
@@ -31,9 +33,14 @@ def package_versions() -> dict[str, str]:
 
 
 def write_json(path: str | Path, payload: dict) -> Path:
+    """Write `payload` to `path` atomically; a path that cannot be written is a UserError."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
+    except OSError as err:
+        where = f" ({err.filename})" if err.filename and Path(err.filename).parent != path.parent else ""
+        raise UserError(f"cannot write {path}: {err.strerror or err}{where}") from None
     try:
         with os.fdopen(fd, "w") as fh:
             json.dump(payload, fh, indent=2, sort_keys=False)

@@ -62,6 +62,7 @@ def test_same_seed_same_json(tmp_path):
         (["--human", "oracle"], "'human' must be one of rational, boltzmann"),
         (["--human", "boltzmann", "--beta", "-0.5"], "(Boltzmann β) must be ≥ 0"),
         (["--solver", "magic"], "'solver' must be one of naive, generalized, point-based"),
+        (["--seed", "-1"], "seed must be an integer ≥ 0"),
     ],
 )
 def test_bad_input(tmp_path, capsys, extra, message):
@@ -70,3 +71,31 @@ def test_bad_input(tmp_path, capsys, extra, message):
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "steps",
+    [
+        [(0, 1)],  # H's turn: H waits, R adds out of turn (R's unit is not H's action)
+        [(1, 2)],  # H's turn: both add
+        [(1, 0), (1, 0)],  # then R's turn: R waits, H adds out of turn
+    ],
+)
+def test_moves_out_of_turn_ruin_the_dish_as_in_the_game(steps):
+    from cirl_mujoco.domains.chef_world_episode import KitchenWorld
+    from cirl_mujoco.domains.chef_world_game import chef_world
+    from cirl_mujoco.sim.executor import FrameRecorder
+    from cirl_mujoco.sim.kitchen import build_kitchen_scene, default_kitchen_config
+
+    chef = chef_world([[1, 1], [2, 0]], 4)
+    scene = build_kitchen_scene(default_kitchen_config(2, units_per_bin=2))
+    world = KitchenWorld(chef, scene, FrameRecorder(scene, every=0), "human")
+    state = world.observe_state()
+    for a_h, a_r in steps:
+        outcome = world.step(a_h, a_r)
+        assert all(e.status == "ok" for e in outcome.executions)
+        # Physics read back agrees with the abstract game: the same next state, H's true action.
+        assert outcome.state == int(np.argmax(chef.game.transition[state, a_h, a_r]))
+        assert outcome.human_action == a_h
+        state = outcome.state
+    assert state == chef.ruined and world.ruined

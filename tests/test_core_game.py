@@ -52,9 +52,10 @@ def test_bad_horizon(horizon):
         CIRLGame(*_tiny(), discount=1.0, horizon=horizon)
 
 
-def test_theta_values_must_match_theta_axis():
+@pytest.mark.parametrize("values", [np.arange(4.0), np.float64(3.0), np.zeros((3, 1, 1))])
+def test_theta_values_must_match_theta_axis(values):
     with pytest.raises(GameSpecError, match="theta_values"):
-        CIRLGame(*_tiny(), discount=1.0, horizon=1, theta_values=np.arange(4.0))
+        CIRLGame(*_tiny(), discount=1.0, horizon=1, theta_values=values)
 
 
 def test_tensors_are_read_only():

@@ -27,6 +27,8 @@ def test_specs_bound_the_observations():
     env.action_spec().validate(np.array([2, 2]))
     with pytest.raises(ValueError, match="outside"):
         env.step((3, 0))
+    with pytest.raises(ValueError, match="theta index 5 is outside 0..4"):
+        CIRLEnvironment(office_supply_game(5), theta_index=5)
 
 
 def test_robot_never_sees_theta_and_same_seed_same_draws():

@@ -50,6 +50,8 @@ def test_same_seed_same_episode(tmp_path):
         (["--features", "0"], "'num_features' must be in [1, 100]"),
         (["--human", "teacher"], "'human' must be one of expert, instructive"),
         (["--human", "instructive", "--eta", "-1"], "η must be ≥ 0"),
+        (["--human", "instructive", "--eta", "nan"], "η must be ≥ 0 and finite"),
+        (["--seed", "-1"], "seed must be an integer ≥ 0"),
         (["--theta", "0.3"], "does not take --theta"),
     ],
 )

@@ -114,3 +114,13 @@ def test_spec_with_unknown_key_is_rejected_with_key_named():
         load_spec("office-supplies", overrides={"game": {"theta_resolution": 1}})
     with pytest.raises(SpecError, match="'game.theta_resolution' must be of type int"):
         load_spec("office-supplies", overrides={"game": {"theta_resolution": "many"}})
+
+
+def test_rrd_path_that_is_a_directory_is_one_line_and_writes_nothing(tmp_path, capsys):
+    target = tmp_path / "taken"
+    target.mkdir()
+    out = tmp_path / "result.json"
+    assert cli.main(["run", "office-supplies", "--rrd", str(target), "--json", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "is a directory" in err and len(err.splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"] and not list(target.iterdir())

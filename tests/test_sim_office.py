@@ -99,9 +99,12 @@ def test_unreachable_target_times_out(ex):
 
 
 def test_blow_up_is_unstable(ex):
-    ex.scene.data.qvel[ex.scene.items[0].dof_adr] = 1e11
-    result = ex.run(Plan(actor="robot", steps=(Settle(),)))
-    assert result.status == "unstable"
+    # Twice: MuJoCo resets mjData on a blow-up (its warning count ends at 1 each time), so the
+    # second one must be caught too.
+    for _ in range(2):
+        ex.scene.data.qvel[ex.scene.items[0].dof_adr] = 1e11
+        result = ex.run(Plan(actor="robot", steps=(Settle(),)))
+        assert result.status == "unstable"
 
 
 def test_impossible_actions_are_refused(ex):

@@ -70,3 +70,20 @@ def test_solve_errors_are_one_line_and_write_nothing(tmp_path, capsys, args, mes
 def test_unknown_task_is_a_clear_error(capsys):
     assert main(["solve", "no-such-task"]) == 2
     assert "unknown task 'no-such-task'" in capsys.readouterr().err
+
+
+def test_a_task_without_a_finite_cirl_game_is_a_clear_error(tmp_path, capsys):
+    path = tmp_path / "solve.json"
+    assert main(["solve", "goal-reaching", "--json", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "has no finite CIRL game to solve" in err and len(err.splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_unwritable_output_path_is_one_line(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["solve", "chef-world-small", "--json", str(blocker / "solve.json")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("cirl-mujoco: error: cannot write") and len(err.splitlines()) == 1
+    assert list(tmp_path.iterdir()) == [blocker]

@@ -2,8 +2,9 @@
 
 Each subcommand lives in its own module here with a `register(subparsers)` function that adds its
 parser and sets ``func`` (called with the parsed arguments, returning an exit code). Errors that are
-the user's (bad task name, malformed spec, out-of-range value, missing asset) arrive as `UserError`
-subclasses or ValueError and are printed as one line with a non-zero exit, never as a traceback.
+the user's (bad task name, malformed spec, out-of-range value, missing asset, an output path that
+cannot be written) arrive as one of USER_FACING below and are printed as one line with exit status 2,
+never as a traceback; any other exception is a bug and keeps its traceback.
 """
 
 from __future__ import annotations

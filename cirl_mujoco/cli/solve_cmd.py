@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cirl_mujoco.core.game import CIRLGame
 from cirl_mujoco.core.solvers import solve
 from cirl_mujoco.core.solvers.pomdp import HUMANS, METHODS
 from cirl_mujoco.domains import registry
+from cirl_mujoco.errors import UserError
 from cirl_mujoco.results import package_versions, write_json
 
 
@@ -29,6 +31,11 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     task = registry.load(args.task, seed=args.seed)
+    if not isinstance(task.game, CIRLGame):
+        raise UserError(
+            f"{task.name} ({task.spec.kind}) has no finite CIRL game to solve; "
+            "solve takes the office-supplies and chef-world tasks"
+        )
     opts = {"seed": args.seed} if args.solver == "point-based" else {}
     if args.points is not None:
         opts["points"] = args.points

@@ -95,7 +95,7 @@ class CIRLGame:
             theta_values = np.arange(n_theta, dtype=np.float64)
         else:
             theta_values = np.asarray(self.theta_values, dtype=np.float64)
-            if theta_values.shape[0] != n_theta or theta_values.ndim not in (1, 2):
+            if theta_values.ndim not in (1, 2) or theta_values.shape[0] != n_theta:
                 raise GameSpecError(
                     f"theta_values: expected {n_theta} rows (one per θ), got shape {theta_values.shape}"
                 )

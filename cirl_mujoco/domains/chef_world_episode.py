@@ -3,8 +3,9 @@
 `KitchenWorld` is the abstraction in both directions. An abstract step (a_H, a_R) becomes the
 mover's pick-and-place (and the other player's too, should it act out of turn); the abstract state
 is read back from the units physics shows in the pot, with the turn as the world's clock; and what
-R observes of H is inferred from how the pot changed, not taken from the decision. A pot that
-gained more than one unit in a step is a move out of turn, which the game calls ruined.
+R observes of H is inferred from how the pot changed, not taken from the decision. A unit added by
+the player not on turn (R's own action, or H's as the pot shows it) is a move out of turn, which the
+game calls ruined.
 """
 
 from __future__ import annotations
@@ -62,19 +63,22 @@ class KitchenWorld:
             executions.append(self._run(*order[1]))
         self.steps += 1
         delta = self.contents() - before
-        observed = self._observed_human_action(delta, mover, a_r)
+        observed = self._observed_human_action(delta, a_r)
         if observed is None:
             return JointOutcome(executions, None, None)
-        if delta.sum() > 1:
+        # As in the game: whoever is not on turn and did not wait ruins the dish. R knows its own
+        # action; H's is the one the pot shows.
+        if (a_r if mover == "human" else observed) != WAIT:
             self._ruined = True
         return JointOutcome(executions, self.observe_state(), observed)
 
     @staticmethod
-    def _observed_human_action(delta: np.ndarray, mover: str, a_r: int) -> int | None:
-        """H's action as the pot's change shows it: the unit it added (1 + i) or WAIT; None when the
-        change is not something the two players' actions could have made (a unit lost or dropped)."""
+    def _observed_human_action(delta: np.ndarray, a_r: int) -> int | None:
+        """H's action as the pot's change shows it, once R's own unit (when it added one, on turn or
+        not) is taken off: the unit H added (1 + i) or WAIT; None when the change is not something
+        the two players' actions could have made (a unit lost or dropped)."""
         human_part = delta.copy()
-        if mover == "robot" and a_r != WAIT:
+        if a_r != WAIT:
             human_part[a_r - 1] -= 1
         if np.any(human_part < 0) or human_part.sum() > 1:
             return None

@@ -44,8 +44,8 @@ def run_physical_episode(config: dict, seed: int, human: str, eta: float | None,
 
     if human not in HUMANS:
         raise SpecError(f"unknown human model '{human}' for goal-reaching (known: {', '.join(HUMANS)})")
-    if eta is not None and eta < 0:
-        raise SpecError(f"η must be ≥ 0, got {eta}")
+    if eta is not None and not 0 <= eta < float("inf"):
+        raise SpecError(f"η must be ≥ 0 and finite, got {eta}")
     wall0 = time.perf_counter()
     game = NavigationGame.from_config(config)
     k = config["num_features"]

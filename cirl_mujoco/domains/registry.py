@@ -4,7 +4,9 @@ A domain module (one per task kind) provides:
   KIND: str                                   the `kind` its specs declare
   default_config() -> dict                    defaults, which are also the schema of its specs
   validate(config: dict, where: str) -> None  range checks; raises SpecError naming the key
-  build(spec: TaskSpec, seed: int) -> Task    the task object (see domains/task.py)
+  build(spec: TaskSpec, seed: int) -> Task    the task object: .name, .spec, .config, .game,
+                                              .run_episode(rrd=, json_path=, **options) -> dict
+                                              and .format_result(result) -> str
 Modules are imported lazily, so listing tasks or solving an abstract game never loads MuJoCo.
 """
 
@@ -13,8 +15,10 @@ from __future__ import annotations
 import importlib
 from pathlib import Path
 
+import numpy as np
+
 from cirl_mujoco.domains.spec import TaskSpec, merge_config, read_toml
-from cirl_mujoco.errors import SpecError, UnknownNameError
+from cirl_mujoco.errors import SpecError, UnknownNameError, UserError
 from cirl_mujoco.paths import tasks_dir
 
 DOMAIN_MODULES = {
@@ -66,7 +70,10 @@ def load_spec(name: str, overrides: dict | None = None) -> TaskSpec:
 
 
 def load(name: str, seed: int = 0, overrides: dict | None = None):
-    """Build the task `name` (see `spec_files`) with the given seed and config overrides."""
+    """Build the task `name` (see `spec_files`) with the given seed (an integer ≥ 0, as numpy's
+    generators take) and config overrides."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise UserError(f"seed must be an integer ≥ 0, got {seed!r}")
     spec = load_spec(name, overrides)
     return domain(spec.kind).build(spec, seed=seed)
 

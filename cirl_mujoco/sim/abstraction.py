@@ -45,10 +45,7 @@ def tray_counts_series(scene: Scene, xpos: np.ndarray) -> dict[str, np.ndarray]:
     {"paperclips": (F,) int, "staples": (F,) int}."""
     counts = {COUNT_KEYS[kind]: np.zeros(len(xpos), dtype=np.int64) for kind in KINDS}
     for item in scene.items:
-        region = scene.trays[item.kind]
-        pos = xpos[:, item.body_id]
-        inside = np.all((pos >= region.lo) & (pos <= region.hi), axis=1)
-        counts[COUNT_KEYS[item.kind]] += inside * item.units
+        counts[COUNT_KEYS[item.kind]] += scene.trays[item.kind].contains_many(xpos[:, item.body_id]) * item.units
     return counts
 
 

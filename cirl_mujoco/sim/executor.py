@@ -414,6 +414,8 @@ class Executor:
         self.hand.apply(d.time)
         remaining = self.chunk
         recorder = self._recorder
+        dt = scene.model.opt.timestep
+        t_end = d.time + self.chunk * dt
         while remaining:
             n = remaining if recorder is None else min(remaining, recorder.steps_to_next())
             mujoco.mj_step(scene.model, d, nstep=n)
@@ -421,6 +423,11 @@ class Executor:
             if recorder is not None:
                 recorder.advanced(n)
         self._steps += self.chunk
+        # On a bad qpos/qvel/qacc MuJoCo resets mjData (time back to 0, warning counters cleared and
+        # then set to 1), so a repeated instability leaves the warning count unchanged: a clock that
+        # fell behind catches that case.
+        if d.time < t_end - 0.5 * dt:
+            raise _Failure("unstable", f"MuJoCo reset the simulation after an instability before t={t_end:.3f} s")
         if self._warning_count() != self._warnings0 or not np.isfinite(d.qacc).all():
             raise _Failure("unstable", f"MuJoCo reported instability at t={d.time:.3f} s")
         tolerance = self._grasp_cfg["carry_tolerance"]

@@ -23,6 +23,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun_loader_mjcf import MJCFLogger, MJCFRecorder
 
+from cirl_mujoco.errors import UserError
+
 SCENE = "scene"
 TIMELINE = "sim_time"
 DECISION = "decision"
@@ -109,13 +111,22 @@ class EpisodeRecording:
     ):
         self.path = Path(path)
         self._partial = self.path.with_name(self.path.name + ".partial")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        if self.path.is_dir():
+            raise UserError(f"cannot write {self.path}: it is a directory")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise UserError(f"cannot write {self.path}: {err.strerror or err}") from None
         self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
         self.rec.save(str(self._partial), default_blueprint=blueprint or default_blueprint())
-        self.rec.set_time(TIMELINE, duration=0.0)
-        self._mjcf = MJCFLogger(model, entity_path_prefix=SCENE)
-        self._mjcf.log_model(recording=self.rec)
         self._paths: dict[str, list[np.ndarray]] = {}
+        try:
+            self.rec.set_time(TIMELINE, duration=0.0)
+            self._mjcf = MJCFLogger(model, entity_path_prefix=SCENE)
+            self._mjcf.log_model(recording=self.rec)
+        except BaseException:
+            self.abandon()  # the caller never gets an object to abandon
+            raise
 
     # --- physics, in bulk -------------------------------------------------------------------
     @_timed
@@ -228,21 +239,22 @@ class GameBeliefLog:
 
     def __init__(self, recording: EpisodeRecording, game, plot_mean: bool = True):
         self.recording, self.theta, self.plot_mean = recording, game.theta_values, plot_mean
-        self._executed = 0  # executions so far: the decision step each one belongs to
+        # The latest decision step: executions belong to it (a joint step may execute two plans).
+        self._step = 0
 
     def belief(self, label, step, sim_time, belief) -> None:
         mean = belief.mean(self.theta) if self.plot_mean else None
         self.recording.log_belief(label, step, sim_time, belief.probs, self.theta, mean)
 
     def decision(self, step, sim_time, text) -> None:
+        self._step = step
         self.recording.log_decision(step, sim_time, text)
 
     def executed(self, execution) -> None:
         self.recording.log_decision(
-            self._executed, execution.sim_time,
+            self._step, execution.sim_time,
             f"{execution.actor} finished: {execution.status} ({execution.physics_steps} physics steps)",
         )
-        self._executed += 1
 
 
 HAND_COLOR = (230, 150, 60)
