@@ -31,6 +31,10 @@ class CIRLEnvironment(dm_env.Environment):
         self._last_human_action = -1
         self._needs_reset = True
 
+    def reseed(self, seed: int) -> None:
+        """Start a fresh random stream for the (s0, θ) draws and transitions."""
+        self._rng = np.random.default_rng(seed)
+
     def reset(self) -> dm_env.TimeStep:
         g = self.game
         if self._fixed_theta is None:
@@ -96,12 +100,14 @@ class TwoAgentCIRL:
 
     def reset(self, seed: int | None = None, options=None):
         if seed is not None:
-            self._env._rng = np.random.default_rng(seed)
+            self._env.reseed(seed)
         ts = self._env.reset()
         self.agents = list(self.possible_agents)
         return self._split(ts.observation), {a: {} for a in self.agents}
 
     def step(self, actions: dict):
+        if not self.agents:
+            raise RuntimeError("the episode is over (or not started): call reset() first")
         ts = self._env.step((actions[HUMAN], actions[ROBOT]))
         done = ts.last()
         obs = self._split(ts.observation)

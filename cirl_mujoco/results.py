@@ -22,14 +22,31 @@ _PACKAGES = (
 )
 
 
-def package_versions() -> dict[str, str]:
+def package_versions(extra: tuple[str, ...] = ()) -> dict[str, str]:
+    """Python's version and each package's (the core and analysis stacks, then `extra`)."""
     versions = {"python": platform.python_version()}
-    for name in _PACKAGES:
+    for name in _PACKAGES + tuple(extra):
         try:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             versions[name] = "not installed"
     return versions
+
+
+def check_output_path(path: str | Path, directory: bool = False) -> None:
+    """Refuse, before any work is done, an output path that could not be written at the end.
+
+    A file target must not be an existing directory (a `directory` target not an existing file),
+    and its nearest existing ancestor must be a directory this process may write into.
+    """
+    path = Path(path)
+    if path.exists() and path.is_dir() != directory:
+        raise UserError(f"cannot write {path}: it is {'a file' if directory else 'a directory'}")
+    ancestor = path.parent if not path.exists() else path
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
+        raise UserError(f"cannot write {path}: {ancestor} is not a writable directory")
 
 
 def write_json(path: str | Path, payload: dict) -> Path:

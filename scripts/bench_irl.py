@@ -175,7 +175,7 @@ def main(argv=None) -> int:
             "ours_wall_s": ours_s,
             "ours_wall_s_runs": ours_runs,
             "irl_maxent_wall_s": theirs_s,
-            "versions": {**package_versions(), "irl-maxent": _version("irl-maxent")},
+            "versions": package_versions(("irl-maxent",)),
         },
     }
     work = f"{args.demos} fits × {args.steps} iterations"
@@ -185,15 +185,6 @@ def main(argv=None) -> int:
     if args.json:
         write_json(args.json, result)
     return 0
-
-
-def _version(name: str) -> str:
-    from importlib import metadata
-
-    try:
-        return metadata.version(name)
-    except metadata.PackageNotFoundError:
-        return "not installed"
 
 
 if __name__ == "__main__":

@@ -43,3 +43,15 @@ def test_robot_never_sees_theta_and_same_seed_same_draws():
         assert obs["robot"]["last_human_action"] == 1 and not any(term.values())
         draws.append(two._env._theta)
     assert draws[0] == draws[1]
+
+
+def test_two_agent_step_after_the_end_asks_for_reset():
+    two = TwoAgentCIRL(office_supply_game(5), seed=0)
+    with pytest.raises(RuntimeError, match="reset"):
+        two.step({"human": 0, "robot": 0})
+    two.reset()
+    two.step({"human": 0, "robot": 0})
+    _, _, term, _, _ = two.step({"human": 0, "robot": 0})
+    assert all(term.values()) and two.agents == []
+    with pytest.raises(RuntimeError, match="reset"):
+        two.step({"human": 0, "robot": 0})

@@ -118,6 +118,7 @@ def test_lambda_sweep_and_figure0(tmp_path, capsys):
         (["instructive-vs-expert", "--set", "instructive.eta_grid=[0.0, -1.0]"], "η must be ≥ 0"),
         (["instructive-vs-expert", "--samples", "1"], "--samples must be ≥ 2"),
         (["bogus"], "unknown experiment 'bogus'"),
+        (["figure0", "--samples", "5"], "figure0 draws one game: it takes no --samples"),
         (["instructive-vs-expert", "--set", "nosuchkey=1"], "unknown key 'nosuchkey'"),
         (["lambda-sweep", "--set", "learning_steps=12", "--set", "horizon=20"], "use 'beam'"),
     ],

@@ -53,6 +53,7 @@ def test_same_seed_same_episode(tmp_path):
         (["--human", "instructive", "--eta", "nan"], "η must be ≥ 0 and finite"),
         (["--seed", "-1"], "seed must be an integer ≥ 0"),
         (["--theta", "0.3"], "does not take --theta"),
+        (["--human", "expert", "--eta", "1"], "--eta is the instructive human's"),
     ],
 )
 def test_bad_input(tmp_path, capsys, extra, message):

@@ -84,7 +84,7 @@ def test_same_seed_same_json(tmp_path):
 )
 def test_bad_input_is_one_line_nonzero_and_writes_nothing(tmp_path, capsys, argv, message):
     out = tmp_path / "result.json"
-    assert cli.main(argv + ["--json", str(out)]) != 0
+    assert cli.main(argv + ["--json", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
     assert not out.exists() and not list(tmp_path.iterdir())
@@ -124,3 +124,14 @@ def test_rrd_path_that_is_a_directory_is_one_line_and_writes_nothing(tmp_path, c
     err = capsys.readouterr().err.strip()
     assert "is a directory" in err and len(err.splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"] and not list(target.iterdir())
+
+
+@pytest.mark.parametrize("flag", ["--json", "--rrd"])
+def test_an_output_path_that_cannot_be_written_is_refused_before_any_work(tmp_path, capsys, flag):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    assert cli.main(["run", "office-supplies", flag, str(blocker / "x")]) == 2
+    assert "is not a writable directory" in capsys.readouterr().err
+    assert cli.main(["run", "office-supplies", flag, str(tmp_path)]) == 2
+    assert "it is a directory" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]

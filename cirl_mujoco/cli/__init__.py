@@ -17,6 +17,7 @@ from cirl_mujoco.core.belief import ImpossibleObservationError
 from cirl_mujoco.core.game import GameSpecError
 from cirl_mujoco.errors import UserError
 from cirl_mujoco.paths import MissingAssetError
+from cirl_mujoco.results import check_output_path
 
 # Errors whose message is the whole story for the user: printed as one line, exit status 2.
 USER_FACING = (UserError, GameSpecError, MissingAssetError, ImpossibleObservationError)
@@ -42,6 +43,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        for name in ("json", "rrd"):
+            if getattr(args, name, None):
+                check_output_path(getattr(args, name))
+        if getattr(args, "out", None):
+            check_output_path(args.out, directory=True)
         return int(args.func(args) or 0)
     except USER_FACING as err:
         print(f"cirl-mujoco: error: {err}", file=sys.stderr)

@@ -99,6 +99,8 @@ def run(args) -> int:
 
 def _check(args, samples: int, features: list[int]) -> None:
     if args.name == "figure0":
+        if args.samples is not None:
+            raise UserError("figure0 draws one game: it takes no --samples")
         if len(features) != 1:
             raise UserError(f"figure0 draws one game: give one --features value, got {features}")
     elif samples < 2:

@@ -44,6 +44,8 @@ def run_physical_episode(config: dict, seed: int, human: str, eta: float | None,
 
     if human not in HUMANS:
         raise SpecError(f"unknown human model '{human}' for goal-reaching (known: {', '.join(HUMANS)})")
+    if eta is not None and human != "instructive":
+        raise SpecError(f"--eta is the instructive human's; the {human} human has none")
     if eta is not None and not 0 <= eta < float("inf"):
         raise SpecError(f"η must be ≥ 0 and finite, got {eta}")
     wall0 = time.perf_counter()
@@ -155,7 +157,7 @@ def _log(recording, game, scene, trial, recordings, fit, true_reward, est_reward
     recording.log_image("reward/true", true_map, -bound, bound)
     recording.log_image("reward/inferred", est_map, -bound, bound)
     positions = np.array([cell_centre(scene, (int(round(y)), int(round(x)))) for x, y in trial.centres])
-    colors = [(40, 170, 60) if t > 0 else (200, 50, 50) for t in trial.theta]
+    colors = [(40, 170, 60) if t > 0 else (200, 50, 50) if t < 0 else (140, 140, 140) for t in trial.theta]
     radii = [0.004 + 0.01 * abs(t) for t in trial.theta]
     labels = [f"θ{i}={t:+.2f}" for i, t in enumerate(trial.theta)]
     recording.log_markers("rbf/centres", positions, colors, radii, labels)

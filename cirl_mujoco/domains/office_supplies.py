@@ -63,8 +63,9 @@ class OfficeWorld:
     """The physical office scene seen through the abstraction of the office game.
 
     The round counter is the world's clock (how many actions have run), not a decision: with it the
-    tray counts identify the abstract state, start (empty trays), one state per human action, or the
-    sink. Counts that match no state of the current round give None.
+    tray counts identify the abstract state: start (empty trays), one state per human action, or the
+    sink (the counts read after H's round plus one robot action's units). Counts that match no state
+    of the current round give None.
     """
 
     def __init__(self, scene, recorder):
@@ -74,6 +75,7 @@ class OfficeWorld:
         self.executor = Executor(scene)
         self.recorder = recorder
         self.round = 0
+        self._made_by_human = None  # the (p, q) read after round 0, once recognised
         self.results = []  # ExecutionResult per executed action, for statuses and throughput
 
     def counts(self) -> dict[str, int]:
@@ -99,8 +101,12 @@ class OfficeWorld:
         if self.round == 0:
             return START if pq == (0, 0) else None
         if self.round == 1:
-            return after_human(HUMAN_ACTIONS.index(pq)) if pq in HUMAN_ACTIONS else None
-        made = {(h[0] + r[0], h[1] + r[1]) for h in HUMAN_ACTIONS for r in ROBOT_ACTIONS}
+            if pq not in HUMAN_ACTIONS:
+                return None
+            self._made_by_human = pq
+            return after_human(HUMAN_ACTIONS.index(pq))
+        h = self._made_by_human
+        made = {(h[0] + r[0], h[1] + r[1]) for r in ROBOT_ACTIONS} if h else set()
         return SINK if pq in made else None
 
 
