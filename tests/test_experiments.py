@@ -116,6 +116,7 @@ def test_lambda_sweep_and_figure0(tmp_path, capsys):
         (["lambda-sweep", "--lambdas", "0.1", "0"], "--lambdas (λ) must all be > 0"),
         (["instructive-vs-expert", "--eta", "-0.5"], "--eta must be ≥ 0"),
         (["instructive-vs-expert", "--set", "instructive.eta_grid=[0.0, -1.0]"], "η must be ≥ 0"),
+        (["instructive-vs-expert", "--set", "instructive.eta_grid=[0.0, inf]"], "η must be ≥ 0 and finite"),
         (["instructive-vs-expert", "--samples", "1"], "--samples must be ≥ 2"),
         (["bogus"], "unknown experiment 'bogus'"),
         (["figure0", "--samples", "5"], "figure0 draws one game: it takes no --samples"),

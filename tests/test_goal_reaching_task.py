@@ -62,3 +62,11 @@ def test_bad_input(tmp_path, capsys, extra, message):
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
     assert not out.exists()
+
+
+def test_a_grid_too_large_for_the_table_is_a_spec_error():
+    from cirl_mujoco.errors import SpecError
+
+    task = cirl_mujoco.load("goal-reaching", seed=0, overrides={"grid": {"width": 40, "height": 40}})
+    with pytest.raises(SpecError, match="goal-reaching scene: .*grid"):
+        task.run_episode(human="expert", features=2)

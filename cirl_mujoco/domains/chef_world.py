@@ -10,9 +10,9 @@ from __future__ import annotations
 from functools import cached_property
 
 from cirl_mujoco.domains.chef_world_game import DISCOUNT, TURNS, ChefWorld, check_recipes, chef_world
+from cirl_mujoco.domains.episode_io import abandoned_on_failure, finish, reject_unknown_options, start_recording
 from cirl_mujoco.domains.spec import TaskSpec, require
-from cirl_mujoco.errors import SpecError, UserError
-from cirl_mujoco.results import package_versions, write_json
+from cirl_mujoco.errors import SpecError
 
 KIND = "chef-world"
 
@@ -106,8 +106,7 @@ class ChefWorldTask:
         from cirl_mujoco.sim.executor import FrameRecorder
         from cirl_mujoco.sim.kitchen import build_kitchen_scene, default_kitchen_config
 
-        if other:
-            raise UserError(f"{self.name} does not take --{', --'.join(sorted(other))}")
+        reject_unknown_options(self.name, other)
         ep = self.config["episode"]
         recipe = ep["recipe"] if recipe is None else recipe
         solver, human = solver or ep["solver"], human or ep["human"]
@@ -122,24 +121,21 @@ class ChefWorldTask:
         if recorder.enabled:
             recorder.record()
         world = KitchenWorld(self.world, scene, recorder, self.config["game"]["first"])
-        recording = log = None
+        log = None
         if rrd:
-            from cirl_mujoco.viz.rerun import EpisodeRecording, GameBeliefLog, chef_world_blueprint
+            from cirl_mujoco.viz.rerun import GameBeliefLog, chef_world_blueprint
 
-            recording = EpisodeRecording(rrd, scene.model, recording_id=f"{self.name}-seed{self.seed}",
-                                         blueprint=chef_world_blueprint())
+            recording = start_recording(rrd, scene.model, self, chef_world_blueprint())
             log = GameBeliefLog(recording, self.game, plot_mean=False)
-        try:
+        else:
+            recording = None
+        with abandoned_on_failure(recording):
             trace = run_cirl_episode(self.game, solved.policy, recipe, world, np.random.default_rng(self.seed), log)
             if recording:
                 from cirl_mujoco.viz.rerun import log_physics
 
                 log_physics(recording, scene, recorder.arrays(), world.results)
                 recording.close()
-        except BaseException:
-            if recording:
-                recording.abandon()
-            raise
         contents = world.contents()
         names = self.game.human_action_names
         result = {
@@ -168,14 +164,9 @@ class ChefWorldTask:
             "stopped_early": trace.stopped_early,
             "sim_seconds": float(scene.data.time),
             "wall_seconds": time.perf_counter() - wall0,
-            "config": self.config,
-            "versions": package_versions(),
+            "logging_seconds": recording.seconds if recording else 0.0,
         }
-        if recording:
-            result["logging_seconds"] = recording.seconds
-        if json_path:
-            write_json(json_path, result)
-        return result
+        return finish(result, self.config, json_path)
 
     @staticmethod
     def format_result(result: dict) -> str:

@@ -11,10 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
+from cirl_mujoco.domains.episode_io import finish, reject_unknown_options, start_recording
 from cirl_mujoco.domains.navigation_game import HUMANS, NavigationGame, Trial
 from cirl_mujoco.domains.spec import TaskSpec, merge_config, require
-from cirl_mujoco.errors import UserError
-from cirl_mujoco.results import package_versions, write_json
 
 KIND = "goal-reaching"
 SEARCHES = ("exact", "beam")
@@ -99,7 +98,8 @@ def validate(config: dict, where: str) -> None:
         "instructive.eta_grid",
         f"must be a non-empty list of numbers, got {grid_eta}",
     )
-    require(all(e >= 0 for e in grid_eta), where, "instructive.eta_grid", f"η must be ≥ 0, got {grid_eta}")
+    finite = all(0 <= e < float("inf") for e in grid_eta)
+    require(finite, where, "instructive.eta_grid", f"η must be ≥ 0 and finite, got {grid_eta}")
     require(
         inst["validation_samples"] >= 2,
         where,
@@ -154,8 +154,7 @@ class GoalReachingTask:
         """One physical episode (see goal_reaching_episode); writes the .rrd and JSON if asked."""
         from cirl_mujoco.domains import goal_reaching_episode
 
-        if other:
-            raise UserError(f"{self.name} does not take --{', --'.join(sorted(other))}")
+        reject_unknown_options(self.name, other)
         config = self.config
         if features is not None:
             config = merge_config(config, {"num_features": int(features)}, f"{self.name} (--features)")
@@ -165,17 +164,13 @@ class GoalReachingTask:
         require(human in HUMANS, where, "human", f"must be one of {', '.join(HUMANS)}, got '{human}'")
         factory = None
         if rrd:
-            from cirl_mujoco.viz.rerun import EpisodeRecording, goal_reaching_blueprint
+            from cirl_mujoco.viz.rerun import goal_reaching_blueprint
 
             def factory(model):
-                return EpisodeRecording(rrd, model, recording_id=f"{self.name}-seed{self.seed}",
-                                        blueprint=goal_reaching_blueprint())
+                return start_recording(rrd, model, self, goal_reaching_blueprint())
 
         result = goal_reaching_episode.run_physical_episode(config, self.seed, human, eta, factory)
-        result = {"task": self.name, "seed": self.seed, **result, "config": config, "versions": package_versions()}
-        if json_path:
-            write_json(json_path, result)
-        return result
+        return finish({"task": self.name, "seed": self.seed, **result}, config, json_path)
 
     @staticmethod
     def format_result(result: dict) -> str:

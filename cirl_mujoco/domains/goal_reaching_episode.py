@@ -19,6 +19,7 @@ from cirl_mujoco.core.features import rbf_features
 from cirl_mujoco.core.irl import fit_maxent_irl, path_feature_counts
 from cirl_mujoco.core.metrics import deployment_kl, regret_by_start, reward_l2
 from cirl_mujoco.core.solvers.mdp import rollout, value_iteration
+from cirl_mujoco.domains.episode_io import abandoned_on_failure
 from cirl_mujoco.domains.navigation_game import HUMANS, NavigationGame, Trial
 from cirl_mujoco.errors import SpecError
 
@@ -63,7 +64,10 @@ def run_physical_episode(config: dict, seed: int, human: str, eta: float | None,
     planned_demo = game.demonstrations(features, theta, human, (eta or 0.0,))[0, 0]
 
     executor = ReachPathExecutor(config)
-    scene = executor.executor_for(k).scene
+    try:
+        scene = executor.executor_for(k).scene
+    except ValueError as err:  # the spec's grid or scene table does not make a buildable scene
+        raise SpecError(f"goal-reaching scene: {err}") from None
     recordings = []
 
     def run_phase(phase: str, path: torch.Tensor):
@@ -121,12 +125,9 @@ def run_physical_episode(config: dict, seed: int, human: str, eta: float | None,
     }
     if recording_factory is not None:
         recording = recording_factory(scene.model)
-        try:
+        with abandoned_on_failure(recording):
             _log(recording, game, scene, trial, recordings, fit, true_reward, est_reward, planned_demo, planned_deploy)
             recording.close()
-        except BaseException:
-            recording.abandon()
-            raise
         result["logging_seconds"] = recording.seconds
     result["wall_seconds"] = time.perf_counter() - wall0
     return result

@@ -14,6 +14,7 @@ from functools import cached_property
 import numpy as np
 
 from cirl_mujoco.core.humans import HUMAN_MODELS, ROBOT_POLICIES, make_human, make_robot
+from cirl_mujoco.domains.episode_io import abandoned_on_failure, finish, reject_unknown_options, start_recording
 from cirl_mujoco.domains.office_game import (
     EXPERT_TIE_PREFERENCE,
     HUMAN_ACTIONS,
@@ -27,8 +28,6 @@ from cirl_mujoco.domains.office_game import (
 )
 from cirl_mujoco.domains.spec import TaskSpec, require
 from cirl_mujoco.episode import Execution, run_apprenticeship_episode
-from cirl_mujoco.errors import UserError
-from cirl_mujoco.results import package_versions, write_json
 
 KIND = "office-supplies"
 
@@ -137,8 +136,7 @@ class OfficeSuppliesTask:
         `record` forces frame recording on or off (default: on when an .rrd is requested), so the
         benchmark can time episodes without logging.
         """
-        if other:
-            raise UserError(f"{self.name} does not take --{', --'.join(sorted(other))}")
+        reject_unknown_options(self.name, other)
         ep = self.config["episode"]
         theta = ep["theta"] if theta is None else float(theta)
         human_name = human or ep["human"]
@@ -158,30 +156,22 @@ class OfficeSuppliesTask:
         if recorder.enabled:
             recorder.record()
         world = OfficeWorld(scene, recorder)
-        recording = log = None
-        if rrd:
-            from cirl_mujoco.viz.rerun import EpisodeRecording, GameBeliefLog
+        recording = start_recording(rrd, scene.model, self)
+        with abandoned_on_failure(recording):
+            log = None
+            if recording:
+                from cirl_mujoco.viz.rerun import GameBeliefLog
 
-            recording = EpisodeRecording(rrd, scene.model, recording_id=f"{self.name}-seed{self.seed}")
-            log = GameBeliefLog(recording, game)
-        try:
+                log = GameBeliefLog(recording, game)
             trace = run_apprenticeship_episode(game, h, assumed, k, world, np.random.default_rng(self.seed), log)
             if recording:
                 from cirl_mujoco.viz.rerun import log_physics
 
                 log_physics(recording, scene, recorder.arrays(), world.results)
                 recording.close()
-            result = self._result(theta, trace, world, time.perf_counter() - wall0)
-            result["logging_seconds"] = recording.seconds if recording else 0.0
-        except BaseException:
-            if recording:
-                recording.abandon()
-            raise
-        result["config"] = self.config
-        result["versions"] = package_versions()
-        if json_path:
-            write_json(json_path, result)
-        return result
+        result = self._result(theta, trace, world, time.perf_counter() - wall0)
+        result["logging_seconds"] = recording.seconds if recording else 0.0
+        return finish(result, self.config, json_path)
 
     def _result(self, theta, trace, world: OfficeWorld, wall: float) -> dict:
         counts = world.counts()

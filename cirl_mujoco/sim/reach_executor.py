@@ -26,9 +26,11 @@ from cirl_mujoco.sim.executor import Executor
 from cirl_mujoco.sim.reach import (
     build_reach_scene,
     cell_centre,
+    cell_index,
     cell_of,
     default_reach_config,
     grid_coords,
+    index_cell,
     move_plan,
     set_rbf,
     start_plan,
@@ -38,6 +40,7 @@ PHASE_ACTOR = {"demonstration": "human", "deployment": "robot"}
 
 
 def _merge(base: dict, override: dict) -> dict:
+    """`override` deep-merged over a copy of `base` (the task spec validated the keys already)."""
     out = copy.deepcopy(base)
     for key, value in override.items():
         out[key] = _merge(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
@@ -88,7 +91,6 @@ class ReachPathExecutor:
 
     def __init__(self, task_config: dict, keep_history: bool = False):
         self.task_config = copy.deepcopy(task_config)
-        self.width = int(task_config.get("grid", {}).get("width", 10))
         self.keep_history = keep_history
         self.history: list[PathRun] = []
         self.last: PathRun | None = None
@@ -108,10 +110,6 @@ class ReachPathExecutor:
         """Executor status of each cell of the latest path (navigation_game.PathExecutor)."""
         return list(self.last.statuses) if self.last else []
 
-    def _cell(self, index: int) -> tuple[int, int]:
-        row, col = divmod(int(index), self.width)
-        return row, col
-
     def __call__(self, trial, phase: str, path) -> np.ndarray:
         if phase not in PHASE_ACTOR:
             raise ValueError(f"phase must be one of {tuple(PHASE_ACTOR)}, got {phase!r}")
@@ -124,7 +122,7 @@ class ReachPathExecutor:
         statuses, details, ee, realized = [], [], [], []
         wall = sim = 0.0
         for i, index in enumerate(path):
-            cell = self._cell(index)
+            cell = index_cell(scene, index)
             plan = start_plan(scene, cell, actor) if i == 0 else move_plan(scene, cell, actor)
             result = ex.run(plan, self.recorder)
             statuses.append(result.status)
@@ -138,7 +136,7 @@ class ReachPathExecutor:
                 info = scene.extra
                 x, y = grid_coords(scene, position)
                 seen = (int(np.clip(round(y), 0, info.rows - 1)), int(np.clip(round(x), 0, info.cols - 1)))
-            realized.append(seen[0] * self.width + seen[1])
+            realized.append(cell_index(scene, seen))
         ee_array = np.array(ee)
         run = PathRun(
             phase=phase,
@@ -161,7 +159,8 @@ class ReachPathExecutor:
 
     def target(self, num_features: int, index: int) -> np.ndarray:
         """World position the end-effector is sent to for a row-major cell index."""
-        return cell_centre(self.executor_for(num_features).scene, self._cell(index))
+        scene = self.executor_for(num_features).scene
+        return cell_centre(scene, index_cell(scene, index))
 
 
 def make_executor(config: dict, seed: int) -> ReachPathExecutor:
