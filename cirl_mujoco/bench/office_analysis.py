@@ -23,7 +23,7 @@ from cirl_mujoco.domains.office_game import (
 DEPLOYMENT_EXAMPLE_CUTS = (1.0 / 3.0, 2.0 / 3.0)
 
 
-def _robot_reply(game, robot: acirl.RobotPolicy, a_h: int) -> list[int]:
+def _robot_reply(robot: acirl.RobotPolicy, a_h: int) -> list[int]:
     return list(ROBOT_ACTIONS[robot.action(START, a_h, t=1, s=after_human(a_h))])
 
 
@@ -39,9 +39,7 @@ def threshold_rule(game, cuts: tuple[float, float]) -> np.ndarray:
 
 def analyse(resolution: int = 1001) -> dict:
     game = office_supply_game(resolution)
-    expert = acirl.expert_rule(game, EXPERT_TIE_PREFERENCE)
-    robot = acirl.robot_best_response(game, expert)
-    human_br = acirl.human_best_response(game, robot, EXPERT_TIE_PREFERENCE)
+    expert, robot, human_br = acirl.best_response_chain(game, EXPERT_TIE_PREFERENCE)
     q_human = acirl.human_action_values(game, robot)[START]
     intervals = acirl.rule_intervals(game, human_br, START, values=q_human)
 
@@ -51,7 +49,7 @@ def analyse(resolution: int = 1001) -> dict:
     example_belief = example_robot.beliefs[(START, observed)]
     return {
         "robot_response_to_expert": {
-            f"{p},{q}": _robot_reply(game, robot, a_h) for a_h, (p, q) in enumerate(HUMAN_ACTIONS)
+            f"{p},{q}": _robot_reply(robot, a_h) for a_h, (p, q) in enumerate(HUMAN_ACTIONS)
         },
         "human_response_to_that_robot": [
             {"action": list(HUMAN_ACTIONS[iv.action]), "theta_from": iv.theta_from, "theta_to": iv.theta_to}
@@ -61,7 +59,7 @@ def analyse(resolution: int = 1001) -> dict:
         "deployment_example": {
             "observed": list(HUMAN_ACTIONS[observed]),
             "posterior_mean": example_belief.mean(game.theta_values),
-            "robot_action": _robot_reply(game, example_robot, observed),
+            "robot_action": _robot_reply(example_robot, observed),
         },
         "theta_resolution": resolution,
     }

@@ -24,9 +24,7 @@ def compare(resolution: int = 101) -> dict:
     """Values of the optimal pair, (br(br(π_E)), br) and (π_E, br(π_E)) on a Θ grid of `resolution`."""
     game = office_supply_game(resolution)
     optimal = solve(game, "generalized")
-    expert = acirl.expert_rule(game, EXPERT_TIE_PREFERENCE)
-    irl_robot = acirl.robot_best_response(game, expert)
-    human_br = acirl.human_best_response(game, irl_robot, EXPERT_TIE_PREFERENCE)
+    expert, irl_robot, human_br = acirl.best_response_chain(game, EXPERT_TIE_PREFERENCE)
     br_robot = acirl.robot_best_response(game, human_br)
 
     prior = Belief.from_probs(game.initial[START])

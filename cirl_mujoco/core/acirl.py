@@ -185,6 +185,15 @@ def human_best_response(
     return rule
 
 
+def best_response_chain(
+    game: CIRLGame, tie_preference: list[int] | None = None
+) -> tuple[np.ndarray, RobotPolicy, np.ndarray]:
+    """(π_E, br(π_E), br(br(π_E))): the expert, classic IRL's robot, and H's best response to it."""
+    expert = expert_rule(game, tie_preference)
+    irl_robot = robot_best_response(game, expert)
+    return expert, irl_robot, human_best_response(game, irl_robot, tie_preference)
+
+
 def pair_value(game: CIRLGame, rule: np.ndarray, robot: RobotPolicy) -> float:
     """Expected return under P0 of H playing `rule` and R replying with `robot`."""
     q = human_action_values(game, robot)

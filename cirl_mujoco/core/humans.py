@@ -44,12 +44,10 @@ def make_human(game: CIRLGame, name: str, tie_preference: list[int] | None = Non
     expert         π_E, demonstration by expert
     best-response  br(br(π_E)): H's best response to the robot that best-responds to π_E
     """
-    expert = acirl.expert_rule(game, tie_preference)
     if name == "expert":
-        return DecisionRuleHuman("expert", expert)
+        return DecisionRuleHuman("expert", acirl.expert_rule(game, tie_preference))
     if name == "best-response":
-        robot = acirl.robot_best_response(game, expert)
-        return DecisionRuleHuman("best-response", acirl.human_best_response(game, robot, tie_preference))
+        return DecisionRuleHuman("best-response", acirl.best_response_chain(game, tie_preference)[2])
     raise UnknownNameError(f"unknown human model '{name}' (known: {', '.join(HUMAN_MODELS)})")
 
 
