@@ -95,7 +95,7 @@ def test_release_outside_the_pot_is_a_drop_and_shows_in_contents(ex):
     recorder.record()
     result = ex.run(Plan(actor="robot", steps=tuple(steps), targets=plan.targets), recorder)
     assert result.status == "dropped"
-    assert "ended in no tray, not the pot" in result.detail
+    assert "ended in no region, not the pot" in result.detail
     assert pot_contents(scene).tolist() == [0, 0]
     dropped = scene.item(next(iter(plan.targets)))
     assert scene.item_pos(dropped)[2] < 0.02  # lying on the table

@@ -82,7 +82,7 @@ def test_release_outside_the_tray_is_a_drop_and_changes_the_count(ex):
     steps[second_release - 1] = MoveArm((0.30, -0.02, 0.15))  # over bare table, between the trays
     result = ex.run(Plan(actor="robot", steps=tuple(steps), targets=plan.targets))
     assert result.status == "dropped"
-    assert "paperclip_crate_40 ended in no tray" in result.detail
+    assert "paperclip_crate_40 ended in no region" in result.detail
     assert tray_counts(ex.scene) == {"paperclips": 50, "staples": 0}
 
 

@@ -451,7 +451,7 @@ class Executor:
         problems = []
         for name, key in plan.targets.items():
             if after[name] != key:
-                where = "no tray" if after[name] is None else f"the {regions[after[name]].label}"
+                where = "no region" if after[name] is None else f"the {regions[after[name]].label}"
                 problems.append(f"{name} ended in {where}, not the {regions[key].label}")
         for name in after:
             if name not in plan.targets and after[name] != before[name]:

@@ -44,6 +44,7 @@ from cirl_mujoco.sim.scene import (
     compose_scene,
     floor_region,
     include_hand_proxy,
+    jaco_layout,
     load_root,
 )
 
@@ -89,11 +90,8 @@ def default_kitchen_config(num_ingredients: int = 4, units_per_bin: int = 6) -> 
     # (measured ~6x faster add actions with 7 bins of 6 units, same statuses and contents).
     config["physics"]["sleep"] = True
     config["layout"] = {
-        "arm_base": [0.0, 0.0, 0.0],
-        # The office home pose: pinch site ~0.35 m in front of the base, 0.25 m up, pointing down,
-        # well above the bins (the hand passes below it carrying units at carry_height).
-        "arm_home": [2.97, 3.40, 1.21, -0.30, 1.12, -0.33],
-        "finger_home": 0.3,
+        # The home pose is well above the bins (the hand passes below it at carry_height).
+        **jaco_layout(),
         "hand_home": [1.05, 0.0, 0.25],
         "ingredients": [name for name, _ in INGREDIENTS[:num_ingredients]],
         "units_per_bin": units_per_bin,

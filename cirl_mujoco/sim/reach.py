@@ -27,7 +27,7 @@ import mujoco
 import numpy as np
 
 from cirl_mujoco.sim.executor import MoveArm, PlaceArm, Plan
-from cirl_mujoco.sim.scene import Scene, common_config, compose_scene, load_root
+from cirl_mujoco.sim.scene import Scene, common_config, compose_scene, jaco_layout, load_root
 
 ACTORS = ("human", "robot")
 _TILE_RGBA = ((0.93, 0.93, 0.90, 1.0), (0.80, 0.80, 0.77, 1.0))
@@ -56,12 +56,7 @@ def default_reach_config(
     theta = [] if theta is None else [float(t) for t in np.asarray(theta, dtype=float).ravel()]
     config = common_config()
     config["arm"].update({"speed_fraction": 1.0, "min_move_time": 0.1, "settle_timeout": 1.0})
-    config["layout"] = {
-        "arm_base": [0.0, 0.0, 0.0],
-        # The office home pose: pinch site ~0.35 m in front of the base, 0.25 m up, pointing down.
-        "arm_home": [2.97, 3.40, 1.21, -0.30, 1.12, -0.33],
-        "finger_home": 0.3,
-    }
+    config["layout"] = jaco_layout()  # no hand proxy in this scene
     config["grid"] = {
         "rows": int(rows),
         "cols": int(cols),

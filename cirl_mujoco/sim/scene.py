@@ -102,6 +102,13 @@ def common_config() -> dict:
     }
 
 
+def jaco_layout() -> dict:
+    """Where the Jaco stands and rests, shared by every scene: its base at the world origin facing +x,
+    and a home pose (joint angles, rad) with the pinch site ~0.35 m in front of the base and 0.25 m
+    up, pointing down, touching nothing (at qpos0 the Jaco is folded into itself)."""
+    return {"arm_base": [0.0, 0.0, 0.0], "arm_home": [2.97, 3.40, 1.21, -0.30, 1.12, -0.33], "finger_home": 0.3}
+
+
 def default_scene_config() -> dict:
     """Every tunable of the office scene, as plain TOML-friendly data (the domain spec overrides it).
 
@@ -111,11 +118,7 @@ def default_scene_config() -> dict:
     """
     config = common_config()
     config["layout"] = {
-        "arm_base": [0.0, 0.0, 0.0],
-        # Joint angles (rad) of a home pose with the pinch site ~0.35 m in front of the base and
-        # 0.25 m up, pointing down, touching nothing (at qpos0 the Jaco is folded into itself).
-        "arm_home": [2.97, 3.40, 1.21, -0.30, 1.12, -0.33],
-        "finger_home": 0.3,
+        **jaco_layout(),
         "hand_home": [1.05, 0.0, 0.25],
         # Robot crates: one of 50 and one of 40 units per kind, so each robot action
         # (90,0), (50,50), (0,90) is exactly two pick-and-place moves. Human tokens: one unit each,
