@@ -480,9 +480,7 @@ def compose_scene(
 
 
 def _check_items(items: list[dict]) -> None:
-    names = [entry["name"] for entry in items]
-    if len(set(names)) != len(names):
-        raise ValueError(f"item names must be unique, got {names}")
+    """Kinds, owners and units of the office's stocked items (compose_scene checks the names)."""
     for entry in items:
         if entry["kind"] not in KINDS:
             raise ValueError(f"item '{entry['name']}': kind must be one of {KINDS}, got {entry['kind']!r}")
