@@ -7,7 +7,7 @@
      that draws a body's visual geoms in place of its collision geoms (rerun-loader-mjcf does) then
      still draws them. Boxes, not planes (that loader skips untextured planes). -->
 <mujoco model="workspace">
-  <option timestep="0.004" integrator="implicitfast" cone="pyramidal"/>
+  <option timestep="0.004" integrator="implicitfast" cone="elliptic"/>
 
   <visual>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>

@@ -5,7 +5,7 @@
      World frame: the table top is the plane z = 0, the robot base sits at the origin and faces +x,
      the human stands across the table at x ~ 1.1. Lengths in metres. -->
 <mujoco model="office">
-  <option timestep="0.002" integrator="implicitfast" cone="pyramidal"/>
+  <option timestep="0.004" integrator="implicitfast" cone="elliptic"/>
 
   <visual>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
@@ -43,21 +43,26 @@
       <geom name="table_top" type="box" pos="0.45 0 -0.02" size="0.70 0.65 0.02" material="wood"/>
     </body>
 
-    <!-- Trays: the floor geom spans exactly the inner area (30 cm x 30 cm); scene.py reads each
-         tray's region from it. Walls stand outside that area. -->
+    <!-- Trays: free bodies (a push moves them, and the read-back follows them), 1.2 kg each. The
+         floor geom spans exactly the inner area (30 cm x 30 cm) and is the only geom touching the
+         table; the walls stand outside that area, 1 mm above the table. The domain moves each
+         body to its configured (and randomised) pose; the counting region is read from the floor
+         geom's pose at every read. -->
     <body name="paperclip_tray" pos="0.50 -0.21 0">
-      <geom name="paperclip_tray_floor" class="tray" pos="0 0 0.0025" size="0.15 0.15 0.0025" material="paperclip_tray"/>
-      <geom name="paperclip_tray_wall_px" class="tray" pos="0.155 0 0.0175" size="0.005 0.16 0.0175" material="paperclip_tray"/>
-      <geom name="paperclip_tray_wall_nx" class="tray" pos="-0.155 0 0.0175" size="0.005 0.16 0.0175" material="paperclip_tray"/>
-      <geom name="paperclip_tray_wall_py" class="tray" pos="0 0.155 0.0175" size="0.15 0.005 0.0175" material="paperclip_tray"/>
-      <geom name="paperclip_tray_wall_ny" class="tray" pos="0 -0.155 0.0175" size="0.15 0.005 0.0175" material="paperclip_tray"/>
+      <freejoint/>
+      <geom name="paperclip_tray_floor" class="tray" pos="0 0 0.0025" size="0.15 0.15 0.0025" mass="0.8" material="paperclip_tray"/>
+      <geom name="paperclip_tray_wall_px" class="tray" pos="0.155 0 0.0185" size="0.005 0.16 0.0175" mass="0.1" material="paperclip_tray"/>
+      <geom name="paperclip_tray_wall_nx" class="tray" pos="-0.155 0 0.0185" size="0.005 0.16 0.0175" mass="0.1" material="paperclip_tray"/>
+      <geom name="paperclip_tray_wall_py" class="tray" pos="0 0.155 0.0185" size="0.15 0.005 0.0175" mass="0.1" material="paperclip_tray"/>
+      <geom name="paperclip_tray_wall_ny" class="tray" pos="0 -0.155 0.0185" size="0.15 0.005 0.0175" mass="0.1" material="paperclip_tray"/>
     </body>
     <body name="staple_tray" pos="0.50 0.21 0">
-      <geom name="staple_tray_floor" class="tray" pos="0 0 0.0025" size="0.15 0.15 0.0025" material="staple_tray"/>
-      <geom name="staple_tray_wall_px" class="tray" pos="0.155 0 0.0175" size="0.005 0.16 0.0175" material="staple_tray"/>
-      <geom name="staple_tray_wall_nx" class="tray" pos="-0.155 0 0.0175" size="0.005 0.16 0.0175" material="staple_tray"/>
-      <geom name="staple_tray_wall_py" class="tray" pos="0 0.155 0.0175" size="0.15 0.005 0.0175" material="staple_tray"/>
-      <geom name="staple_tray_wall_ny" class="tray" pos="0 -0.155 0.0175" size="0.15 0.005 0.0175" material="staple_tray"/>
+      <freejoint/>
+      <geom name="staple_tray_floor" class="tray" pos="0 0 0.0025" size="0.15 0.15 0.0025" mass="0.8" material="staple_tray"/>
+      <geom name="staple_tray_wall_px" class="tray" pos="0.155 0 0.0185" size="0.005 0.16 0.0175" mass="0.1" material="staple_tray"/>
+      <geom name="staple_tray_wall_nx" class="tray" pos="-0.155 0 0.0185" size="0.005 0.16 0.0175" mass="0.1" material="staple_tray"/>
+      <geom name="staple_tray_wall_py" class="tray" pos="0 0.155 0.0185" size="0.15 0.005 0.0175" mass="0.1" material="staple_tray"/>
+      <geom name="staple_tray_wall_ny" class="tray" pos="0 -0.155 0.0185" size="0.15 0.005 0.0175" mass="0.1" material="staple_tray"/>
     </body>
 
     <!-- Stock pads: visual markers only (no collision) under the robot's crates and the human's tokens. -->

@@ -1,19 +1,29 @@
-"""Runs one motion plan in physics until it is done or fails, and says how it went.
+"""Runs one motion plan in physics until it is done or fails, then says how it went from the read-back.
 
-A plan is a sequence of primitives (move the arm's pinch site or the hand proxy to a point, place the
-arm at a point instantly, attach an item to a carrier, release, let things settle) plus the region
-(tray, pot) each manipulated item must end in. The
-executor steps physics in chunks of `control_period / timestep` steps between control updates
-(mujoco.mj_step with nstep), which keeps Python out of the inner loop: throughput stays close to raw
-mj_step on the same model. Status, in the order checked:
-  unstable  a MuJoCo warning (bad qacc/qpos/qvel, full contact or constraint buffers) or a NaN;
-  timeout   the arm did not reach a target (IK did not converge, or tracking did not settle in
-            time), or items did not come to rest;
-  dropped   a grasp missed its item, a carried item left its grasp, an item ended outside the region
-            the plan meant for it, or an item the plan did not touch entered or left a region;
-  ok        otherwise.
-Nothing is corrected after the fact: the physics state is what it is, and the caller reads counts
-from it.
+A plan is a sequence of primitives, each a short list of steps:
+  pick   above the item, straight down, close the fingers (or attach the hand proxy), straight up;
+  place  over the drop point, straight down, open the fingers (or let go), straight up;
+  move   the tool point to a point (goal reaching), or put the arm there at once;
+  home   back to the home pose;  settle  wait until every item is at rest.
+The executor steps physics in chunks of `control_period / timestep` steps between control updates
+(mujoco.mj_step with nstep), which keeps Python out of the inner loop.
+
+Nothing is assumed. A pick succeeds when, after the lift, the item is touched by at least
+`grasp.min_finger_contacts` finger geoms and sits where it sat in the hand when the fingers closed;
+while carried, an item that moves more than `grasp.carry_tolerance` in the hand has been dropped.
+After any failed step the hand opens, the arm retreats straight up and goes home, and the scene
+settles, so what is read back is wherever things came to rest. Status, in the order decided:
+  unstable   a MuJoCo warning (bad qacc/qpos/qvel, full contact or constraint buffers), a NaN, or
+             MuJoCo resetting the simulation; nothing after it can be trusted;
+  timeout    the arm did not reach a target in time (or the placement IK failed), or items did
+             not come to rest;
+  missed     a pick did not end with the item in the hand;
+  dropped    a carried item left the hand before it was placed;
+  misplaced  every step went as planned, but the read-back disagrees with the plan's intent: an
+             item it placed does not rest in its container, or an item it did not touch changed
+             container;
+  ok         every step went as planned and the read-back (sim/readback.py) shows exactly the
+             intended outcome.
 """
 
 from __future__ import annotations
@@ -24,8 +34,9 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from cirl_mujoco.sim.abstraction import region_of
-from cirl_mujoco.sim.controllers import ArmController, HandController, attach, carry_offset, release
+from cirl_mujoco.sim.controllers import CartesianArm, Fingers, HandProxy, PlacementIK
+from cirl_mujoco.sim.readback import Placement, placements
+from cirl_mujoco.sim.recorder import FrameRecorder
 from cirl_mujoco.sim.scene import Item, Scene
 
 _UNSTABLE_WARNINGS = (
@@ -36,41 +47,53 @@ _UNSTABLE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_CONTACTFULL,
     mujoco.mjtWarning.mjWARN_CNSTRFULL,
 )
-STATUSES = ("ok", "timeout", "dropped", "unstable")
+STATUSES = ("ok", "timeout", "missed", "dropped", "misplaced", "unstable")
+PRIMITIVE_KINDS = ("pick", "place", "move", "home", "settle")
+SPEEDS = ("travel", "approach", "carry")
+
+
+# --- steps --------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
 class MoveArm:
-    """Bring the pinch site to `target` (world, m), tool axis down."""
+    """A straight segment of the pinch site to `target` (world, m), tool axis down, turning to `yaw`
+    (rad about z; None keeps the present yaw), at the configured `speed` ("travel", "approach",
+    "carry")."""
 
     target: tuple[float, float, float]
+    yaw: float | None = None
+    speed: str = "travel"
 
 
 @dataclass(frozen=True)
 class MoveArmHome:
-    """Bring the arm back to its home joint angles."""
+    """A straight segment back to the home tool pose (the arm's home joint angles give it)."""
+
+    speed: str = "travel"
 
 
 @dataclass(frozen=True)
 class PlaceArm:
-    """Put the pinch site at `target` (tool axis down) at once: joint angles from IK solved from the
-    home pose (so the result does not depend on where the arm was), written into qpos with zero
-    joint velocity, no simulated time spent. For starting an episode or a phase at a given point
-    (e.g. the goal-reaching deployment start cell); the arm must hold nothing. IK failure: timeout."""
+    """Put the pinch site at `target` (tool axis down) at once: joint angles from the placement IK
+    solved from the home pose, written into qpos with zero velocity, no simulated time spent. For
+    starting a phase at a given point (the goal-reaching deployment start cell); the hand must hold
+    nothing. IK failure: timeout."""
 
     target: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
 class MoveHand:
-    """Bring the hand proxy's palm to `target` (world, m)."""
+    """Bring the hand proxy's palm to `target` (world, m) on a straight line."""
 
     target: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
-class Attach:
-    """Grasp `item` with `carrier` ("arm" | "hand"); it must be within the carrier's reach."""
+class Grasp:
+    """`carrier` ("arm" | "hand") takes `item`: the Jaco closes its fingers on it; the hand proxy
+    attaches it (its palm must be within grasp.hand_reach of the item's top)."""
 
     carrier: str
     item: str
@@ -78,7 +101,7 @@ class Attach:
 
 @dataclass(frozen=True)
 class Release:
-    """Let go of whatever `carrier` holds."""
+    """`carrier` lets go: the Jaco opens its fingers; the hand proxy detaches."""
 
     carrier: str
 
@@ -88,69 +111,102 @@ class Settle:
     """Hold still until every item is at rest (at least executor.settle_time)."""
 
 
-Primitive = MoveArm | MoveArmHome | PlaceArm | MoveHand | Attach | Release | Settle
+Step = MoveArm | MoveArmHome | PlaceArm | MoveHand | Grasp | Release | Settle
+
+
+@dataclass(frozen=True)
+class Primitive:
+    """One reported unit of a plan: `kind` (PRIMITIVE_KINDS), its steps, the item it handles and,
+    for a place, the container the item must end in."""
+
+    kind: str
+    steps: tuple[Step, ...]
+    item: str | None = None
+    container: str | None = None
 
 
 class PlanError(ValueError):
-    """The requested action cannot be made from what is in stock (or where things are now)."""
+    """The requested action cannot be planned from the scene as it is (nothing in stock, no room)."""
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What to do and who does it (for reports). An empty plan is valid (nothing happens, ok)."""
+
+    actor: str
+    primitives: tuple[Primitive, ...]
+
+    @property
+    def targets(self) -> dict[str, str]:
+        """Item -> the container each place primitive must leave it in."""
+        return {p.item: p.container for p in self.primitives if p.kind == "place"}
 
 
 def _point(p) -> tuple[float, float, float]:
     return (float(p[0]), float(p[1]), float(p[2]))
 
 
-def pick_and_place(
-    carrier: str,
-    item: str,
-    grasp,
-    place,
-    lift: float | None = None,
-    transit_z: float | None = None,
-) -> list[Primitive]:
-    """The eight primitives of one carry: above the grasp point, down, attach, up, over the place point,
-    down, release, up. "Up" is `lift` above each point (office) or the absolute height `transit_z`
-    (kitchen); give exactly one. Points are the carrier's tool point (pinch site / palm), world m."""
-    if (lift is None) == (transit_z is None):
-        raise ValueError("give exactly one of lift and transit_z")
-    move = MoveArm if carrier == "arm" else MoveHand
+def pick_and_place(carrier: str, item: str, grasp, place, container: str, transit_z: float, yaw=None) -> list[Primitive]:
+    """A pick of `item` at the tool point `grasp` and a place with the tool point at `place` (world, m),
+    travelling at height `transit_z` and approaching both points straight from above. For the arm,
+    `yaw` is the tool yaw that aligns the fingers with the item (kept through the carry)."""
     grasp, place = np.asarray(grasp, dtype=float), np.asarray(place, dtype=float)
-
-    def up(p: np.ndarray) -> np.ndarray:
-        return p + np.array([0.0, 0.0, lift]) if lift is not None else np.array([p[0], p[1], transit_z])
-
+    above_grasp = _point([grasp[0], grasp[1], transit_z])
+    above_place = _point([place[0], place[1], transit_z])
+    if carrier == "arm":
+        pick_steps = (
+            MoveArm(above_grasp, yaw, "travel"),
+            MoveArm(_point(grasp), yaw, "approach"),
+            Grasp("arm", item),
+            MoveArm(above_grasp, yaw, "carry"),
+        )
+        place_steps = (
+            MoveArm(above_place, yaw, "carry"),
+            MoveArm(_point(place), yaw, "approach"),
+            Release("arm"),
+            MoveArm(above_place, yaw, "travel"),
+        )
+    else:
+        pick_steps = (MoveHand(above_grasp), MoveHand(_point(grasp)), Grasp("hand", item), MoveHand(above_grasp))
+        place_steps = (MoveHand(above_place), MoveHand(_point(place)), Release("hand"), MoveHand(above_place))
     return [
-        move(_point(up(grasp))),
-        move(_point(grasp)),
-        Attach(carrier, item),
-        move(_point(up(grasp))),
-        move(_point(up(place))),
-        move(_point(place)),
-        Release(carrier),
-        move(_point(up(place))),
+        Primitive("pick", pick_steps, item=item),
+        Primitive("place", place_steps, item=item, container=container),
     ]
 
 
-@dataclass(frozen=True)
-class Plan:
-    """What to do, who does it (for reports), and the region key (scene.regions) each manipulated
-    item must end in. An empty `steps` is a valid plan (nothing happens, status ok)."""
+# --- results ------------------------------------------------------------------------------------
 
-    actor: str
-    steps: tuple[Primitive, ...]
-    targets: dict[str, str] = field(default_factory=dict)
+
+@dataclass(frozen=True)
+class PrimitiveOutcome:
+    """How one primitive went: success as the executor and the read-back saw it; detail says why not."""
+
+    kind: str
+    item: str | None
+    success: bool
+    detail: str = ""
 
 
 @dataclass(frozen=True)
 class ExecutionResult:
-    """status is one of STATUSES; detail says what failed (empty when ok); failed_step indexes
-    plan.steps (None when ok or when only the final checks failed); steps counts physics steps."""
+    """status is one of STATUSES; detail says what failed (empty when ok); failed_primitive indexes
+    plan.primitives (None when no step failed); steps counts physics steps; outcomes has one entry
+    per primitive that started (the ones after a failure did not); placements is the read-back after
+    the plan; max_deviation is the largest distance (m) of the tool point from its straight segment;
+    carry_contacts maps each item the Jaco carried to the fewest finger geoms that touched it at any
+    control update of the carry (after the pick's lift was checked, until the fingers open)."""
 
     status: str
     detail: str
     steps: int
     sim_seconds: float
     wall_seconds: float
-    failed_step: int | None
+    failed_primitive: int | None
+    outcomes: tuple[PrimitiveOutcome, ...]
+    placements: dict[str, Placement]
+    max_deviation: float
+    carry_contacts: dict[str, int] = field(default_factory=dict)
 
     @property
     def steps_per_second(self) -> float:
@@ -163,104 +219,70 @@ class _Failure(Exception):
         self.status, self.detail = status, detail
 
 
-class FrameRecorder:
-    """Samples the scene every `every` physics steps into growable numpy arrays (every=0: off;
-    None: the config's executor.record_every). Sampling counts steps across runs, so one recorder
-    can follow a whole episode; call record() yourself for a frame of the initial state.
+@dataclass
+class _Held:
+    """An item in a carrier: where it sat relative to the carrier when taken, and (arm) the fewest
+    finger geoms seen touching it since."""
 
-    arrays() gives, for F frames and B = model.nbody bodies (body_names gives their order):
-      time (F,), xpos (F, B, 3), xquat (F, B, 4) as w x y z, hand (F, 3) hand-proxy position (only
-      in scenes with a hand proxy), ee (F, 3) pinch-site position; all float64, in world
-      coordinates, ready for column sends. A PlaceArm jump takes no physics steps, so it is only
-      sampled with the next frame (call record() after it for a frame of the placed arm).
-    """
+    item: Item
+    offset: np.ndarray
+    min_contacts: int = 1 << 30
 
-    def __init__(self, scene: Scene, every: int | None = None, capacity: int = 1024):
-        if every is None:
-            every = int(scene.config["executor"]["record_every"])
-        if every < 0:
-            raise ValueError("recorder interval must be >= 0")
-        self.scene, self.every = scene, every
-        self.body_names = [scene.model.body(i).name for i in range(scene.model.nbody)]
-        self._n = 0
-        self._since = 0
-        nb = scene.model.nbody
-        self._time = np.empty(capacity)
-        self._xpos = np.empty((capacity, nb, 3))
-        self._xquat = np.empty((capacity, nb, 4))
-        self._hand = np.empty((capacity, 3))
-        self._ee = np.empty((capacity, 3))
 
-    @property
-    def enabled(self) -> bool:
-        return self.every > 0
-
-    def steps_to_next(self) -> int:
-        return self.every - self._since
-
-    def advanced(self, nsteps: int) -> None:
-        """Physics moved `nsteps` steps (never past the next sample point); record when one is due."""
-        self._since += nsteps
-        if self._since >= self.every:
-            self._since = 0
-            self.record()
-
-    def record(self) -> None:
-        if self._n == len(self._time):
-            self._grow()
-        d, i = self.scene.data, self._n
-        self._time[i] = d.time
-        self._xpos[i] = d.xpos
-        self._xquat[i] = d.xquat
-        if self.scene.hand_mocap_id is not None:
-            self._hand[i] = d.mocap_pos[self.scene.hand_mocap_id]
-        self._ee[i] = d.site_xpos[self.scene.ee_site_id]
-        self._n += 1
-
-    def _grow(self) -> None:
-        for name in ("_time", "_xpos", "_xquat", "_hand", "_ee"):
-            old = getattr(self, name)
-            new = np.empty((2 * len(old),) + old.shape[1:])
-            new[: len(old)] = old
-            setattr(self, name, new)
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        n = self._n
-        frames = {"time": self._time[:n], "xpos": self._xpos[:n], "xquat": self._xquat[:n]}
-        if self.scene.hand_mocap_id is not None:
-            frames["hand"] = self._hand[:n]
-        frames["ee"] = self._ee[:n]
-        return frames
+# --- the executor -------------------------------------------------------------------------------
 
 
 class Executor:
-    """Interprets plans on one scene. Keeps the controllers (and the IK scratch model) across plans.
+    """Interprets plans on one scene, keeping the controllers across plans.
 
     run() reports physical outcomes as a status; a malformed plan (an unknown carrier, releasing
     nothing, grasping while holding) is a bug in the caller and raises ValueError instead.
+    `observer(executor)`, when given, is called after every control update (tests use it to check
+    the physics as it happens).
     """
 
-    def __init__(self, scene: Scene):
+    def __init__(self, scene: Scene, observer=None):
         self.scene = scene
         cfg = scene.config
         self.chunk = max(1, round(cfg["physics"]["control_period"] / scene.model.opt.timestep))
-        self.arm = ArmController(scene)
-        self.hand = HandController(scene)
-        self.carried: dict[str, Item] = {}
-        self._arm_cfg, self._grasp_cfg, self._exec_cfg = cfg["arm"], cfg["grasp"], cfg["executor"]
+        self.arm = CartesianArm(scene)
+        self.fingers = Fingers(scene)
+        self.hand = HandProxy(scene)
+        self.observer = observer
+        self.carried: dict[str, _Held] = {}
+        self._cfg = cfg
+        self._speeds = {name: float(cfg["arm"][f"{name}_speed"]) for name in SPEEDS}
         self._item_dofs = np.array(
             [dof for it in scene.items for dof in range(it.dof_adr, it.dof_adr + 6)], dtype=np.int64
         )
+        self._finger_lookup = np.zeros(scene.model.ngeom, dtype=bool)
+        self._finger_lookup[list(scene.finger_geoms)] = True
+        self._owner_lookup = np.full(scene.model.ngeom, -1, dtype=np.int64)
+        for it in scene.items:
+            self._owner_lookup[list(it.geoms)] = it.body_id
+        self._placement_ik: PlacementIK | None = None
+        self._home_pose = self._tool_pose_at(scene.home_qpos)
         self._recorder: FrameRecorder | None = None
         self._warnings0 = self._warning_count()
         self._steps = 0
-        self.arm.hold()
+        self._max_deviation = 0.0
+        self._carry_contacts: dict[str, int] = {}
+        self.arm.hold(scene.data.time)
+
+    def _tool_pose_at(self, qpos: np.ndarray) -> tuple[np.ndarray, float]:
+        """Pinch-site position and yaw at a full configuration (a kinematics pass on scratch data)."""
+        data = mujoco.MjData(self.scene.model)
+        data.qpos[:] = qpos
+        mujoco.mj_kinematics(self.scene.model, data)
+        rotation = data.site_xmat[self.scene.ee_site_id].reshape(3, 3)
+        return data.site_xpos[self.scene.ee_site_id].copy(), float(np.arctan2(rotation[1, 0], rotation[0, 0]))
 
     def reset(self) -> None:
-        """Reset the scene to its home state and the controllers with it (nothing carried)."""
+        """Reset the scene to its built state and the controllers with it (nothing carried)."""
         self.scene.reset()
         self.carried.clear()
-        self.arm.hold()
+        self.fingers.set(0.0)
+        self.arm.hold(self.scene.data.time)
         self.hand.stop(self.scene.data.time)
 
     def run(self, plan: Plan, recorder: FrameRecorder | None = None) -> ExecutionResult:
@@ -268,88 +290,94 @@ class Executor:
         self._recorder = recorder if recorder is not None and recorder.enabled else None
         self._warnings0 = self._warning_count()
         self._steps = 0
+        self._max_deviation = 0.0
+        self._carry_contacts = {}
         start_wall, start_sim = time.perf_counter(), d.time
-        membership0 = self._membership()
+        before = placements(self.scene)
         status, detail, failed = "ok", "", None
-        for index, primitive in enumerate(plan.steps):
+        outcomes: list[PrimitiveOutcome] = []
+        self.arm.hold(d.time)
+        for index, primitive in enumerate(plan.primitives):
             try:
-                self._execute(primitive)
+                for step in primitive.steps:
+                    self._execute(step, primitive.kind)
+                if primitive.kind == "pick":
+                    self._check_pick(primitive)
             except _Failure as failure:
                 status, detail, failed = failure.status, failure.detail, index
-                self.arm.hold()
+                outcomes.append(PrimitiveOutcome(primitive.kind, primitive.item, False, failure.detail))
                 break
-        if status == "ok":
-            status, detail = self._final_check(plan, membership0)
+            outcomes.append(PrimitiveOutcome(primitive.kind, primitive.item, True))
+        if status not in ("ok", "unstable"):
+            status, detail = self._recover(status, detail)
+        if status != "unstable":
+            after = placements(self.scene)
+            outcomes = self._judge_places(plan, outcomes, after)
+            if status == "ok":
+                status, detail = self._final_check(plan, before, after)
+        else:
+            after = {name: Placement(None, "unstable") for name in before}
         return ExecutionResult(
             status=status,
             detail=detail,
             steps=self._steps,
             sim_seconds=d.time - start_sim,
             wall_seconds=time.perf_counter() - start_wall,
-            failed_step=failed,
+            failed_primitive=failed,
+            outcomes=tuple(outcomes),
+            placements=after,
+            max_deviation=self._max_deviation,
+            carry_contacts=dict(self._carry_contacts),
         )
 
-    # --- primitives -------------------------------------------------------------------------------
+    # --- steps ------------------------------------------------------------------------------------
 
-    def _execute(self, primitive: Primitive) -> None:
+    def _execute(self, step: Step, kind: str) -> None:
         d = self.scene.data
-        if isinstance(primitive, MoveArm):
-            target = np.asarray(primitive.target, dtype=float)
-            solution = self.arm.ik.solve(self.scene.arm_q(), target)
-            if not solution.converged:
-                raise _Failure(
-                    "timeout",
-                    f"IK did not converge for arm target {target.round(3).tolist()} "
-                    f"(position error {solution.position_error:.4f} m)",
-                )
-            self._move_arm(solution.q, target)
-        elif isinstance(primitive, MoveArmHome):
-            home = self.scene.home_qpos[self.scene.arm_qpos_adr]
-            self._move_arm(home, None)
-        elif isinstance(primitive, PlaceArm):
-            self._place_arm(np.asarray(primitive.target, dtype=float))
-        elif isinstance(primitive, MoveHand):
+        if isinstance(step, MoveArm):
+            self._move_arm(np.asarray(step.target, dtype=float), step.yaw, step.speed, kind)
+        elif isinstance(step, MoveArmHome):
+            position, yaw = self._home_pose
+            self._move_arm(position, yaw, step.speed, kind)
+        elif isinstance(step, PlaceArm):
+            self._place_arm(np.asarray(step.target, dtype=float))
+        elif isinstance(step, MoveHand):
             if not self.scene.has_hand:
                 raise ValueError(f"malformed plan: the {self.scene.kind} scene has no hand proxy to move")
-            duration = self.hand.move_to(np.asarray(primitive.target, dtype=float), d.time)
-            self._run_for(duration)
-        elif isinstance(primitive, Attach):
-            self._attach(primitive)
-        elif isinstance(primitive, Release):
-            item = self.carried.pop(primitive.carrier, None)
-            if item is None:
-                raise ValueError(f"malformed plan: {primitive.carrier} told to release but holds nothing")
-            release(self.scene, primitive.carrier, item)
-        elif isinstance(primitive, Settle):
-            self._settle()
+            self._run_for(self.hand.move_to(np.asarray(step.target, dtype=float), d.time), kind)
+        elif isinstance(step, Grasp):
+            self._grasp(step)
+        elif isinstance(step, Release):
+            self._release(step.carrier, kind)
+        elif isinstance(step, Settle):
+            self._settle(kind)
         else:
-            raise TypeError(f"not a primitive: {primitive!r}")
+            raise TypeError(f"not a step: {step!r}")
 
-    def _move_arm(self, q_goal: np.ndarray, target: np.ndarray | None) -> None:
-        d, scene, cfg = self.scene.data, self.scene, self._arm_cfg
-        duration = self.arm.move_to_joints(q_goal, d.time)
-        self._run_for(duration)
+    def _move_arm(self, target: np.ndarray, yaw: float | None, speed: str, kind: str) -> None:
+        if speed not in self._speeds:
+            raise ValueError(f"malformed plan: speed must be one of {SPEEDS}, got {speed!r}")
+        d, cfg = self.scene.data, self._cfg["arm"]
+        self._run_for(self.arm.move_to(target, yaw, self._speeds[speed], d.time), kind)
         deadline = d.time + cfg["settle_timeout"]
         while True:
-            if target is None:
-                error = float(np.max(np.abs(scene.arm_q() - q_goal)))
-                reached = error < cfg["joint_tolerance"]
-            else:
-                error = float(np.linalg.norm(scene.ee_pos() - target))
-                reached = error < cfg["position_tolerance"]
-            still = float(np.max(np.abs(d.qvel[scene.arm_dof_adr]))) < cfg["settle_speed"]
-            if reached and still:
-                return
+            error = float(np.linalg.norm(self.scene.ee_pos() - target))
+            still = float(np.max(np.abs(d.qvel[self.scene.arm_dof_adr]))) < cfg["settle_speed"]
+            if error < cfg["position_tolerance"] and still:
+                break
             if d.time >= deadline:
-                goal = "home" if target is None else str(target.round(3).tolist())
-                raise _Failure("timeout", f"arm did not settle at {goal} (error {error:.4f})")
-            self._tick()
+                self._max_deviation = max(self._max_deviation, self.arm.max_deviation)
+                raise _Failure("timeout", f"arm did not reach {target.round(3).tolist()} (error {error:.4f} m)")
+            self._tick(kind)
+        self._max_deviation = max(self._max_deviation, self.arm.max_deviation)
 
     def _place_arm(self, target: np.ndarray) -> None:
         if "arm" in self.carried:
-            raise ValueError(f"malformed plan: arm told to jump while holding {self.carried['arm'].name}")
+            raise ValueError(f"malformed plan: arm told to jump while holding {self.carried['arm'].item.name}")
         scene, d = self.scene, self.scene.data
-        solution = self.arm.ik.solve(scene.home_qpos[scene.arm_qpos_adr], target)
+        if self._placement_ik is None:
+            self._placement_ik = PlacementIK(scene)
+        solution = self._placement_ik.solve(scene.home_qpos[scene.arm_qpos_adr], target)
         if not solution.converged:
             raise _Failure(
                 "timeout",
@@ -358,38 +386,116 @@ class Executor:
             )
         d.qpos[scene.arm_qpos_adr] = solution.q
         d.qvel[scene.arm_dof_adr] = 0.0
-        d.qpos[scene.finger_qpos_adr] = self.arm.finger_target
+        d.qpos[scene.finger_qpos_adr] = self._cfg["fingers"]["home"]
         d.qvel[scene.finger_dof_adr] = 0.0
         mujoco.mj_forward(scene.model, d)
-        self.arm.hold()
+        self.arm.hold(d.time)
         error = float(np.linalg.norm(scene.ee_pos() - target))
-        if error >= self._arm_cfg["position_tolerance"]:
+        if error >= self._cfg["arm"]["position_tolerance"]:
             raise _Failure("timeout", f"arm placed {error:.4f} m from {target.round(3).tolist()}")
 
-    def _attach(self, primitive: Attach) -> None:
-        if primitive.carrier not in self.scene.carrier_body:
-            raise ValueError(
-                f"carrier must be one of {tuple(self.scene.carrier_body)} in the {self.scene.kind} scene, "
-                f"got {primitive.carrier!r}"
-            )
-        if primitive.carrier in self.carried:
-            held = self.carried[primitive.carrier].name
-            raise ValueError(f"malformed plan: {primitive.carrier} told to grasp while holding {held}")
-        scene, item = self.scene, self.scene.item(primitive.item)
-        grip = scene.ee_pos() if primitive.carrier == "arm" else scene.hand_pos()
-        top = scene.item_pos(item) + np.array([0.0, 0.0, item.half_height])
-        reach = self._grasp_cfg["arm_reach" if primitive.carrier == "arm" else "hand_reach"]
-        gap = float(np.linalg.norm(grip - top))
-        if gap > reach:
-            raise _Failure(
-                "dropped",
-                f"{primitive.carrier} missed {item.name}: {gap:.3f} m from its top (reach {reach} m)",
-            )
-        attach(scene, primitive.carrier, item)
-        self.carried[primitive.carrier] = item
+    def _carrier_frame(self, carrier: str) -> tuple[np.ndarray, np.ndarray]:
+        d = self.scene.data
+        if carrier == "arm":
+            return d.site_xpos[self.scene.ee_site_id], d.site_xmat[self.scene.ee_site_id].reshape(3, 3)
+        body = self.scene.hand_body_id
+        return d.xpos[body], d.xmat[body].reshape(3, 3)
 
-    def _settle(self) -> None:
-        d, cfg = self.scene.data, self._exec_cfg
+    def _offset_in(self, carrier: str, item: Item) -> np.ndarray:
+        origin, rotation = self._carrier_frame(carrier)
+        return rotation.T @ (self.scene.data.xpos[item.body_id] - origin)
+
+    def _grasp(self, step: Grasp) -> None:
+        scene = self.scene
+        if step.carrier not in ("arm", "hand") or (step.carrier == "hand" and not scene.has_hand):
+            raise ValueError(f"malformed plan: no carrier {step.carrier!r} in the {scene.kind} scene")
+        if step.carrier in self.carried:
+            held = self.carried[step.carrier].item.name
+            raise ValueError(f"malformed plan: {step.carrier} told to grasp while holding {held}")
+        item = scene.item(step.item)
+        if step.carrier == "hand":
+            top = scene.item_pos(item) + np.array([0.0, 0.0, item.half_height])
+            reach = self._cfg["grasp"]["hand_reach"]
+            gap = float(np.linalg.norm(scene.hand_pos() - top))
+            if gap > reach:
+                raise _Failure("missed", f"hand missed {item.name}: {gap:.3f} m from its top (reach {reach} m)")
+            self._attach_hand(item)
+        else:
+            self._move_fingers(self._cfg["fingers"]["close"], "pick")
+            self.fingers.grip()
+            contacts = self._finger_contacts(item)
+            if contacts < self._cfg["grasp"]["min_finger_contacts"]:
+                raise _Failure("missed", f"fingers closed on {item.name} with {contacts} finger geoms touching it")
+        self.carried[step.carrier] = _Held(item, self._offset_in(step.carrier, item))
+
+    def _attach_hand(self, item: Item) -> None:
+        """Switch on the hand proxy's weld to `item` at the bodies' present relative pose.
+
+        Weld data layout: anchor (3, in body2's frame), relative position of body2 in body1's frame
+        (3), relative orientation body1 -> body2 (4), torque scale (1). The relative pose is model
+        data, so every attach rewrites all of it and reusing a scene stays deterministic.
+        """
+        m, d = self.scene.model, self.scene.data
+        eq = self.scene.hand_welds[item.name]
+        b1 = self.scene.hand_body_id
+        rel_pos = d.xmat[b1].reshape(3, 3).T @ (d.xpos[item.body_id] - d.xpos[b1])
+        inv_q1, rel_quat = np.zeros(4), np.zeros(4)
+        mujoco.mju_negQuat(inv_q1, d.xquat[b1])
+        mujoco.mju_mulQuat(rel_quat, inv_q1, d.xquat[item.body_id])
+        m.eq_data[eq, 0:3] = 0.0
+        m.eq_data[eq, 3:6] = rel_pos
+        m.eq_data[eq, 6:10] = rel_quat
+        m.eq_data[eq, 10] = 1.0
+        d.eq_active[eq] = 1
+
+    def _release(self, carrier: str, kind: str) -> None:
+        held = self.carried.pop(carrier, None)
+        if held is None:
+            raise ValueError(f"malformed plan: {carrier} told to release but holds nothing")
+        if carrier == "hand":
+            self.scene.data.eq_active[self.scene.hand_welds[held.item.name]] = 0
+        else:
+            self._carry_contacts[held.item.name] = min(
+                self._carry_contacts.get(held.item.name, 1 << 30), held.min_contacts
+            )
+            self._move_fingers(self._cfg["fingers"]["open"], kind)
+
+    def _move_fingers(self, command: float, kind: str) -> None:
+        """Command the fingers and run until they have been still for fingers.still_time."""
+        cfg, d = self._cfg["fingers"], self.scene.data
+        self.fingers.set(command)
+        start, still_since = d.time, None
+        while d.time - start < cfg["max_time"]:
+            self._tick(kind)
+            if self.fingers.speed() < cfg["still_speed"]:
+                still_since = d.time if still_since is None else still_since
+                if d.time - still_since >= cfg["still_time"] and d.time - start >= cfg["min_time"]:
+                    return
+            else:
+                still_since = None
+
+    def _finger_contacts(self, item: Item) -> int:
+        """How many distinct finger geoms touch `item` now."""
+        d = self.scene.data
+        if d.ncon == 0:
+            return 0
+        g1, g2 = d.contact.geom1[: d.ncon], d.contact.geom2[: d.ncon]
+        owner, finger = self._owner_lookup, self._finger_lookup
+        touching = np.concatenate([g2[(owner[g1] == item.body_id) & finger[g2]], g1[(owner[g2] == item.body_id) & finger[g1]]])
+        return int(np.unique(touching).size)
+
+    def _check_pick(self, primitive: Primitive) -> None:
+        """After the lift: the item is still in the hand (see the module docstring)."""
+        held = next((h for h in self.carried.values() if h.item.name == primitive.item), None)
+        if held is None:
+            raise _Failure("missed", f"{primitive.item} is not in any hand after the pick")
+        if "arm" in self.carried and self.carried["arm"] is held:
+            contacts = self._finger_contacts(held.item)
+            if contacts < self._cfg["grasp"]["min_finger_contacts"]:
+                raise _Failure("missed", f"{held.item.name} touched by {contacts} finger geoms after the lift")
+
+    def _settle(self, kind: str) -> None:
+        d, cfg = self.scene.data, self._cfg["executor"]
         start = d.time
         while True:
             speeds = d.qvel[self._item_dofs]
@@ -398,19 +504,46 @@ class Executor:
                 return
             if d.time - start >= cfg["max_settle_time"]:
                 raise _Failure("timeout", f"items still moving after {cfg['max_settle_time']} s")
-            self._tick()
+            self._tick(kind)
+
+    def _recover(self, status: str, detail: str) -> tuple[str, str]:
+        """After a failed step: open the hand, retreat straight up, go home, settle. Returns the
+        status (the first failure's, or unstable if physics blew up on the way) and `detail` with
+        anything that went wrong on the way appended."""
+        d, scene = self.scene.data, self.scene
+        height = self._cfg["executor"]["retreat_height"]
+        try:
+            for carrier in list(self.carried):
+                self._release(carrier, "recover")
+            if self.fingers.closing:
+                self._move_fingers(self._cfg["fingers"]["open"], "recover")
+            up = scene.ee_pos()
+            up[2] = max(up[2], height)
+            self._move_arm(up, None, "travel", "recover")
+            self._execute(MoveArmHome(), "recover")
+            if scene.has_hand:
+                hand_up = scene.hand_pos()
+                hand_up[2] = max(hand_up[2], height)
+                self._run_for(self.hand.move_to(hand_up, d.time), "recover")
+                self._run_for(self.hand.move_to(scene.hand_home, d.time), "recover")
+            self._settle("recover")
+        except _Failure as failure:
+            status = "unstable" if failure.status == "unstable" else status
+            detail = f"{detail}; recovery: {failure.detail}"
+        return status, detail
 
     # --- stepping ---------------------------------------------------------------------------------
 
-    def _run_for(self, duration: float) -> None:
+    def _run_for(self, duration: float, kind: str) -> None:
         end = self.scene.data.time + duration
         while self.scene.data.time < end - 1e-9:
-            self._tick()
+            self._tick(kind)
 
-    def _tick(self) -> None:
-        """One control update, then `chunk` physics steps, then the safety checks."""
+    def _tick(self, kind: str) -> None:
+        """One control update, then `chunk` physics steps, then the safety and carry checks."""
         scene, d = self.scene, self.scene.data
         self.arm.apply(d.time)
+        self.fingers.apply()
         self.hand.apply(d.time)
         remaining = self.chunk
         recorder = self._recorder
@@ -430,43 +563,59 @@ class Executor:
             raise _Failure("unstable", f"MuJoCo reset the simulation after an instability before t={t_end:.3f} s")
         if self._warning_count() != self._warnings0 or not np.isfinite(d.qacc).all():
             raise _Failure("unstable", f"MuJoCo reported instability at t={d.time:.3f} s")
-        tolerance = self._grasp_cfg["carry_tolerance"]
-        for carrier, item in self.carried.items():
-            offset = carry_offset(scene, carrier, item)
-            if offset > tolerance:
-                raise _Failure("dropped", f"{item.name} slipped {offset:.3f} m from the {carrier}'s grasp")
+        tolerance = self._cfg["grasp"]["carry_tolerance"]
+        for carrier, held in self.carried.items():
+            if carrier == "arm" and kind == "place":
+                held.min_contacts = min(held.min_contacts, self._finger_contacts(held.item))
+            moved = float(np.linalg.norm(self._offset_in(carrier, held.item) - held.offset))
+            if moved > tolerance:
+                status = "missed" if kind == "pick" else "dropped"
+                raise _Failure(status, f"{held.item.name} moved {moved:.3f} m in the {carrier}'s grasp")
+        if self.observer is not None:
+            self.observer(self)
 
     def _warning_count(self) -> int:
         return int(sum(self.scene.data.warning[w].number for w in _UNSTABLE_WARNINGS))
 
     # --- outcome ----------------------------------------------------------------------------------
 
-    def _membership(self) -> dict[str, str | None]:
-        """Which region (key of scene.regions) each item's origin lies in, or None."""
-        return {item.name: region_of(self.scene, item) for item in self.scene.items}
-
-    def _final_check(self, plan: Plan, before: dict[str, str | None]) -> tuple[str, str]:
-        after = self._membership()
-        regions = self.scene.regions
-        problems = []
-        for name, key in plan.targets.items():
-            if after[name] != key:
-                where = "no region" if after[name] is None else f"the {regions[after[name]].label}"
-                problems.append(f"{name} ended in {where}, not the {regions[key].label}")
-        for name in after:
-            if name not in plan.targets and after[name] != before[name]:
-                problems.append(
-                    f"{name} was moved from {before[name] or 'stock'} to {after[name] or 'stock'}"
+    @staticmethod
+    def _judge_places(plan: Plan, outcomes: list[PrimitiveOutcome], after: dict[str, Placement]) -> list[PrimitiveOutcome]:
+        """A place succeeded only if the read-back shows its item resting in its container."""
+        judged = []
+        for primitive, outcome in zip(plan.primitives, outcomes, strict=False):
+            if primitive.kind == "place" and outcome.success and after[primitive.item].container != primitive.container:
+                where = after[primitive.item]
+                outcome = PrimitiveOutcome(
+                    "place", primitive.item, False, f"{primitive.item} is {where.reason or 'elsewhere'}, not in the {primitive.container}"
                 )
-        return ("dropped", "; ".join(problems)) if problems else ("ok", "")
+            judged.append(outcome)
+        return judged
+
+    def _final_check(self, plan: Plan, before: dict[str, Placement], after: dict[str, Placement]) -> tuple[str, str]:
+        containers = self.scene.containers
+        problems = []
+        targets = plan.targets
+        for name, key in targets.items():
+            if after[name].container != key:
+                where = after[name]
+                at = f"the {containers[where.container].label}" if where.container else f"no container ({where.reason})"
+                problems.append(f"{name} ended in {at}, not the {containers[key].label}")
+        for name, place in after.items():
+            if name not in targets and place.container != before[name].container:
+                problems.append(f"{name} was moved from {before[name].container or 'no container'} to "
+                                f"{place.container or 'no container'}")
+        return ("misplaced", "; ".join(problems)) if problems else ("ok", "")
 
 
 def raw_steps_per_second(scene: Scene, steps: int = 2000) -> float:
     """Throughput of bare mj_step (one nstep call) on the scene's compiled model, from a copy of the
-    present state held still by zero velocity commands: the yardstick for executor throughput."""
+    present state (its contacts, grasps and controls included): the yardstick for executor
+    throughput."""
     data = mujoco.MjData(scene.model)
     data.qpos[:] = scene.data.qpos
     data.qvel[:] = scene.data.qvel
+    data.ctrl[:] = scene.data.ctrl
     data.mocap_pos[:] = scene.data.mocap_pos
     data.mocap_quat[:] = scene.data.mocap_quat
     data.eq_active[:] = scene.data.eq_active

@@ -1,29 +1,31 @@
-"""Scene composition shared by every physical task, and the office-supply scene.
+"""Scene composition shared by every physical task: our MJCF plus dm_control's Jaco, compiled once.
 
-Our MJCF (assets/) plus dm_control's Jaco arm and hand, composed with dm_control.mjcf and compiled once
-into a plain mujoco.MjModel / MjData. `compose_scene` is the one path every scene takes (office here,
-kitchen in kitchen.py, goal reaching in reach.py): a task builds its root MJCF (table, containers,
-markers), then `compose_scene` attaches the Jaco, instantiates the stocked items from their templates,
-generates the grasp welds and collects every handle into a `Scene`.
+`compose_scene` is the one path every scene takes (the office, the kitchen and the goal-reaching
+scenes are built by their domains in cirl_mujoco/domains): a task builds its root MJCF (table,
+containers, markers), then `compose_scene` attaches the Jaco, instantiates the stocked items from
+their templates with their physical properties, generates the hand proxy's attachment welds and
+collects every handle into a `Scene`.
 
-Why composition rather than one big XML: the Jaco comes from the installed dm_control package (never
-copied), items are instantiated from small templates as many times as the config stocks them, and
-the grasp welds are generated per (carrier, item) pair. Everything downstream (controllers, executor,
-abstraction) works on the compiled model through the named handles collected in `Scene`, never on
-names or MJCF elements.
-
-Grasping is a suction weld: one inactive weld equality per (carrier, item) pair, carrier being the
-Jaco hand body or the human-hand mocap body. Attaching activates the weld with the relative pose the
-two bodies have at that moment (so nothing jumps); releasing deactivates it and the item falls under
-physics. The Jaco fingers stay open; they still collide with the world.
+Grasping is physical on the robot's side: nothing attaches an item to the Jaco. Its three fingers
+close on the item through their own velocity actuators and the item is held by contact and friction
+alone (controllers.Fingers, executor.Grasp). To make that work and fail honestly:
+- every item geom has contact priority 1, so a contact with an item takes the item's friction,
+  condim, solref and solimp, never the larger friction of the finger it touches (MuJoCo otherwise
+  mixes frictions by taking the maximum, and lowering an item's friction would change nothing);
+- items carry the Jaco hand's own hard contact settings (solref 0.01, solimp 0.99/0.999/0.001) and
+  torsional friction (condim 4);
+- friction cones are elliptic with impratio 10 (pyramidal cones let a held box slide out, see
+  docs/physics.md for the measurements).
+The human-hand proxy stands in for a person: it keeps a kinematic attachment (a weld equality to the
+item it carries, switched on at the present relative pose), but it has collision geometry, and what
+it releases falls and settles under physics.
 """
 
 from __future__ import annotations
 
-import copy
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -37,67 +39,118 @@ with warnings.catch_warnings():
 
 from cirl_mujoco.paths import asset_path
 
-KINDS = ("paperclip", "staple")
-OWNERS = ("human", "robot")
-CARRIERS = ("arm", "hand")
 ARM_JOINTS = ("joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6")
 FINGER_JOINTS = ("finger_1", "finger_2", "finger_3")
+FINGER_GEOMS = tuple(f"finger_{part}_{i}" for i in (1, 2, 3) for part in ("knuckle", "tip"))
 HAND_PROXY_BODY = "hand_proxy"
-_ITEM_TEMPLATE = {"human": "office/token.xml", "robot": "office/crate.xml"}
-_KIND_RGBA = {"paperclip": (0.55, 0.75, 1.0, 1.0), "staple": (1.0, 0.55, 0.45, 1.0)}
-_ARM_PREFIX = "jaco_arm/"
-_HAND_PREFIX = "jaco_arm/jaco_hand/"
-
-
-def _item(name: str, kind: str, units: int, owner: str, xy: list[float]) -> dict:
-    return {"name": name, "kind": kind, "units": units, "owner": owner, "xy": xy}
+ARM_PREFIX = "jaco_arm/"
+HAND_PREFIX = "jaco_arm/jaco_hand/"
+# The Jaco hand's own contact softness (dm_control's kinova/common.xml), given to every item so a
+# contact between a finger and an item is as hard as the hand was tuned for.
+ITEM_SOLREF = (0.01, 1.0)
+ITEM_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
+CONES = {"elliptic": "elliptic", "pyramidal": "pyramidal"}
 
 
 def common_config() -> dict:
-    """The sections every scene shares: physics, ik, arm, hand, grasp, executor (see
-    `default_scene_config` for what each setting does). Each task's default config starts from a
-    fresh copy of this and adds its own layout and plan sections."""
+    """The sections every scene shares (each task's default config starts from a fresh copy).
+
+    physics: integration and contact model. ik: placement IK (no motion uses it). arm: Cartesian tracking (controllers.CartesianArm).
+    fingers: the Jaco fingers' velocity commands and when a grasp counts as closed. hand: the human
+    hand proxy's motion. grasp: reach of the hand proxy's attachment, what counts as holding.
+    executor: settling, tolerances, frame recording. readback: when an item counts as at rest.
+    items: the stocked items' physical properties (scaled per item by scene randomization).
+    """
     return {
         "physics": {
             # 4 ms steps with the implicitfast integrator: the Jaco's stiff contacts (solref 0.01)
             # need timestep <= 5 ms; 2 ms gives the same outcomes at half the speed.
             "timestep": 0.004,
-            # Control updates at 50 Hz; physics runs 5 steps per update in one mj_step call.
+            # Control updates at 50 Hz; physics runs the steps between updates in one mj_step call.
             "control_period": 0.02,
-            # MuJoCo island sleeping for bodies at rest (see compose_scene). Off unless a scene
-            # config turns it on (the kitchen does: dozens of resting units).
+            # MuJoCo island sleeping for bodies at rest. Off unless a scene turns it on.
             "sleep": False,
+            "cone": "elliptic",
+            "impratio": 10.0,
+            "noslip_iterations": 0,
+            # Simulated seconds the composed scene settles before its state becomes the home state.
+            "settle_at_build": 1.0,
         },
         "ik": {
+            # Placement IK (controllers.PlacementIK: putting the arm at a point at once).
             "max_iters": 60,
             "tolerance": 1e-3,
             "damping": 1e-3,
             "solver": "daqp",
         },
         "arm": {
-            "kp": 8.0,
-            "speed_fraction": 0.8,
+            # Differential IK gains: twist = feed-forward + gain * error (1/s), per control update.
+            "position_gain": 20.0,
+            "orientation_gain": 10.0,
+            # Damped least squares: (J Jᵀ + damping I)⁻¹.
+            "damping": 1e-4,
+            # Peak tool-point speeds (m/s) of min-jerk Cartesian segments: travel in free space,
+            # approach (the last vertical segment down to a grasp or a drop), and with an item.
+            "travel_speed": 0.25,
+            "approach_speed": 0.1,
+            "carry_speed": 0.2,
             "min_move_time": 0.3,
-            "position_tolerance": 0.01,
-            "joint_tolerance": 0.01,
+            # A move has arrived when the tool point is this close (m) and the arm this still.
+            "position_tolerance": 0.004,
             "settle_speed": 0.05,
+            # Time allowed after the segment's nominal end before the move is a timeout (s).
             "settle_timeout": 1.5,
+        },
+        "fingers": {
+            # Finger velocity commands (rad/s) to close and open; the actuators' force limit caps
+            # the grip (dm_control tuned them to about 25 N).
+            "close": 2.0,
+            "open": -2.0,
+            # Once closed, each finger is held as a spring `squeeze` rad past where it stopped, with
+            # ctrl = squeeze_gain * (error): a torque of kv (10) * 0.6 * 0.15 = 0.9 N·m at rest,
+            # below the 1 N·m force limit so a finger pushed back squeezes harder (controllers.Fingers).
+            "squeeze": 0.15,
+            "squeeze_gain": 0.6,
+            # A close/open is finished when every finger has been slower than still_speed (rad/s)
+            # for still_time (s), after at least min_time; a timeout after max_time.
+            "still_speed": 0.02,
+            "still_time": 0.1,
+            "min_time": 0.2,
+            "max_time": 3.0,
+            # The opening (rad) the fingers rest at between grasps.
+            "home": 0.3,
         },
         "hand": {
             "speed": 0.6,
             "min_move_time": 0.2,
         },
         "grasp": {
-            "arm_reach": 0.02,
+            # The hand proxy attaches an item when its palm is within this distance of the item's top.
             "hand_reach": 0.03,
+            # The Jaco holds an item while at least this many finger geoms touch it ...
+            "min_finger_contacts": 2,
+            # ... and the item stays within this distance (m) of where it sat in the hand at grasp.
             "carry_tolerance": 0.02,
         },
         "executor": {
             "settle_time": 0.3,
             "settle_speed": 0.02,
             "max_settle_time": 2.0,
+            # After a failed step the hand opens and the arm retreats to this height (m) before home.
+            "retreat_height": 0.15,
             # FrameRecorder default: sample every this many physics steps (0: no recording).
             "record_every": 10,
+        },
+        "readback": {
+            # An item is at rest when its linear (m/s) and angular (rad/s) speeds are below these.
+            "rest_speed": 0.02,
+            "rest_angular_speed": 0.5,
+        },
+        "items": {
+            # Sliding friction of every item's surfaces (items have contact priority, so this is the
+            # friction of any contact they make), and a factor on every item's template mass.
+            "friction": 1.0,
+            "mass_scale": 1.0,
         },
     }
 
@@ -106,55 +159,36 @@ def jaco_layout() -> dict:
     """Where the Jaco stands and rests, shared by every scene: its base at the world origin facing +x,
     and a home pose (joint angles, rad) with the pinch site ~0.35 m in front of the base and 0.25 m
     up, pointing down, touching nothing (at qpos0 the Jaco is folded into itself)."""
-    return {"arm_base": [0.0, 0.0, 0.0], "arm_home": [2.97, 3.40, 1.21, -0.30, 1.12, -0.33], "finger_home": 0.3}
+    return {"arm_base": [0.0, 0.0, 0.0], "arm_home": [2.97, 3.40, 1.21, -0.30, 1.12, -0.33]}
 
 
-def default_scene_config() -> dict:
-    """Every tunable of the office scene, as plain TOML-friendly data (the domain spec overrides it).
+@dataclass(frozen=True)
+class ItemSpec:
+    """What `compose_scene` instantiates: the template's geoms named "shell*" are coloured `rgba`; the
+    box geom named "shell" gives the item's half extents; the body rests with its bottom face at
+    z = `base_z` at (x, y) = `xy`, turned by `yaw` (rad) about z. Every colliding geom gets
+    `friction` and the item contact settings; every geom mass is multiplied by `mass_scale`.
+    The body is named `name + "/"` (dm_control's attachment naming), also its Rerun entity name."""
 
-    Sections: physics (integration), layout (arm base, home pose, stocked items), ik, arm (joint
-    tracking), hand (mocap motion), grasp (attach reach), plan (heights used by the office plans),
-    executor (tolerances, timeouts, instability checks).
-    """
-    config = common_config()
-    config["layout"] = {
-        **jaco_layout(),
-        "hand_home": [1.05, 0.0, 0.25],
-        # Robot crates: one of 50 and one of 40 units per kind, so each robot action
-        # (90,0), (50,50), (0,90) is exactly two pick-and-place moves. Human tokens: one unit each,
-        # two per kind so any human action (0,2), (1,1), (2,0) can be made from stock.
-        "items": [
-            _item("paperclip_crate_50", "paperclip", 50, "robot", [0.11, -0.47]),
-            _item("paperclip_crate_40", "paperclip", 40, "robot", [0.25, -0.47]),
-            _item("staple_crate_50", "staple", 50, "robot", [0.11, 0.47]),
-            _item("staple_crate_40", "staple", 40, "robot", [0.25, 0.47]),
-            _item("paperclip_token_0", "paperclip", 1, "human", [0.90, -0.27]),
-            _item("paperclip_token_1", "paperclip", 1, "human", [0.90, -0.15]),
-            _item("staple_token_0", "staple", 1, "human", [0.90, 0.15]),
-            _item("staple_token_1", "staple", 1, "human", [0.90, 0.27]),
-        ],
-    }
-    config["plan"] = {
-        "approach_height": 0.08,
-        "arm_clearance": 0.008,
-        "hand_clearance": 0.004,
-        "release_gap": 0.004,
-        # Drop-off points relative to the tray centre (x, y): crates on the robot's side of the
-        # tray, tokens on the human's, spaced so open fingers clear both neighbours and walls.
-        "crate_slots": [[-0.07, -0.075], [-0.07, 0.075]],
-        "token_slots": [[0.08, -0.075], [0.08, 0.075]],
-        "slot_clearance": 0.05,
-    }
-    return config
+    name: str
+    kind: str
+    units: int
+    owner: str
+    template: str
+    rgba: tuple[float, float, float, float]
+    xy: tuple[float, float]
+    yaw: float = 0.0
+    base_z: float = 0.0
+    friction: float = 1.0
+    mass_scale: float = 1.0
 
 
 @dataclass(frozen=True)
 class Item:
-    """One stocked item: a free body carrying `units` units of `kind`.
+    """One stocked item in the compiled model: a free body carrying `units` units of `kind`.
 
-    owner is who makes it (office: "human" single-unit token, "robot" crate; kitchen: "shared", either
-    agent may take it). half_height is the body's half extent along z, so the top face is at
-    xpos[2] + half_height while it sits upright.
+    owner says who takes it (office: "human" token, "robot" crate; kitchen: "shared"). half_size is
+    the shell box's half extents in the body frame; geoms are the body's colliding geom ids.
     """
 
     name: str
@@ -164,78 +198,104 @@ class Item:
     body_id: int
     qpos_adr: int
     dof_adr: int
-    half_height: float
-
-
-@dataclass(frozen=True)
-class ItemSpec:
-    """What `compose_scene` instantiates: the template's geoms named "shell*" are coloured `rgba`, and
-    the z half-size of the one named "shell" is the item's half height; the body rests with its
-    bottom face at z = `base_z` (the top of whatever it stands on) at (x, y) = `xy`. The body is
-    named `name + "/"` (dm_control's attachment naming), which is also its Rerun entity name."""
-
-    name: str
-    kind: str
-    units: int
-    owner: str
-    template: str
-    rgba: tuple[float, float, float, float]
-    xy: tuple[float, float]
-    base_z: float = 0.0
-
-
-@dataclass(frozen=True)
-class Region:
-    """An axis-aligned box in world coordinates; a point is inside when lo <= p <= hi."""
-
-    name: str
-    lo: np.ndarray
-    hi: np.ndarray
-
-    def contains(self, point: np.ndarray) -> bool:
-        return bool(np.all(point >= self.lo) and np.all(point <= self.hi))
-
-    def contains_many(self, points: np.ndarray) -> np.ndarray:
-        """Boolean mask over points [..., 3]."""
-        return np.all((points >= self.lo) & (points <= self.hi), axis=-1)
+    half_size: np.ndarray
+    geoms: tuple[int, ...]
 
     @property
-    def centre(self) -> np.ndarray:
-        return 0.5 * (self.lo + self.hi)
+    def half_height(self) -> float:
+        return float(self.half_size[2])
+
+
+@dataclass(frozen=True)
+class ContainerSpec:
+    """A container the task's root MJCF defines (a tray, the pot, a bin): its body, the box geom that
+    is its inner floor, and how high above that floor (m) an item may still count as inside."""
+
+    name: str
+    body: str
+    floor_geom: str
+    depth: float
+
+
+@dataclass(frozen=True)
+class Container:
+    """A container in the compiled model. Everything about where it is comes from the physics state
+    *now* (data.geom_xpos / geom_xmat of its floor), so a container that was moved, pushed or
+    randomised is read where it is, never where it was built."""
+
+    name: str
+    body_id: int
+    floor_geom: int
+    geoms: frozenset[int]
+    half_extent: np.ndarray  # floor half-size (x, y, z) in the floor geom's frame
+    depth: float
 
     @property
     def label(self) -> str:
         """For messages: "paperclip tray", "pot", "bin 3"."""
         return self.name.replace("_", " ")
 
+    def local(self, data: mujoco.MjData, points: np.ndarray) -> np.ndarray:
+        """Points [..., 3] in the floor geom's frame (origin at the floor box's centre)."""
+        centre = data.geom_xpos[self.floor_geom]
+        rotation = data.geom_xmat[self.floor_geom].reshape(3, 3)
+        return (np.asarray(points, dtype=float) - centre) @ rotation
+
+    def holds_point(self, data: mujoco.MjData, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """Whether each point [..., 3] lies above the inner floor (shrunk by `margin` at the edges),
+        between the floor's top face and `depth` above it."""
+        p = self.local(data, points)
+        hx, hy, hz = self.half_extent
+        return (
+            (np.abs(p[..., 0]) <= hx - margin)
+            & (np.abs(p[..., 1]) <= hy - margin)
+            & (p[..., 2] >= hz - 0.005)
+            & (p[..., 2] <= hz + self.depth)
+        )
+
+    def floor_top(self, data: mujoco.MjData) -> float:
+        """World height of the floor's top face at its centre."""
+        rotation = data.geom_xmat[self.floor_geom].reshape(3, 3)
+        return float((data.geom_xpos[self.floor_geom] + rotation[:, 2] * self.half_extent[2])[2])
+
+    def to_world(self, data: mujoco.MjData, local_xy) -> np.ndarray:
+        """A point on the floor's top face given in the floor's x-y frame -> world (3,)."""
+        rotation = data.geom_xmat[self.floor_geom].reshape(3, 3)
+        local = np.array([local_xy[0], local_xy[1], self.half_extent[2]], dtype=float)
+        return data.geom_xpos[self.floor_geom] + rotation @ local
+
+    def yaw(self, data: mujoco.MjData) -> float:
+        rotation = data.geom_xmat[self.floor_geom].reshape(3, 3)
+        return float(np.arctan2(rotation[1, 0], rotation[0, 0]))
+
 
 @dataclass
 class Scene:
-    """The compiled model and data with every handle the controllers and plans need.
+    """The compiled model and data with every handle controllers, plans and read-back need.
 
-    kind names the builder ("office", "kitchen", "reach"). regions maps a key -> Region, the named
-    areas where items count (office: tray kind -> the tray's inner floor area extended upward;
-    kitchen: "pot" and one "bin_<i>" per ingredient; reach: none). welds maps (carrier, item name)
-    -> equality id; carrier_body maps carrier ("arm" | "hand") -> body id holding the weld (no
-    "hand" where the scene has no hand proxy). ee_site_id is the Jaco's pinch site (the arm's tool
-    point); hand_mocap_id indexes mocap_pos for the human-hand proxy (None: no hand in this scene).
-    arm_joint_ids / arm_qpos_adr / arm_dof_adr / arm_actuators index the six arm joints in
-    joint_1..joint_6 order; finger_* likewise for the three finger joints. home_qpos is the full qpos
-    `reset()` restores. xml and assets are the composed MJCF (as dm_control.mjcf wrote it) and its
-    asset files, for tools that load MJCF, e.g. a Rerun logger. extra holds the handles a task's own
-    module defines (kitchen.KitchenInfo, reach.ReachInfo; None for office).
+    kind names the builder ("office", "kitchen", "reach"). containers maps a name -> Container.
+    hand_welds maps item name -> the equality id of the hand proxy's attachment weld (empty without a
+    hand proxy); no equality constraint of any kind involves an arm body. finger_geoms are the Jaco's
+    six finger geoms; arm_geoms every geom of the arm and hand; hand_geoms the hand proxy's.
+    ee_site_id is the Jaco's pinch site (the tool point); hand_mocap_id indexes mocap_pos for the
+    hand proxy and hand_body_id is its body (both None: no hand in this scene). arm_* and finger_* index joints, dofs and actuators in
+    joint_1..joint_6 / finger_1..finger_3 order. home_qpos is the full qpos `reset()` restores.
+    xml and assets are the composed MJCF, for tools that load MJCF (the Rerun logger). extra holds
+    the handles a task's own module defines. config is the scene config the scene was built from.
     """
 
     model: mujoco.MjModel
     data: mujoco.MjData
     config: dict
     items: tuple[Item, ...]
-    regions: dict[str, Region]
+    containers: dict[str, Container]
     hand_mocap_id: int | None
+    hand_body_id: int | None
     ee_site_id: int
-    carrier_body: dict[str, int]
-    welds: dict[tuple[str, str], int]
-    arm_joint_ids: np.ndarray
+    hand_welds: dict[str, int]
+    finger_geoms: frozenset[int]
+    arm_geoms: frozenset[int]
+    hand_geoms: frozenset[int]
     arm_qpos_adr: np.ndarray
     arm_dof_adr: np.ndarray
     arm_actuators: np.ndarray
@@ -246,29 +306,36 @@ class Scene:
     hand_home: np.ndarray | None
     xml: str
     assets: dict[str, bytes]
-    kind: str = "office"
+    kind: str
     extra: object = None
+    _items_by_name: dict = field(default_factory=dict, repr=False)
 
-    @property
-    def trays(self) -> dict[str, Region]:
-        """The office name for `regions` (kind -> tray)."""
-        return self.regions
+    def __post_init__(self):
+        self._items_by_name = {item.name: item for item in self.items}
 
     @property
     def has_hand(self) -> bool:
         return self.hand_mocap_id is not None
 
     def item(self, name: str) -> Item:
-        for item in self.items:
-            if item.name == name:
-                return item
-        raise KeyError(f"no item named '{name}'")
+        try:
+            return self._items_by_name[name]
+        except KeyError:
+            raise KeyError(f"no item named '{name}'") from None
 
     def item_pos(self, item: Item) -> np.ndarray:
         return self.data.xpos[item.body_id].copy()
 
+    def item_yaw(self, item: Item) -> float:
+        rotation = self.data.xmat[item.body_id].reshape(3, 3)
+        return float(np.arctan2(rotation[1, 0], rotation[0, 0]))
+
     def ee_pos(self) -> np.ndarray:
         return self.data.site_xpos[self.ee_site_id].copy()
+
+    def ee_yaw(self) -> float:
+        rotation = self.data.site_xmat[self.ee_site_id].reshape(3, 3)
+        return float(np.arctan2(rotation[1, 0], rotation[0, 0]))
 
     def hand_pos(self) -> np.ndarray:
         if self.hand_mocap_id is None:
@@ -279,7 +346,8 @@ class Scene:
         return self.data.qpos[self.arm_qpos_adr].copy()
 
     def reset(self) -> None:
-        """Back to the home state: arm at home, items in stock, hand proxy home, all welds off."""
+        """Back to the built state: arm at home, items and containers where built, hand proxy home,
+        every attachment off, all velocities zero."""
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = self.home_qpos
         if self.hand_mocap_id is not None:
@@ -291,12 +359,16 @@ class Scene:
 def _make_jaco() -> tuple[kinova.JacoArm, kinova.JacoHand]:
     """dm_control's Jaco with its hand on the wrist, every link gravity-compensated.
 
-    gravcomp=1 makes MuJoCo apply each body's weight back as a passive force, so the joint tracking
-    loop only has to fight inertia and payload; without it the velocity servos sag under load.
+    gravcomp=1 makes MuJoCo apply each body's weight back as a passive force, so the velocity servos
+    only fight inertia and payload; without it they sag under load. dm_control's Jaco files disable
+    MuJoCo's native convex collision (falling back to libccd), and with libccd every finger contact
+    of a held item vanishes now and then for a step, which drops the item (docs/physics.md); the
+    native collider is MuJoCo's default and keeps them, so it is switched back on.
     """
     arm = kinova.JacoArm()
     hand = kinova.JacoHand(use_pinch_site_as_tcp=True)
     for entity in (arm, hand):
+        entity.mjcf_model.option.flag.nativeccd = "enable"
         for body in entity.mjcf_model.find_all("body", exclude_attachments=True):
             body.gravcomp = 1.0
     arm.attach(hand, arm.wrist_site)
@@ -316,10 +388,10 @@ def _compile(root: mjcf.RootElement) -> tuple[mujoco.MjModel, str, dict[str, byt
 
 
 def build_arm_model(config: dict) -> mujoco.MjModel:
-    """The Jaco alone at the same base pose as in the scene: the IK solver's scratch model.
+    """The Jaco alone at the same base pose as in the scene: the placement IK's scratch model.
 
     Same entity, same base, so its kinematics equal the scene's arm; it lacks the items' free joints,
-    which keeps the IK problem 9-dimensional instead of 57.
+    which keeps the IK problem 9-dimensional.
     """
     root = mjcf.RootElement(model="jaco_ik")
     _attach_arm(root, config["layout"]["arm_base"])
@@ -336,22 +408,15 @@ def include_hand_proxy(root: mjcf.RootElement) -> None:
     root.include_copy(load_root("common/hand_proxy.xml"))
 
 
-def floor_region(
-    model: mujoco.MjModel, data: mujoco.MjData, geom: str, name: str, height: float = 0.15
-) -> Region:
-    """The area above a container's floor geom: its x-y extent, from 5 mm below the floor's top face
-    to `height` above it. Items count for the container when their origin lies in it."""
-    gid = model.geom(geom).id
-    centre, half = data.geom_xpos[gid], model.geom_size[gid]
-    top = centre[2] + half[2]
-    lo = np.array([centre[0] - half[0], centre[1] - half[1], top - 0.005])
-    hi = np.array([centre[0] + half[0], centre[1] + half[1], top + height])
-    return Region(name=name, lo=lo, hi=hi)
+def yaw_quat(yaw: float) -> list[float]:
+    """MuJoCo (w, x, y, z) quaternion of a rotation by `yaw` about world z."""
+    return [float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2))]
 
 
-def _add_items(root: mjcf.RootElement, items: list[ItemSpec]) -> dict[str, float]:
-    """Attach one template copy per item on a free joint, resting at base_z; returns half heights."""
-    half_heights = {}
+def _add_items(root: mjcf.RootElement, items: list[ItemSpec]) -> dict[str, np.ndarray]:
+    """Attach one template copy per item on a free joint, with its physical properties; returns
+    each item's shell half extents."""
+    half_sizes = {}
     for spec in items:
         model = load_root(spec.template)
         model.model = spec.name
@@ -359,62 +424,82 @@ def _add_items(root: mjcf.RootElement, items: list[ItemSpec]) -> dict[str, float
         for geom in model.find_all("geom"):
             if geom.name and geom.name.startswith("shell"):
                 geom.rgba = spec.rgba
-        half_height = float(shell.size[2])
+            if geom.mass is not None:
+                geom.mass = float(geom.mass) * spec.mass_scale
+            if geom.contype != 0 or geom.conaffinity != 0:
+                geom.priority = 1
+                geom.condim = 4
+                geom.friction = [spec.friction, 0.005, 0.0001]
+                geom.solref = list(ITEM_SOLREF)
+                geom.solimp = list(ITEM_SOLIMP)
+        half = np.asarray(shell.size, dtype=float)
         frame = root.attach(model)
-        frame.pos = [spec.xy[0], spec.xy[1], spec.base_z + half_height]
+        frame.pos = [spec.xy[0], spec.xy[1], spec.base_z + half[2]]
+        frame.quat = yaw_quat(spec.yaw)
         frame.add("freejoint")
-        half_heights[spec.name] = half_height
-    return half_heights
+        half_sizes[spec.name] = half
+    return half_sizes
 
 
-def _add_welds(root: mjcf.RootElement, items: list[ItemSpec], carrier_body: dict[str, str]) -> None:
-    for carrier, body1 in carrier_body.items():
-        for spec in items:
-            root.equality.add(
-                "weld",
-                name=f"grasp_{carrier}_{spec.name}",
-                body1=body1,
-                body2=spec.name + "/",
-                active="false",
-                solref=[0.01, 1.0],
-            )
+def _add_hand_welds(root: mjcf.RootElement, items: list[ItemSpec]) -> None:
+    for spec in items:
+        root.equality.add(
+            "weld",
+            name=f"hand_holds_{spec.name}",
+            body1=HAND_PROXY_BODY,
+            body2=spec.name + "/",
+            active="false",
+            solref=[0.01, 1.0],
+        )
+
+
+def _set_physics_options(root: mjcf.RootElement, physics: dict) -> None:
+    root.option.timestep = physics["timestep"]
+    root.option.cone = CONES[physics["cone"]]
+    root.option.impratio = physics["impratio"]
+    root.option.noslip_iterations = int(physics["noslip_iterations"])
+    if physics["sleep"]:
+        # MuJoCo's island sleeping: bodies at rest stop being integrated and collided until
+        # something touches them. The read-back takes its contacts from an awake copy (readback.py).
+        root.option.flag.sleep = "enable"
 
 
 def compose_scene(
     root: mjcf.RootElement,
     config: dict,
     items: list[ItemSpec],
-    regions: Callable[[mujoco.MjModel, mujoco.MjData], dict[str, Region]],
+    containers: list[ContainerSpec],
     kind: str,
     extra: Callable[[mujoco.MjModel, mujoco.MjData], object] | None = None,
 ) -> Scene:
-    """Attach the Jaco (config.layout.arm_base) to `root`, add `items` and their grasp welds, compile,
-    collect the handles and reset to home (config.layout.arm_home / finger_home / hand_home).
+    """Attach the Jaco (config.layout.arm_base) to `root`, add `items` and the hand proxy's welds,
+    compile, collect the handles and reset to home (config.layout.arm_home, fingers.home,
+    layout.hand_home).
 
     The hand proxy is used when `root` has a mocap body named "hand_proxy" (see include_hand_proxy);
-    then config.layout.hand_home must be given. `regions(model, data)` and `extra(model, data)` are
-    called on the compiled model after a forward pass to produce Scene.regions and Scene.extra.
+    then config.layout.hand_home must be given. `extra(model, data)` is called on the compiled model
+    after a forward pass to produce Scene.extra.
     """
     layout = config["layout"]
     names = [spec.name for spec in items]
     if len(set(names)) != len(names):
         raise ValueError(f"item names must be unique, got {names}")
     has_hand = root.find("body", HAND_PROXY_BODY) is not None
-    carrier_names = {"arm": _HAND_PREFIX + "hand"}
-    if has_hand:
-        carrier_names["hand"] = HAND_PROXY_BODY
-
-    root.option.timestep = config["physics"]["timestep"]
-    if config["physics"].get("sleep", False):
-        # MuJoCo's island sleeping: bodies at rest stop being integrated and collided until
-        # something touches them, a constraint to an awake body (a grasp weld) wakes them, or
-        # they are given velocity. Resting stock then costs almost nothing per step.
-        root.option.flag.sleep = "enable"
+    _set_physics_options(root, config["physics"])
     _attach_arm(root, layout["arm_base"])
-    half_heights = _add_items(root, items)
-    _add_welds(root, items, carrier_names)
+    half_sizes = _add_items(root, items)
+    if has_hand:
+        _add_hand_welds(root, items)
     model, xml, assets = _compile(root)
     data = mujoco.MjData(model)
+
+    def body_geoms(body_id: int, colliding_only: bool = True) -> tuple[int, ...]:
+        return tuple(
+            g
+            for g in range(model.ngeom)
+            if model.geom_bodyid[g] == body_id
+            and (not colliding_only or model.geom_contype[g] or model.geom_conaffinity[g])
+        )
 
     scene_items = []
     for spec in items:
@@ -429,89 +514,79 @@ def compose_scene(
                 body_id=body_id,
                 qpos_adr=int(model.jnt_qposadr[jnt]),
                 dof_adr=int(model.jnt_dofadr[jnt]),
-                half_height=half_heights[spec.name],
+                half_size=half_sizes[spec.name],
+                geoms=body_geoms(body_id),
             )
+        )
+    scene_containers = {}
+    for spec in containers:
+        body_id = model.body(spec.body).id
+        floor = model.geom(spec.floor_geom).id
+        scene_containers[spec.name] = Container(
+            name=spec.name,
+            body_id=body_id,
+            floor_geom=floor,
+            geoms=frozenset(body_geoms(body_id)),
+            half_extent=model.geom_size[floor].copy(),
+            depth=float(spec.depth),
         )
 
     def joint_ids(prefix: str, joint_names: tuple[str, ...]) -> np.ndarray:
         return np.array([model.joint(prefix + n).id for n in joint_names])
 
-    arm_joints = joint_ids(_ARM_PREFIX, ARM_JOINTS)
-    finger_joints = joint_ids(_HAND_PREFIX, FINGER_JOINTS)
+    arm_joints = joint_ids(ARM_PREFIX, ARM_JOINTS)
+    finger_joints = joint_ids(HAND_PREFIX, FINGER_JOINTS)
     home_qpos = model.qpos0.copy()
     home_qpos[model.jnt_qposadr[arm_joints]] = layout["arm_home"]
-    home_qpos[model.jnt_qposadr[finger_joints]] = layout["finger_home"]
+    home_qpos[model.jnt_qposadr[finger_joints]] = config["fingers"]["home"]
+    arm_bodies = [b for b in range(model.nbody) if model.body(b).name.startswith(ARM_PREFIX)]
+    hand_body = model.body(HAND_PROXY_BODY).id if has_hand else None
 
     mujoco.mj_forward(model, data)
-    carrier_body = {carrier: model.body(body).id for carrier, body in carrier_names.items()}
     scene = Scene(
         model=model,
         data=data,
         config=config,
         items=tuple(scene_items),
-        regions=regions(model, data),
-        hand_mocap_id=int(model.body_mocapid[carrier_body["hand"]]) if has_hand else None,
-        ee_site_id=model.site(_HAND_PREFIX + "pinchsite").id,
-        carrier_body=carrier_body,
-        welds={
-            (carrier, spec.name): model.equality(f"grasp_{carrier}_{spec.name}").id
-            for carrier in carrier_names
-            for spec in items
-        },
-        arm_joint_ids=arm_joints,
+        containers=scene_containers,
+        hand_mocap_id=int(model.body_mocapid[hand_body]) if has_hand else None,
+        hand_body_id=hand_body,
+        ee_site_id=model.site(HAND_PREFIX + "pinchsite").id,
+        hand_welds={spec.name: model.equality(f"hand_holds_{spec.name}").id for spec in items} if has_hand else {},
+        finger_geoms=frozenset(model.geom(HAND_PREFIX + name).id for name in FINGER_GEOMS),
+        arm_geoms=frozenset(g for b in arm_bodies for g in body_geoms(b)),
+        hand_geoms=frozenset(body_geoms(hand_body)) if has_hand else frozenset(),
         arm_qpos_adr=model.jnt_qposadr[arm_joints].copy(),
         arm_dof_adr=model.jnt_dofadr[arm_joints].copy(),
-        arm_actuators=np.array([model.actuator(_ARM_PREFIX + n).id for n in ARM_JOINTS]),
+        arm_actuators=np.array([model.actuator(ARM_PREFIX + n).id for n in ARM_JOINTS]),
         finger_qpos_adr=model.jnt_qposadr[finger_joints].copy(),
         finger_dof_adr=model.jnt_dofadr[finger_joints].copy(),
-        finger_actuators=np.array([model.actuator(_HAND_PREFIX + n).id for n in FINGER_JOINTS]),
+        finger_actuators=np.array([model.actuator(HAND_PREFIX + n).id for n in FINGER_JOINTS]),
         home_qpos=home_qpos,
         hand_home=np.array(layout["hand_home"], dtype=float) if has_hand else None,
         xml=xml,
         assets=assets,
         kind=kind,
-        extra=None if extra is None else extra(model, data),
+        extra=None,
     )
     scene.reset()
+    _settle_built_scene(scene)
+    if extra is not None:
+        scene.extra = extra(model, data)
     return scene
 
 
-# --- the office scene ---------------------------------------------------------------------------
+def _settle_built_scene(scene: Scene) -> None:
+    """Let the composed scene come to rest and make that the state `reset()` returns to.
 
-
-def _check_items(items: list[dict]) -> None:
-    """Kinds, owners and units of the office's stocked items (compose_scene checks the names)."""
-    for entry in items:
-        if entry["kind"] not in KINDS:
-            raise ValueError(f"item '{entry['name']}': kind must be one of {KINDS}, got {entry['kind']!r}")
-        if entry["owner"] not in OWNERS:
-            raise ValueError(f"item '{entry['name']}': owner must be one of {OWNERS}")
-        if not isinstance(entry["units"], int) or entry["units"] < 1:
-            raise ValueError(f"item '{entry['name']}': units must be a positive integer")
-
-
-def build_scene(config: dict | None = None) -> Scene:
-    """Compose, compile and reset the office scene. A missing asset raises MissingAssetError."""
-    config = copy.deepcopy(default_scene_config() if config is None else config)
-    layout = config["layout"]
-    _check_items(layout["items"])
-    items = [
-        ItemSpec(
-            name=entry["name"],
-            kind=entry["kind"],
-            units=entry["units"],
-            owner=entry["owner"],
-            template=_ITEM_TEMPLATE[entry["owner"]],
-            rgba=_KIND_RGBA[entry["kind"]],
-            xy=(entry["xy"][0], entry["xy"][1]),
-        )
-        for entry in layout["items"]
-    ]
-    root = load_root("office/table.xml")
-    include_hand_proxy(root)
-
-    def trays(model: mujoco.MjModel, data: mujoco.MjData) -> dict[str, Region]:
-        # Inner floor area of each tray, from its floor geom, extended 15 cm up: where items count.
-        return {kind: floor_region(model, data, f"{kind}_tray_floor", f"{kind}_tray") for kind in KINDS}
-
-    return compose_scene(root, config, items, trays, kind="office")
+    Items are composed exactly touching what they stand on, and randomised ones a little off it;
+    until physics has run there is no contact to rest on. A second of simulation with every servo
+    holding still settles them, after which the read-back sees resting items with their contacts.
+    """
+    m, d = scene.model, scene.data
+    steps = max(1, round(scene.config["physics"]["settle_at_build"] / m.opt.timestep))
+    mujoco.mj_step(m, d, nstep=steps)
+    scene.home_qpos = d.qpos.copy()
+    scene.home_qpos[scene.arm_qpos_adr] = scene.config["layout"]["arm_home"]
+    scene.home_qpos[scene.finger_qpos_adr] = scene.config["fingers"]["home"]
+    scene.reset()

@@ -1,0 +1,335 @@
+"""The physical ChefWorld kitchen: ingredient bins, a pot, the Jaco for R, the hand proxy for H.
+
+Layout (all in the config, see `default_kitchen_config`): one bin per ingredient, side by side along
+y, each a board holding a row of `units_per_bin` single-unit items along x (real free
+bodies, named "<ingredient>_<unit>"); the pot beyond them, towards the human. Bins and pot are free
+bodies. Either agent may take any unit. An abstract "add ingredient i" is one pick and one place:
+the carrier (the Jaco's fingers for R, the hand proxy for H) takes the unit of bin i nearest the
+pot, carries it at `carry_height`, lowers it over the pot slot with the fewest items near it and lets
+go just above the rim or the stack, so the unit drops a few centimetres into the pot; then the
+carrier goes home and everything settles. Waiting is a plan that only settles.
+
+The pot's contents are read from physics only (`pot_contents`: the units per ingredient resting in
+the pot, sim/readback.py); the stock of a bin is the units resting in it. A unit that misses the
+pot, bounces out or is knocked out of its bin shows there and in the executor's status. A bin that
+is empty cannot be taken from: its add is a PlanError. Seeded randomization moves units, bins and
+the pot before the build and perturbs how H places and how R sees; R plans from its estimates.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from cirl_mujoco.sim.controllers import grasp_yaw
+from cirl_mujoco.sim.executor import MoveArmHome, MoveHand, Plan, PlanError, Primitive, Settle, pick_and_place
+from cirl_mujoco.sim.randomization import HandNoise, Perception, Ranges, default_randomization, draw_layout, stream
+from cirl_mujoco.sim.readback import placements
+from cirl_mujoco.sim.scene import (
+    ContainerSpec,
+    ItemSpec,
+    Scene,
+    common_config,
+    compose_scene,
+    include_hand_proxy,
+    jaco_layout,
+    load_root,
+    yaw_quat,
+)
+
+MIN_INGREDIENTS, MAX_INGREDIENTS = 2, 7
+ACTORS = {"human": "hand", "robot": "arm"}
+POT = "pot"
+WAIT = 0
+# Default ingredient names and colours, in ingredient-index order.
+INGREDIENTS = (
+    ("tomato", (0.86, 0.18, 0.14, 1.0)),
+    ("carrot", (0.96, 0.55, 0.10, 1.0)),
+    ("corn", (0.96, 0.86, 0.22, 1.0)),
+    ("pea", (0.30, 0.72, 0.25, 1.0)),
+    ("blueberry", (0.25, 0.40, 0.85, 1.0)),
+    ("eggplant", (0.47, 0.24, 0.58, 1.0)),
+    ("mushroom", (0.62, 0.47, 0.33, 1.0)),
+)
+_TEMPLATE = "kitchen/ingredient.xml"
+_FLOOR = 0.005
+POT_DEPTH, BIN_DEPTH = 0.10, 0.06
+
+
+def default_kitchen_config() -> dict:
+    """Every tunable of the kitchen, as plain TOML-friendly data (the task spec's `scene` table).
+
+    Sections as in sim.scene.common_config, plus:
+    layout: arm base and home pose, hand home, `units_per_bin`, `bin_x` (x of every bin's centre),
+      `bin_pitch` (y spacing of the bins, centred on y = 0), `bin_half_width` (half width of a bin's
+      board along y),
+      `item_pitch` (spacing of units in a row, along x), `pot_xy` (pot centre);
+    plan: `carry_height` (tool-point height while carrying), `grasp_above_centre` (pinch site
+      above a unit's centre when the fingers close), `hand_clearance` (palm above a unit's top to
+      take it), `rim_clearance` (how far above the pot rim a carried unit's bottom is let
+      go), `stack_gap` (gap above an item already under the slot), `pot_slots` (drop points in the
+      pot's frame, in preference order), `slot_radius` (an item origin this close, in x-y, occupies
+      a slot), `grasp_yaw` (the Jaco's preferred tool yaw: fingers closing along world y, across a
+      row);
+    randomization: sim.randomization's table.
+    """
+    config = common_config()
+    # Dozens of resting units and containers: with island sleeping those at rest cost nothing.
+    config["physics"]["sleep"] = True
+    config["layout"] = {
+        **jaco_layout(),
+        "hand_home": [1.05, 0.0, 0.25],
+        "units_per_bin": 3,
+        "bin_x": 0.30,
+        "bin_pitch": 0.16,
+        "bin_half_width": 0.07,
+        "item_pitch": 0.05,
+        "pot_xy": [0.60, 0.0],
+    }
+    config["plan"] = {
+        "carry_height": 0.15,
+        # The pinch site closes this far above a unit's centre: the fingertips end up to a
+        # centimetre below the pinch site, so this keeps them off the board.
+        "grasp_above_centre": 0.004,
+        "hand_clearance": 0.004,
+        "rim_clearance": 0.012,
+        "stack_gap": 0.006,
+        # Centre, edge middles, then corners, 4.5 cm apart: each slot keeps a falling unit clear of
+        # the walls.
+        "pot_slots": [
+            [0.0, 0.0],
+            [-0.045, 0.0],
+            [0.045, 0.0],
+            [0.0, -0.045],
+            [0.0, 0.045],
+            [-0.045, -0.045],
+            [-0.045, 0.045],
+            [0.045, -0.045],
+            [0.045, 0.045],
+        ],
+        "slot_radius": 0.025,
+        "grasp_yaw": 1.5708,
+    }
+    config["randomization"] = default_randomization()
+    return config
+
+
+@dataclass(frozen=True)
+class KitchenInfo:
+    """Kitchen handles (Scene.extra): ingredient names in index order, the container name of each
+    ingredient's bin, the pot's container name, the rim's height above the pot floor (m), the units
+    stocked per bin, and the layout draws the scene was built with."""
+
+    ingredient_names: tuple[str, ...]
+    bins: tuple[str, ...]
+    pot: str
+    rim_height: float
+    units_per_bin: int
+    draws: dict
+
+    @property
+    def num_ingredients(self) -> int:
+        return len(self.ingredient_names)
+
+
+def _rgba(index: int, scale: float = 1.0) -> list[float]:
+    r, g, b, a = INGREDIENTS[index % len(INGREDIENTS)][1]
+    return [r * scale, g * scale, b * scale, a]
+
+
+def _add_bin(root, index: int, xy, yaw: float, layout: dict) -> None:
+    """Bin `index`: a free board, 5 mm thick, under the row of units plus a margin. No walls: the
+    Jaco's fingers sweep about 10 cm to either side of a unit as they close, low along the board,
+    and a wall there stops a finger (measured: docs/physics.md)."""
+    hx = layout["units_per_bin"] * layout["item_pitch"] / 2 + 0.01
+    hy = float(layout["bin_half_width"])
+    name = f"bin_{index}"
+    root.asset.add("material", name=name, rgba=_rgba(index, 0.55))
+    body = root.worldbody.add("body", name=name, pos=[xy[0], xy[1], 0.0], quat=yaw_quat(yaw))
+    body.add("freejoint")
+    body.add(
+        "geom", name=f"{name}_floor", type="box", material=name, condim=3, friction=[0.8, 0.005, 0.0001],
+        pos=[0, 0, _FLOOR / 2], size=[hx, hy, _FLOOR / 2], mass=0.6,
+    )
+
+
+def _check(layout: dict, num_ingredients: int) -> None:
+    if not MIN_INGREDIENTS <= num_ingredients <= MAX_INGREDIENTS:
+        raise ValueError(
+            f"the kitchen needs {MIN_INGREDIENTS} to {MAX_INGREDIENTS} ingredients, got {num_ingredients}"
+        )
+    if not isinstance(layout["units_per_bin"], int) or layout["units_per_bin"] < 1:
+        raise ValueError(f"layout.units_per_bin must be a positive integer, got {layout['units_per_bin']}")
+
+
+def bin_centres(layout: dict, num_ingredients: int) -> list[tuple[float, float]]:
+    """World (x, y) of every bin's centre, in ingredient order, centred on y = 0."""
+    pitch = float(layout["bin_pitch"])
+    return [(float(layout["bin_x"]), (i - (num_ingredients - 1) / 2) * pitch) for i in range(num_ingredients)]
+
+
+def build_kitchen_scene(config: dict | None = None, num_ingredients: int = 4, seed: int = 0) -> Scene:
+    """Compose, compile and reset the kitchen (default: default_kitchen_config()) for
+    `num_ingredients` ingredients, its layout perturbed by the seed's layout stream at
+    config.randomization.level. Scene.kind is "kitchen", Scene.extra a KitchenInfo; the containers
+    are "pot" and "bin_<i>" per ingredient. A missing asset raises MissingAssetError."""
+    config = copy.deepcopy(default_kitchen_config() if config is None else config)
+    layout = config["layout"]
+    _check(layout, num_ingredients)
+    names = tuple(name for name, _ in INGREDIENTS[:num_ingredients])
+    units = layout["units_per_bin"]
+    unit_names = [f"{name}_{u}" for name in names for u in range(units)]
+    containers = [POT] + [f"bin_{i}" for i in range(num_ingredients)]
+    item_draws, container_draws = draw_layout(Ranges.of(config["randomization"]), stream(seed, "layout"), unit_names, containers)
+
+    root = load_root("common/workspace.xml")
+    root.model = "kitchen"
+    root.include_copy(load_root("kitchen/pot.xml"))
+    pot_draw = container_draws[POT]
+    root.find("body", POT).pos = [layout["pot_xy"][0] + pot_draw.dx, layout["pot_xy"][1] + pot_draw.dy, 0.0]
+    root.find("body", POT).quat = yaw_quat(pot_draw.dyaw)
+    include_hand_proxy(root)
+    props = config["items"]
+    items = []
+    for i, (name, centre) in enumerate(zip(names, bin_centres(layout, num_ingredients), strict=True)):
+        draw = container_draws[f"bin_{i}"]
+        xy = np.array(centre) + [draw.dx, draw.dy]
+        _add_bin(root, i, xy, draw.dyaw, layout)
+        axis = np.array([np.cos(draw.dyaw), np.sin(draw.dyaw)])
+        for u in range(units):
+            unit = f"{name}_{u}"
+            d = item_draws[unit]
+            along = (u - (units - 1) / 2) * layout["item_pitch"]
+            x, y = xy + along * axis + [d.dx, d.dy]
+            items.append(
+                ItemSpec(
+                    name=unit,
+                    kind=name,
+                    units=1,
+                    owner="shared",
+                    template=_TEMPLATE,
+                    rgba=tuple(_rgba(i)),
+                    xy=(float(x), float(y)),
+                    yaw=draw.dyaw + d.dyaw,
+                    base_z=_FLOOR,
+                    friction=props["friction"] * d.friction_scale,
+                    mass_scale=props["mass_scale"] * d.mass_scale,
+                )
+            )
+    specs = [ContainerSpec(POT, POT, "pot_floor", POT_DEPTH)] + [
+        ContainerSpec(f"bin_{i}", f"bin_{i}", f"bin_{i}_floor", BIN_DEPTH) for i in range(num_ingredients)
+    ]
+    draws = {
+        "items": {n: d.as_dict() for n, d in item_draws.items()},
+        "containers": {n: d.as_dict() for n, d in container_draws.items()},
+    }
+
+    def info(model: mujoco.MjModel, data: mujoco.MjData) -> KitchenInfo:
+        pot = model.body(POT).id
+        floor = model.geom("pot_floor").id
+        walls = [g for g in range(model.ngeom) if model.geom_bodyid[g] == pot and "wall" in model.geom(g).name]
+        # Heights in the pot's own frame, so the rim is known however the pot stands.
+        rim = max(float(model.geom_pos[g][2] + model.geom_size[g][2]) for g in walls)
+        floor_top = float(model.geom_pos[floor][2] + model.geom_size[floor][2])
+        return KitchenInfo(names, tuple(f"bin_{i}" for i in range(num_ingredients)), POT, rim - floor_top, units, draws)
+
+    return compose_scene(root, config, items, specs, kind="kitchen", extra=info)
+
+
+def kitchen_info(scene: Scene) -> KitchenInfo:
+    if scene.kind != "kitchen":
+        raise ValueError(f"expected a kitchen scene, got the {scene.kind} scene")
+    return scene.extra
+
+
+def stock(scene: Scene, ingredient: int) -> list:
+    """The units of `ingredient` resting in its bin, nearest the pot first."""
+    info = kitchen_info(scene)
+    name, key = info.ingredient_names[ingredient], info.bins[ingredient]
+    where = placements(scene)
+    units = [it for it in scene.items if it.kind == name and where[it.name].container == key]
+    pot = scene.containers[info.pot].to_world(scene.data, (0.0, 0.0))[:2]
+    return sorted(units, key=lambda it: float(np.linalg.norm(scene.item_pos(it)[:2] - pot)))
+
+
+def pot_contents(scene: Scene) -> np.ndarray:
+    """Units per ingredient (int64 [num_ingredients], index order) resting in the pot now."""
+    info = kitchen_info(scene)
+    where = placements(scene)
+    counts = np.zeros(info.num_ingredients, dtype=np.int64)
+    for item in scene.items:
+        if where[item.name].container == info.pot:
+            counts[info.ingredient_names.index(item.kind)] += item.units
+    return counts
+
+
+def _slot(scene: Scene, moving) -> tuple[np.ndarray, float]:
+    """The pot slot (world x, y) with the fewest item origins within slot_radius (first in the
+    configured order on ties), and the height of the highest item top within it (or the floor)."""
+    cfg = scene.config["plan"]
+    pot = scene.containers[kitchen_info(scene).pot]
+    d = scene.data
+    floor = pot.floor_top(d)
+    in_pot = [scene.item_pos(it) for it in scene.items if it is not moving and pot.holds_point(d, d.xpos[it.body_id])]
+    best, best_count, best_top = None, None, floor
+    for offset in cfg["pot_slots"]:
+        xy = pot.to_world(d, offset)[:2]
+        near = [p for p in in_pot if np.linalg.norm(p[:2] - xy) < cfg["slot_radius"]]
+        if best_count is None or len(near) < best_count:
+            best, best_count = xy, len(near)
+            best_top = max([floor] + [p[2] + moving.half_height for p in near])
+    return best, best_top
+
+
+def add_plan(scene: Scene, actor: str, ingredient: int, hand: HandNoise, perception: Perception) -> Plan:
+    """`actor` ("human": the hand proxy, "robot": the Jaco) puts one unit of `ingredient` (index) from
+    its bin into the pot, then goes home; the plan ends with a settle. R's grasp comes from its pose
+    estimates; H's release point carries its placement noise. PlanError when the bin is empty;
+    ValueError for an unknown actor or index."""
+    info = kitchen_info(scene)
+    if actor not in ACTORS:
+        raise ValueError(f"actor must be one of {tuple(ACTORS)}, got {actor!r}")
+    if not 0 <= ingredient < info.num_ingredients:
+        raise ValueError(f"ingredient must be in [0, {info.num_ingredients}), got {ingredient}")
+    units = stock(scene, ingredient)
+    if not units:
+        raise PlanError(f"the {info.ingredient_names[ingredient]} bin is empty")
+    item, carrier, cfg = units[0], ACTORS[actor], scene.config["plan"]
+    slot, top = _slot(scene, item)
+    rim = scene.containers[info.pot].floor_top(scene.data) + info.rim_height
+    bottom = max(rim + cfg["rim_clearance"], top + cfg["stack_gap"])
+    if carrier == "arm":
+        position, yaw = perception.pose(item)
+        position[2] += cfg["grasp_above_centre"]
+        release = [slot[0], slot[1], bottom + item.half_height + cfg["grasp_above_centre"]]
+        primitives = pick_and_place(
+            "arm", item.name, position, release, info.pot, cfg["carry_height"], grasp_yaw(yaw, cfg["grasp_yaw"])
+        )
+        primitives.append(Primitive("home", (MoveArmHome(),)))
+    else:
+        grasp = scene.item_pos(item) + np.array([0.0, 0.0, item.half_height + cfg["hand_clearance"]])
+        release = hand.perturb([slot[0], slot[1], bottom + 2 * item.half_height + cfg["hand_clearance"]])
+        primitives = pick_and_place("hand", item.name, grasp, release, info.pot, cfg["carry_height"])
+        home = scene.hand_home
+        primitives.append(Primitive("home", (MoveHand((float(home[0]), float(home[1]), float(home[2]))),)))
+    primitives.append(Primitive("settle", (Settle(),)))
+    return Plan(actor=actor, primitives=tuple(primitives))
+
+
+def wait_plan(scene: Scene, actor: str) -> Plan:
+    """Waiting: nothing moves; the plan only lets the scene settle (at least executor.settle_time)."""
+    kitchen_info(scene)
+    if actor not in ACTORS:
+        raise ValueError(f"actor must be one of {tuple(ACTORS)}, got {actor!r}")
+    return Plan(actor=actor, primitives=(Primitive("settle", (Settle(),)),))
+
+
+def action_plan(scene: Scene, actor: str, action: int, hand: HandNoise, perception: Perception) -> Plan:
+    """The plan of a ChefWorld action index (chef_world_game's numbering): 0 waits, 1 + i adds one
+    unit of ingredient i."""
+    if action == WAIT:
+        return wait_plan(scene, actor)
+    return add_plan(scene, actor, int(action) - 1, hand, perception)

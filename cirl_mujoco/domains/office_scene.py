@@ -1,0 +1,237 @@
+"""The office-supply scene (the CIRL paper's worked example in physics): build, plans, read-back.
+
+The table holds two trays (free bodies: paperclips, staples), the human's single-unit tokens and the
+robot's crates (one of 50 and one of 40 units per kind, so each robot action (90,0), (50,50), (0,90)
+is exactly two picks and places). H's hand proxy carries tokens; the Jaco carries crates in its
+fingers. `human_plan((p, q))` and `robot_plan((pa, qa))` turn an abstract action into a motion plan
+from the scene as it is now; what ends up in the trays is read back afterwards (`tray_counts`: the
+units of the items resting in each kind's tray, sim/readback.py). Seeded randomization
+(sim/randomization.py) moves items and trays before the build and perturbs how H places and how R
+sees; R's plans use its pose estimates only.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+from cirl_mujoco.sim.controllers import grasp_yaw
+from cirl_mujoco.sim.executor import MoveArmHome, MoveHand, Plan, PlanError, Primitive, Settle, pick_and_place
+from cirl_mujoco.sim.randomization import HandNoise, Perception, Ranges, default_randomization, draw_layout, stream
+from cirl_mujoco.sim.readback import placements
+from cirl_mujoco.sim.scene import (
+    ContainerSpec,
+    ItemSpec,
+    Scene,
+    common_config,
+    compose_scene,
+    include_hand_proxy,
+    jaco_layout,
+    load_root,
+    yaw_quat,
+)
+
+KINDS = ("paperclip", "staple")
+OWNERS = ("human", "robot")
+COUNT_KEYS = {"paperclip": "paperclips", "staple": "staples"}
+_ITEM_TEMPLATE = {"human": "office/token.xml", "robot": "office/crate.xml"}
+_KIND_RGBA = {"paperclip": (0.55, 0.75, 1.0, 1.0), "staple": (1.0, 0.55, 0.45, 1.0)}
+TRAY_DEPTH = 0.10
+
+
+def _item(name: str, kind: str, units: int, owner: str, xy: list[float]) -> dict:
+    return {"name": name, "kind": kind, "units": units, "owner": owner, "xy": xy}
+
+
+def default_scene_config() -> dict:
+    """Every tunable of the office scene, as plain TOML-friendly data (the task spec overrides it).
+
+    Shared sections as in sim.scene.common_config, plus layout (arm base and home, hand home, tray
+    positions, stocked items), plan (heights and drop-off slots of the office plans) and
+    randomization (sim.randomization).
+    """
+    config = common_config()
+    # Resting items and trays sleep (MuJoCo island sleeping) until something touches them: about 8x
+    # fewer contacts to solve while the arm works elsewhere (docs/physics.md).
+    config["physics"]["sleep"] = True
+    config["layout"] = {
+        **jaco_layout(),
+        "hand_home": [1.05, 0.0, 0.25],
+        "trays": {"paperclip": [0.50, -0.21], "staple": [0.50, 0.21]},
+        # Robot crates: one of 50 and one of 40 units per kind. Human tokens: one unit each, two per
+        # kind so any human action (0,2), (1,1), (2,0) can be made from stock.
+        "items": [
+            _item("paperclip_crate_50", "paperclip", 50, "robot", [0.11, -0.47]),
+            _item("paperclip_crate_40", "paperclip", 40, "robot", [0.25, -0.47]),
+            _item("staple_crate_50", "staple", 50, "robot", [0.11, 0.47]),
+            _item("staple_crate_40", "staple", 40, "robot", [0.25, 0.47]),
+            _item("paperclip_token_0", "paperclip", 1, "human", [0.90, -0.27]),
+            _item("paperclip_token_1", "paperclip", 1, "human", [0.90, -0.15]),
+            _item("staple_token_0", "staple", 1, "human", [0.90, 0.15]),
+            _item("staple_token_1", "staple", 1, "human", [0.90, 0.27]),
+        ],
+    }
+    config["plan"] = {
+        # Tool-point heights (m above the table) while travelling with or to an item.
+        "arm_transit": 0.12,
+        "hand_transit": 0.10,
+        # The hand proxy's palm stops this far above a token's top to take it.
+        "hand_clearance": 0.004,
+        # An item is let go with its bottom this far above the tray floor.
+        "release_gap": 0.004,
+        # The Jaco's preferred tool yaw (rad): of the four finger alignments with a square item, the
+        # one nearest to this is used (π/2: the fingers close along world y).
+        "grasp_yaw": 1.5708,
+        # Drop-off points in the tray's frame (x, y): crates on the robot's side of the tray, tokens
+        # on the human's, spaced so open fingers clear both neighbours and walls.
+        "crate_slots": [[-0.07, -0.075], [-0.07, 0.075]],
+        "token_slots": [[0.08, -0.075], [0.08, 0.075]],
+        "slot_clearance": 0.05,
+    }
+    config["randomization"] = default_randomization()
+    return config
+
+
+@dataclass(frozen=True)
+class OfficeInfo:
+    """Scene.extra of the office: the layout draws the scene was built with (for the results)."""
+
+    draws: dict
+
+
+def _check_items(items: list[dict]) -> None:
+    """Kinds, owners and units of the office's stocked items (compose_scene checks the names)."""
+    for entry in items:
+        if entry["kind"] not in KINDS:
+            raise ValueError(f"item '{entry['name']}': kind must be one of {KINDS}, got {entry['kind']!r}")
+        if entry["owner"] not in OWNERS:
+            raise ValueError(f"item '{entry['name']}': owner must be one of {OWNERS}")
+        if not isinstance(entry["units"], int) or entry["units"] < 1:
+            raise ValueError(f"item '{entry['name']}': units must be a positive integer")
+
+
+def build_office_scene(config: dict | None = None, seed: int = 0) -> Scene:
+    """Compose, compile and reset the office scene, its layout perturbed by the seed's layout stream
+    at config.randomization.level. A missing asset raises MissingAssetError."""
+    config = copy.deepcopy(default_scene_config() if config is None else config)
+    layout = config["layout"]
+    _check_items(layout["items"])
+    ranges = Ranges.of(config["randomization"])
+    item_draws, tray_draws = draw_layout(
+        ranges, stream(seed, "layout"), [e["name"] for e in layout["items"]], list(KINDS)
+    )
+    props = config["items"]
+    items = []
+    for entry in layout["items"]:
+        draw = item_draws[entry["name"]]
+        items.append(
+            ItemSpec(
+                name=entry["name"],
+                kind=entry["kind"],
+                units=entry["units"],
+                owner=entry["owner"],
+                template=_ITEM_TEMPLATE[entry["owner"]],
+                rgba=_KIND_RGBA[entry["kind"]],
+                xy=(entry["xy"][0] + draw.dx, entry["xy"][1] + draw.dy),
+                yaw=draw.dyaw,
+                friction=props["friction"] * draw.friction_scale,
+                mass_scale=props["mass_scale"] * draw.mass_scale,
+            )
+        )
+    root = load_root("office/table.xml")
+    include_hand_proxy(root)
+    for kind in KINDS:
+        body = root.find("body", f"{kind}_tray")
+        x, y = layout["trays"][kind]
+        draw = tray_draws[kind]
+        body.pos = [x + draw.dx, y + draw.dy, 0.0]
+        body.quat = yaw_quat(draw.dyaw)
+    trays = [ContainerSpec(kind, f"{kind}_tray", f"{kind}_tray_floor", TRAY_DEPTH) for kind in KINDS]
+    draws = {
+        "items": {name: d.as_dict() for name, d in item_draws.items()},
+        "trays": {name: d.as_dict() for name, d in tray_draws.items()},
+    }
+    return compose_scene(root, config, items, trays, kind="office", extra=lambda m, d: OfficeInfo(draws))
+
+
+def tray_counts(scene: Scene) -> dict[str, int]:
+    """{"paperclips": p, "staples": q}: units of the matching kind resting in each kind's tray.
+
+    An item of the wrong kind in a tray (a staple crate in the paperclip tray) does not count.
+    """
+    where = placements(scene)
+    counts = {COUNT_KEYS[kind]: 0 for kind in KINDS}
+    for item in scene.items:
+        if where[item.name].container == item.kind:
+            counts[COUNT_KEYS[item.kind]] += item.units
+    return counts
+
+
+def _in_stock(scene: Scene, owner: str, kind: str) -> list:
+    where = placements(scene)
+    return [it for it in scene.items if it.owner == owner and it.kind == kind and where[it.name].container is None]
+
+
+def _free_slots(scene: Scene, kind: str, owner: str, count: int) -> list[np.ndarray]:
+    """`count` drop-off points (world x, y) in the kind's tray with no item origin within slot_clearance."""
+    cfg = scene.config["plan"]
+    tray = scene.containers[kind]
+    offsets = cfg["crate_slots" if owner == "robot" else "token_slots"]
+    occupied = [scene.item_pos(it)[:2] for it in scene.items]
+    points = [tray.to_world(scene.data, off)[:2] for off in offsets]
+    free = [p for p in points if all(np.linalg.norm(p - q) > cfg["slot_clearance"] for q in occupied)]
+    if len(free) < count:
+        raise PlanError(f"the {kind} tray has {len(free)} free {owner} slots, {count} needed")
+    return free[:count]
+
+
+def human_plan(scene: Scene, action: tuple[int, int], hand: HandNoise) -> Plan:
+    """The hand proxy puts p paperclip tokens and q staple tokens into their trays, then goes home.
+    Each release point carries the hand's placement noise."""
+    cfg = scene.config["plan"]
+    primitives: list[Primitive] = []
+    for kind, count in zip(KINDS, action, strict=True):
+        stock = _in_stock(scene, "human", kind)
+        if count < 0 or count > len(stock):
+            raise PlanError(f"human cannot make {count} {kind}s: {len(stock)} tokens in stock")
+        floor = scene.containers[kind].floor_top(scene.data)
+        for token, slot in zip(stock[:count], _free_slots(scene, kind, "human", count), strict=True):
+            grasp = scene.item_pos(token) + np.array([0.0, 0.0, token.half_height + cfg["hand_clearance"]])
+            release = [slot[0], slot[1], floor + cfg["release_gap"] + 2 * token.half_height + cfg["hand_clearance"]]
+            primitives += pick_and_place("hand", token.name, grasp, hand.perturb(release), kind, cfg["hand_transit"])
+    home = scene.hand_home
+    primitives.append(Primitive("home", (MoveHand((float(home[0]), float(home[1]), float(home[2]))),)))
+    primitives.append(Primitive("settle", (Settle(),)))
+    return Plan(actor="human", primitives=tuple(primitives))
+
+
+def _crates_for(stock: list, units: int) -> list:
+    """Fewest crates (earliest in stock order on ties) whose units sum to exactly `units`."""
+    for size in range(len(stock) + 1):
+        for combo in combinations(stock, size):
+            if sum(it.units for it in combo) == units:
+                return list(combo)
+    raise PlanError(f"no set of crates {[it.units for it in stock]} adds up to {units}")
+
+
+def robot_plan(scene: Scene, action: tuple[int, int], perception: Perception) -> Plan:
+    """The arm puts crates holding exactly pa paperclips and qa staples into their trays, then goes
+    home. Grasp points and yaws come from R's pose estimates (`perception`), not from the truth."""
+    cfg = scene.config["plan"]
+    primitives: list[Primitive] = []
+    for kind, units in zip(KINDS, action, strict=True):
+        if units < 0:
+            raise PlanError(f"robot cannot make {units} {kind}s")
+        crates = _crates_for(_in_stock(scene, "robot", kind), units)
+        floor = scene.containers[kind].floor_top(scene.data)
+        for crate, slot in zip(crates, _free_slots(scene, kind, "robot", len(crates)), strict=True):
+            position, yaw = perception.pose(crate)
+            tool_yaw = grasp_yaw(yaw, cfg["grasp_yaw"])
+            release = [slot[0], slot[1], floor + cfg["release_gap"] + crate.half_height]
+            primitives += pick_and_place("arm", crate.name, position, release, kind, cfg["arm_transit"], tool_yaw)
+    primitives.append(Primitive("home", (MoveArmHome(),)))
+    primitives.append(Primitive("settle", (Settle(),)))
+    return Plan(actor="robot", primitives=tuple(primitives))

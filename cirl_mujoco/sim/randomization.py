@@ -1,0 +1,203 @@
+"""Seeded scene randomization and sensing noise: what makes two episodes' physics differ.
+
+A task's `[scene.randomization]` table has a `level` ("none", "nominal", "hard") and one table of
+ranges per level (the "none" level has no ranges: nothing is perturbed). From the episode's seed,
+three independent streams are drawn (so changing one noise source never shifts another):
+- layout: every item's start position (uniform ± item_xy per axis) and yaw (± item_yaw_deg), mass
+  (log-uniform factor in mass_scale), surface friction (uniform factor in friction_scale), and every
+  container's position (± container_xy) and yaw (± container_yaw_deg), drawn once before the scene
+  is built;
+- hand: the human-hand proxy's placement error, Gaussian with σ = hand_noise (m) per axis on every
+  point where it lets an item go;
+- perception: R's estimates of item poses, Gaussian with σ = pose_noise_xy (m) per axis and
+  pose_noise_yaw_deg on the yaw. R plans its grasps from these estimates, never from the true poses.
+The same seed gives the same draws, bit for bit; a different seed gives different physics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cirl_mujoco.sim.scene import Item, Scene
+
+LEVELS = ("none", "nominal", "hard")
+_STREAMS = {"layout": 0, "hand": 1, "perception": 2}
+RANGE_KEYS = (
+    "item_xy",
+    "item_yaw_deg",
+    "mass_scale",
+    "friction_scale",
+    "container_xy",
+    "container_yaw_deg",
+    "hand_noise",
+    "pose_noise_xy",
+    "pose_noise_yaw_deg",
+)
+
+
+def default_randomization() -> dict:
+    """The `[scene.randomization]` defaults: level nominal, and the ranges of each level."""
+    return {
+        "level": "nominal",
+        "nominal": {
+            "item_xy": 0.01,
+            "item_yaw_deg": 15.0,
+            "mass_scale": [0.8, 1.25],
+            "friction_scale": [0.8, 1.2],
+            "container_xy": 0.01,
+            "container_yaw_deg": 3.0,
+            "hand_noise": 0.003,
+            "pose_noise_xy": 0.002,
+            "pose_noise_yaw_deg": 2.0,
+        },
+        "hard": {
+            "item_xy": 0.02,
+            "item_yaw_deg": 30.0,
+            "mass_scale": [0.5, 2.0],
+            "friction_scale": [0.4, 1.2],
+            "container_xy": 0.03,
+            "container_yaw_deg": 10.0,
+            "hand_noise": 0.008,
+            "pose_noise_xy": 0.006,
+            "pose_noise_yaw_deg": 6.0,
+        },
+    }
+
+
+def check_randomization(table: dict) -> str | None:
+    """None if `table` is a valid randomization table, else a message naming the bad key."""
+    if table["level"] not in LEVELS:
+        return f"level must be one of {', '.join(LEVELS)}, got '{table['level']}'"
+    for level in LEVELS[1:]:
+        ranges = table[level]
+        for key in RANGE_KEYS:
+            value = ranges[key]
+            if isinstance(value, list):
+                if len(value) != 2 or not all(isinstance(v, (int, float)) for v in value):
+                    return f"{level}.{key} must be [low, high], got {value}"
+                if not (0 < value[0] <= value[1] < float("inf")):
+                    return f"{level}.{key} must satisfy 0 < low ≤ high < ∞, got {value}"
+            elif not (0 <= value < float("inf")):
+                return f"{level}.{key} must be ≥ 0 and finite, got {value}"
+        if ranges["item_yaw_deg"] > 180 or ranges["container_yaw_deg"] > 180:
+            return f"{level}: yaw ranges are at most 180 degrees"
+    return None
+
+
+def stream(seed: int, name: str) -> np.random.Generator:
+    """The episode's generator for one noise source ("layout", "hand", "perception")."""
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(_STREAMS[name],)))
+
+
+@dataclass(frozen=True)
+class Ranges:
+    """The ranges of one level (all zero / unit for "none")."""
+
+    item_xy: float = 0.0
+    item_yaw: float = 0.0
+    mass_scale: tuple[float, float] = (1.0, 1.0)
+    friction_scale: tuple[float, float] = (1.0, 1.0)
+    container_xy: float = 0.0
+    container_yaw: float = 0.0
+    hand_noise: float = 0.0
+    pose_noise_xy: float = 0.0
+    pose_noise_yaw: float = 0.0
+
+    @classmethod
+    def of(cls, table: dict) -> Ranges:
+        if table["level"] == "none":
+            return cls()
+        r = table[table["level"]]
+        return cls(
+            item_xy=float(r["item_xy"]),
+            item_yaw=float(np.radians(r["item_yaw_deg"])),
+            mass_scale=(float(r["mass_scale"][0]), float(r["mass_scale"][1])),
+            friction_scale=(float(r["friction_scale"][0]), float(r["friction_scale"][1])),
+            container_xy=float(r["container_xy"]),
+            container_yaw=float(np.radians(r["container_yaw_deg"])),
+            hand_noise=float(r["hand_noise"]),
+            pose_noise_xy=float(r["pose_noise_xy"]),
+            pose_noise_yaw=float(np.radians(r["pose_noise_yaw_deg"])),
+        )
+
+
+@dataclass(frozen=True)
+class ItemDraw:
+    dx: float
+    dy: float
+    dyaw: float
+    mass_scale: float
+    friction_scale: float
+
+    def as_dict(self) -> dict:
+        return {"dx": self.dx, "dy": self.dy, "dyaw": self.dyaw, "mass_scale": self.mass_scale,
+                "friction_scale": self.friction_scale}
+
+
+@dataclass(frozen=True)
+class ContainerDraw:
+    dx: float
+    dy: float
+    dyaw: float
+
+    def as_dict(self) -> dict:
+        return {"dx": self.dx, "dy": self.dy, "dyaw": self.dyaw}
+
+
+def draw_layout(ranges: Ranges, rng: np.random.Generator, items: list[str], containers: list[str]):
+    """Per item and per container, the perturbation of its start pose and properties (by name; drawn
+    in the given order, so the same names in the same order give the same draws)."""
+
+    def uniform(half: float) -> float:
+        return float(rng.uniform(-half, half)) if half > 0 else 0.0
+
+    def log_uniform(bounds: tuple[float, float]) -> float:
+        lo, hi = bounds
+        return float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if hi > lo else lo
+
+    def linear(bounds: tuple[float, float]) -> float:
+        lo, hi = bounds
+        return float(rng.uniform(lo, hi)) if hi > lo else lo
+
+    item_draws = {
+        name: ItemDraw(uniform(ranges.item_xy), uniform(ranges.item_xy), uniform(ranges.item_yaw),
+                       log_uniform(ranges.mass_scale), linear(ranges.friction_scale))
+        for name in items
+    }
+    container_draws = {
+        name: ContainerDraw(uniform(ranges.container_xy), uniform(ranges.container_xy), uniform(ranges.container_yaw))
+        for name in containers
+    }
+    return item_draws, container_draws
+
+
+class HandNoise:
+    """The human-hand proxy's placement error: a Gaussian offset on every release point."""
+
+    def __init__(self, ranges: Ranges, rng: np.random.Generator):
+        self.sigma, self.rng = ranges.hand_noise, rng
+
+    def perturb(self, point) -> np.ndarray:
+        point = np.asarray(point, dtype=float).copy()
+        if self.sigma > 0:
+            point[:2] += self.rng.normal(0.0, self.sigma, size=2)
+        return point
+
+
+class Perception:
+    """R's pose estimates: the true pose of an item plus Gaussian noise, drawn anew at each look."""
+
+    def __init__(self, scene: Scene, ranges: Ranges, rng: np.random.Generator):
+        self.scene, self.ranges, self.rng = scene, ranges, rng
+
+    def pose(self, item: Item) -> tuple[np.ndarray, float]:
+        """(position (3,), yaw) of `item` as R estimates it now."""
+        position = self.scene.item_pos(item)
+        yaw = self.scene.item_yaw(item)
+        if self.ranges.pose_noise_xy > 0:
+            position[:2] += self.rng.normal(0.0, self.ranges.pose_noise_xy, size=2)
+        if self.ranges.pose_noise_yaw > 0:
+            yaw += float(self.rng.normal(0.0, self.ranges.pose_noise_yaw))
+        return position, yaw
