@@ -1,10 +1,11 @@
-"""The one loop that joins core and sim: decide -> execute -> observe -> update.
+"""The one loop that joins agents and worlds: decide -> execute -> observe -> update.
 
-Data goes one way. The human model picks a_H on the abstract game; the task's physical world
-executes it; the world's abstraction reads back the abstract state physics actually reached; R
-updates its belief from that observation and plans (Theorem 2: the posterior-mean MDP); the world
-executes R's actions. Nothing here imports mujoco or rerun: the world and the logger are passed in,
-so the same loop runs against physics or against a purely abstract world.
+Data goes one way. At each step of a finite CIRL game the robot acts on what it observed, the human
+model (which knows θ) acts on the same observation, the world executes both (in physics, or on the
+abstract game) and reports the abstract state it reached, what it showed of H's action and the
+reward it paid; the next observation is built from that report alone. Nothing here imports mujoco
+or rerun: the world and the logger are passed in, so the same loop runs against physics or against
+`AbstractWorld`.
 """
 
 from __future__ import annotations
@@ -14,34 +15,50 @@ from typing import Protocol
 
 import numpy as np
 
-from cirl_mujoco.core import acirl
-from cirl_mujoco.core.belief import Belief
+from cirl_mujoco.agents.protocol import Human, Observation, Robot
 from cirl_mujoco.core.game import CIRLGame
-from cirl_mujoco.core.humans import DecisionRuleHuman
 
 
 @dataclass(frozen=True)
 class Execution:
-    """What the world reports after running one abstract action."""
+    """What the world reports after running one plan: who ran it, for which abstract action, how it
+    went (executor status, or "ok" on the abstraction), when it ended, how many physics steps it
+    took, and why it failed (empty when ok)."""
 
     actor: str
     action: int
-    status: str  # "ok" | "timeout" | "dropped" | "unstable"
-    sim_time: float  # simulated time when the action finished
+    status: str
+    sim_time: float
     physics_steps: int
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """A joint step as the world played it. state: the abstract state read back; exact: whether
+    physics matched it exactly (False: the nearest abstract state, for R to act in); human_action:
+    H's action as the world showed it (None: the change matches no human action); reward: H's
+    reward as the world paid it; stop: why the episode cannot go on (physics blew up), else None."""
+
+    state: int | None
+    human_action: int | None
+    reward: float
+    executions: list[Execution]
+    stop: str | None = None
+    exact: bool = True
 
 
 class World(Protocol):
-    """A task's executable world: runs abstract actions, reports the abstract state reached."""
+    """A task's executable world for one episode with a fixed θ."""
 
-    def execute(self, actor: str, action: int) -> Execution: ...
+    def start(self) -> int | None:
+        """The abstract state the world starts in (read back)."""
 
-    def observe_state(self) -> int | None:
-        """The abstract state physics is in, or None when it matches no abstract state."""
+    def step(self, human_action: int, robot_action: int) -> StepOutcome: ...
 
 
 class EpisodeLog(Protocol):
-    def belief(self, label: str, step: int, sim_time: float, belief: Belief) -> None: ...
+    def belief(self, label: str, step: int, sim_time: float, belief) -> None: ...
 
     def decision(self, step: int, sim_time: float, text: str) -> None: ...
 
@@ -50,165 +67,97 @@ class EpisodeLog(Protocol):
 
 @dataclass
 class EpisodeTrace:
-    theta_index: int
-    states: list = field(default_factory=list)  # abstract states read back (None: unrecognised)
-    human_action: int | None = None
-    robot_actions: list = field(default_factory=list)
-    executions: list = field(default_factory=list)
-    belief_before: Belief | None = None
-    belief_after: Belief | None = None
-    stopped_early: str | None = None  # why the loop stopped before the horizon, if it did
+    """One episode: per step the state R acted in, both actions, what R saw of H, whether the state
+    read back after the step matched physics exactly, the reward and (for a robot that exposes one)
+    R's belief when it acted; the executions in order; the
+    discounted return; and why it stopped early, if it did."""
 
-
-def run_apprenticeship_episode(
-    game: CIRLGame,
-    human: DecisionRuleHuman,
-    assumed_human: DecisionRuleHuman,
-    theta_index: int,
-    world: World,
-    rng: np.random.Generator,
-    log: EpisodeLog | None = None,
-) -> EpisodeTrace:
-    """One learning round by H, then deployment by R, as `acirl` defines the game.
-
-    If physics ends up in a state the abstraction does not recognise (an item dropped outside a
-    tray), R cannot interpret it: the episode stops there and says so in `stopped_early`, rather
-    than pretending the intended state was reached.
-    """
-    trace = EpisodeTrace(theta_index=theta_index)
-    s0 = world.observe_state()
-    if s0 is None or game.initial[s0, theta_index] <= 0:
-        raise RuntimeError(f"the physical scene does not start in a start state of the game (read {s0})")
-    trace.states.append(s0)
-    belief = Belief.from_probs(game.initial[s0])
-    trace.belief_before = belief
-    sim_time = 0.0
-    if log:
-        log.belief("before", 0, sim_time, belief)
-
-    a_h = human.act(s0, theta_index, rng)
-    trace.human_action = a_h
-    if log:
-        log.decision(0, sim_time, f"H ({human.name}) plays {game.human_action_names[a_h]}")
-    state, sim_time = _execute_and_observe(world, "human", a_h, trace, log)
-    if state is None:
-        trace.stopped_early = "after the human's action physics matches no abstract state"
-        return trace
-
-    belief = belief.update_with_probs(acirl.state_likelihood(game, assumed_human.rule, s0, state))
-    trace.belief_after = belief
-    if log:
-        log.belief("after", 1, sim_time, belief)
-    plan = acirl.deployment_plan(game, belief)
-    for t in range(1, game.horizon):
-        a_r = int(plan[t - 1, state])
-        trace.robot_actions.append(a_r)
-        if log:
-            log.decision(t, sim_time, f"R plays {game.robot_action_names[a_r]} (belief mean {_mean(game, belief)})")
-        state, sim_time = _execute_and_observe(world, "robot", a_r, trace, log)
-        if state is None:
-            trace.stopped_early = f"after the robot's action at round {t} physics matches no abstract state"
-            break
-    return trace
-
-
-def _execute_and_observe(world: World, actor: str, action: int, trace: EpisodeTrace, log) -> tuple[int | None, float]:
-    """Run one abstract action in the world and read back the abstract state it reached."""
-    execution = world.execute(actor, action)
-    trace.executions.append(execution)
-    if log:
-        log.executed(execution)
-    state = world.observe_state()
-    trace.states.append(state)
-    return state, execution.sim_time
-
-
-def _mean(game: CIRLGame, belief: Belief) -> str:
-    return np.array2string(np.asarray(belief.mean(game.theta_values)), precision=4)
-
-
-@dataclass(frozen=True)
-class JointOutcome:
-    """A general CIRL step as physics played it: the plans run, the abstract state read back, and
-    H's action as R saw it in the world (None for either: physics matches nothing abstract)."""
-
-    executions: list
-    state: int | None
-    human_action: int | None
-
-
-class JointWorld(Protocol):
-    """A world where both players act every step (general CIRL, e.g. ChefWorld)."""
-
-    def step(self, human_action: int, robot_action: int) -> JointOutcome: ...
-
-    def observe_state(self) -> int | None: ...
-
-
-@dataclass
-class CIRLTrace:
     theta_index: int
     states: list = field(default_factory=list)
-    human_actions: list = field(default_factory=list)  # as chosen by H
-    observed_human_actions: list = field(default_factory=list)  # as R saw them in physics
+    human_actions: list = field(default_factory=list)
     robot_actions: list = field(default_factory=list)
-    rewards: list = field(default_factory=list)  # R(s_t, observed a_H, a_R; θ) with s_t read from physics
-    beliefs: list = field(default_factory=list)  # R's belief before each step, and after the last
+    observed_human_actions: list = field(default_factory=list)
+    exact_states: list = field(default_factory=list)
+    rewards: list = field(default_factory=list)
     executions: list = field(default_factory=list)
+    beliefs: list = field(default_factory=list)
     stopped_early: str | None = None
+    discount: float = 1.0
 
-    def discounted_return(self, discount: float) -> float:
-        return float(sum(r * discount**t for t, r in enumerate(self.rewards)))
+    @property
+    def discounted_return(self) -> float:
+        return float(sum(r * self.discount**t for t, r in enumerate(self.rewards)))
 
 
-def run_cirl_episode(
+def run_episode(
     game: CIRLGame,
-    policy,
+    world: World,
+    robot: Robot,
+    human: Human,
     theta_index: int,
-    world: JointWorld,
-    rng: np.random.Generator,
     log: EpisodeLog | None = None,
-) -> CIRLTrace:
-    """A general CIRL game played with a solved policy (core.solvers result's `.policy`).
-
-    Each step R acts on (t, s, b) and H, knowing θ, draws its action from π_H(· | t, s, b, θ); the
-    world executes both; R updates b with the human action it observed in the world, and the step's
-    reward is the game's reward for the state physics was in and the actions physics shows.
-    """
-    trace = CIRLTrace(theta_index=theta_index)
-    state = world.observe_state()
-    if state is None or game.initial[state, theta_index] <= 0:
-        raise RuntimeError(f"the physical scene does not start in a start state of the game (read {state})")
-    belief = Belief.from_probs(game.initial[state])
-    trace.states.append(state)
-    trace.beliefs.append(belief)
+) -> EpisodeTrace:
+    """Play the game's horizon in `world` with agents already reset for this episode."""
+    trace = EpisodeTrace(theta_index=theta_index, discount=game.discount)
+    state = world.start()
+    observation = Observation(t=0, state=state, human_action=None, robot_action=None)
     sim_time = 0.0
-    if log:
-        log.belief("current", 0, sim_time, belief)
     for t in range(game.horizon):
-        a_r = policy.robot_action(t, state, belief)
-        probs = policy.human_distribution(t, state, belief, theta_index)
-        a_h = int(np.argmax(probs)) if probs.max() == 1.0 else int(rng.choice(probs.size, p=probs))
+        a_r = int(robot.act(observation))
+        a_h = int(human.act(observation))
+        _check_action(a_r, game.num_robot_actions, "robot")
+        _check_action(a_h, game.num_human_actions, "human")
+        belief = getattr(robot, "belief", None)
+        if belief is not None:
+            trace.beliefs.append(belief.probs.tolist())
+            if log:
+                log.belief("current", t, sim_time, belief)
+        trace.states.append(observation.state)
         trace.human_actions.append(a_h)
         trace.robot_actions.append(a_r)
         if log:
-            log.decision(t, sim_time, f"t={t} {game.state_names[state]}: H plays "
-                         f"{game.human_action_names[a_h]}, R plays {game.robot_action_names[a_r]}")
+            where = "no abstract state" if observation.state is None else game.state_names[observation.state]
+            log.decision(t, sim_time, f"t={t} {where}: H plays {game.human_action_names[a_h]}, "
+                                      f"R plays {game.robot_action_names[a_r]}")
         outcome = world.step(a_h, a_r)
         trace.executions.extend(outcome.executions)
-        sim_time = outcome.executions[-1].sim_time
+        if outcome.executions:
+            sim_time = outcome.executions[-1].sim_time
         if log:
             for execution in outcome.executions:
                 log.executed(execution)
         trace.observed_human_actions.append(outcome.human_action)
-        if outcome.state is None or outcome.human_action is None:
-            trace.stopped_early = f"after step {t} physics matches no abstract state or human action"
+        trace.exact_states.append(outcome.exact)
+        trace.rewards.append(float(outcome.reward))
+        if outcome.stop:
+            trace.stopped_early = f"after step {t}: {outcome.stop}"
             break
-        trace.rewards.append(float(game.reward[state, outcome.human_action, a_r, theta_index]))
-        belief = policy.update_belief(t, state, belief, outcome.human_action)
-        state = outcome.state
-        trace.states.append(state)
-        trace.beliefs.append(belief)
-        if log:
-            log.belief("current", t + 1, sim_time, belief)
+        observation = Observation(t=t + 1, state=outcome.state, human_action=outcome.human_action, robot_action=a_r)
     return trace
+
+
+def _check_action(action: int, count: int, who: str) -> None:
+    if not 0 <= action < count:
+        raise ValueError(f"the {who} model returned action {action}, outside 0..{count - 1}")
+
+
+class AbstractWorld:
+    """The game itself as a world: transitions drawn from T with a seeded stream, H's action seen as
+    chosen, rewards from R. What physics is measured against."""
+
+    def __init__(self, game: CIRLGame, theta_index: int, seed: int):
+        self.game, self.theta = game, theta_index
+        self.rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0x57,)))
+        self.state: int | None = None
+
+    def start(self) -> int:
+        column = self.game.initial[:, self.theta]
+        self.state = int(self.rng.choice(column.size, p=column / column.sum()))
+        return self.state
+
+    def step(self, human_action: int, robot_action: int) -> StepOutcome:
+        g, s = self.game, self.state
+        reward = float(g.reward[s, human_action, robot_action, self.theta])
+        self.state = int(self.rng.choice(g.num_states, p=g.transition[s, human_action, robot_action]))
+        executions = [Execution("human", human_action, "ok", 0.0, 0), Execution("robot", robot_action, "ok", 0.0, 0)]
+        return StepOutcome(self.state, human_action, reward, executions)

@@ -1,17 +1,15 @@
 """Office-supply physics figures: episode wall time, executor vs raw mj_step, Rerun logging share.
 
-Prints, and with --json writes, {"episode_wall_s", "executor_steps_per_s", "raw_steps_per_s",
-"executor_to_raw", "logging_share"}:
+Prints, and with --json writes:
 - episode_wall_s: median wall time of one whole physical episode (scene build included) without
-  logging, over --episodes runs;
-- executor_steps_per_s: physics steps per second of executor wall time inside those episodes;
-- raw_steps_per_s: bare mj_step(nstep=...) on the same compiled model, in the same run;
-- logging_share: median over logged episodes of (wall time inside the Rerun recording: opening,
-  scene geometry, bulk transform/path/count sends, beliefs, decisions, final flush) / (that
+  logging, over --episodes seeds (nominal randomization, the spec's defaults);
+- executor_steps_per_s: median over those episodes of the physics steps per second of executor
+  wall time inside R's actions (every control update, the Cartesian IK, the carry checks);
+- raw_steps_per_s: bare mj_step(nstep=...) on the same compiled model from a state captured while
+  the Jaco carries a crate in its fingers (contacts on: their number is printed), in the same run;
+- logging_share: median over logged episodes of (wall time inside the Rerun recording) / (that
   episode's wall time). A logged episode records frames and writes the full .rrd.
-The logged episodes' median wall time is printed too: its excess over the unlogged median also holds
-the frame sampling and Rerun's writer thread competing for the CPU.
-Floors from issue 2: episode < 5 s, executor_to_raw ≥ 0.5, logging_share < 0.25.
+Floors from the issues: episode < 5 s, executor_to_raw ≥ 0.5 with contacts on, logging_share < 0.25.
 """
 
 from __future__ import annotations
@@ -25,9 +23,26 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import mujoco  # noqa: E402
+
 import cirl_mujoco  # noqa: E402
 from cirl_mujoco.results import package_versions, write_json  # noqa: E402
 from cirl_mujoco.sim.executor import raw_steps_per_second  # noqa: E402
+
+
+def carry_state(task) -> tuple:
+    """(scene, state) with the state copied when the Jaco first holds a crate 8 cm above the table."""
+    captured = {}
+
+    def observer(executor):
+        held = executor.carried.get("arm")
+        if held is not None and "state" not in captured and executor.scene.item_pos(held.item)[2] > 0.08:
+            d = executor.scene.data
+            captured["scene"] = executor.scene
+            captured["state"] = (d.qpos.copy(), d.qvel.copy(), d.ctrl.copy(), d.mocap_pos.copy(), d.eq_active.copy())
+
+    task.run_episode(theta=0.9, human="expert", robot="irl", record=False, observer=observer)
+    return captured["scene"], captured["state"]
 
 
 def main(argv=None) -> int:
@@ -38,35 +53,39 @@ def main(argv=None) -> int:
     parser.add_argument("--json", metavar="PATH")
     args = parser.parse_args(argv)
 
-    task = cirl_mujoco.load("office-supplies", seed=0)
     plain, logged, shares, step_rates = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
-        for i in range(args.episodes):
+        for seed in range(args.episodes):
+            task = cirl_mujoco.load("office-supplies", seed=seed)
             r = task.run_episode(theta=args.theta, human=args.human, record=False)
             plain.append(r["wall_seconds"])
-            step_rates.append(r["steps_per_second"])
-            r = task.run_episode(theta=args.theta, human=args.human, rrd=Path(tmp) / f"ep{i}.rrd")
+            step_rates.append(r["robot_steps_per_second"])
+            r = task.run_episode(theta=args.theta, human=args.human, rrd=Path(tmp) / f"ep{seed}.rrd")
             logged.append(r["wall_seconds"])
             shares.append(r["logging_seconds"] / r["wall_seconds"])
-    scene = task.scene
-    raw = statistics.median(raw_steps_per_second(scene, steps=4000) for _ in range(3))
+    scene, (qpos, qvel, ctrl, mocap, eq) = carry_state(cirl_mujoco.load("office-supplies", seed=0))
+    d = scene.data
+    d.qpos[:], d.qvel[:], d.ctrl[:], d.mocap_pos[:], d.eq_active[:] = qpos, qvel, ctrl, mocap, eq
+    mujoco.mj_forward(scene.model, d)
+    contacts = int(d.ncon)
+    raw = statistics.median(raw_steps_per_second(scene, steps=2000) for _ in range(3))
     episode = statistics.median(plain)
     executor = statistics.median(step_rates)
-    with_log = statistics.median(logged)
     figures = {
         "episode_wall_s": episode,
         "executor_steps_per_s": executor,
         "raw_steps_per_s": raw,
+        "raw_contacts": contacts,
         "executor_to_raw": executor / raw,
         "logging_share": statistics.median(shares),
-        "logged_episode_wall_s": with_log,
+        "logged_episode_wall_s": statistics.median(logged),
     }
-    print(f"episode wall (median of {args.episodes}, no logging): {episode:.3f} s   [floor < 5 s]")
-    print(f"episode wall with Rerun logging:                 {with_log:.3f} s")
-    print(f"executor physics steps/s:                        {executor:,.0f}")
-    print(f"raw mj_step steps/s, same model:                 {raw:,.0f}")
-    print(f"executor / raw:                                  {figures['executor_to_raw']:.3f}   [floor ≥ 0.5]")
-    print(f"logging share of a logged episode:               {figures['logging_share']:.3f}   [floor < 0.25]")
+    print(f"episode wall (median of {args.episodes} seeds, no logging): {episode:.3f} s   [floor < 5 s]")
+    print(f"episode wall with Rerun logging:                  {figures['logged_episode_wall_s']:.3f} s")
+    print(f"executor physics steps/s in R's actions:           {executor:,.0f}")
+    print(f"raw mj_step steps/s, same model, mid-carry state:  {raw:,.0f}  ({contacts} contacts)")
+    print(f"executor / raw:                                    {figures['executor_to_raw']:.3f}   [floor ≥ 0.5]")
+    print(f"logging share of a logged episode:                 {figures['logging_share']:.3f}   [floor < 0.25]")
     if args.json:
         write_json(args.json, {**figures, "episodes": args.episodes, "versions": package_versions()})
         print(f"wrote {args.json}")

@@ -126,7 +126,7 @@ def test_specs_load_deterministically(name):
     assert a.name == f"{name}-v1" and a.seed == 5 and a.spec.kind == "chef-world"
     np.testing.assert_array_equal(a.game.transition, b.game.transition)
     np.testing.assert_array_equal(a.game.reward, b.game.reward)
-    assert a.recipe == 0
+    assert a.theta_index(None) == 0
     assert a.game.num_theta == len(a.spec.config["game"]["recipes"])
     assert a.game.discount == 0.95
 
@@ -136,7 +136,7 @@ def test_spec_errors_name_the_key():
         registry.load("chef-world", overrides={"episode": {"recipe": 4}})
     with pytest.raises(SpecError, match="'episode.recipe'.*got -1"):
         registry.load("chef-world", overrides={"episode": {"recipe": -1}})
-    with pytest.raises(SpecError, match="'game.horizon' must be ≥ 1, got 0"):
+    with pytest.raises(SpecError, match=r"'game.horizon' must be in \[1, 100\], got 0"):
         registry.load("chef-world", overrides={"game": {"horizon": 0}})
     with pytest.raises(SpecError, match="'game.discount' must lie in"):
         registry.load("chef-world", overrides={"game": {"discount": 1.5}})

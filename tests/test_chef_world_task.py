@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from physics_invariants import GraspInvariants
 
 import cirl_mujoco
 from cirl_mujoco import cli
@@ -28,15 +29,21 @@ def _executed_adds(result, n):
 @pytest.mark.parametrize("recipe", [0, 2])
 def test_rational_episode_in_the_kitchen(task, tmp_path, recipe):
     rrd = tmp_path / "chef.rrd"
-    r = task.run_episode(rrd=rrd, recipe=recipe)
+    invariants = GraspInvariants()
+    r = task.run_episode(rrd=rrd, recipe=recipe, observer=invariants)
     assert all(s["status"] == "ok" for s in r["statuses"]) and r["stopped_early"] is None
     # What physics holds in the pot is what the players' executed adds say it should.
     assert list(r["pot"].values()) == _executed_adds(r, 4).tolist()
     assert [s["observed_human"] for s in r["steps"]] == [s["human"] for s in r["steps"]]
     assert r["dish_complete"] and list(r["pot"].values()) == r["recipe_counts"]
-    # A rational human and the solved policy earn exactly the solver's value, scored on physical states.
-    assert r["return"] == pytest.approx(r["solver_value"], abs=1e-9)
-    assert r["beliefs"][-1][recipe] == pytest.approx(1.0)
+    # A rational human and the solved policy earn the abstract game's return, paid on physics.
+    abstract = task.run_episode(recipe=recipe, physics=False)
+    assert r["return"] == pytest.approx(abstract["return"]) and r["return"] > 0.8
+    assert r["beliefs"][-1][recipe] > 0.9
+    # Physics as the issue asks: every unit R carried rode in its fingers, nothing welded to it.
+    assert invariants.active_arm_equalities == 0 and invariants.carry_ticks
+    assert min(invariants.fewest_fingers.values()) >= 2
+    assert r["max_deviation_m"] < 0.01
     paths = entity_paths(rrd)
     assert {"/belief/current", "/belief/theta/0", "/counts/tomato", "/decisions", "/paths/human_hand",
             "/paths/robot_end_effector"} <= paths
@@ -50,19 +57,21 @@ def test_same_seed_same_json(tmp_path):
         argv = ["run", "chef-world-small", "--human", "boltzmann", "--beta", "2", "--seed", "4", "--json", str(path)]
         assert cli.main(argv) == 0
         runs.append({k: v for k, v in json.loads(path.read_text()).items()
-                     if k not in ("wall_seconds", "solver_stats")})
+                     if k not in ("wall_seconds", "steps_per_second", "robot_steps_per_second", "logging_seconds")})
     assert runs[0] == runs[1]
 
 
 @pytest.mark.parametrize(
     "extra, message",
     [
-        (["--recipe", "4"], "'episode.recipe' must index one of the 4 recipes"),
-        (["--recipe", "-1"], "'episode.recipe' must index one of the 4 recipes"),
-        (["--human", "oracle"], "'human' must be one of rational, boltzmann"),
-        (["--human", "boltzmann", "--beta", "-0.5"], "(Boltzmann β) must be ≥ 0"),
-        (["--solver", "magic"], "'solver' must be one of naive, generalized, point-based"),
+        (["--recipe", "4"], "'recipe' must index one of the 4 recipes"),
+        (["--recipe", "-1"], "'recipe' must index one of the 4 recipes"),
+        (["--human", "oracle"], "unknown human model 'oracle'"),
+        (["--human", "boltzmann", "--beta", "-0.5"], "beta must be a finite number ≥ 0"),
+        (["--robot", "magic"], "unknown robot 'magic'"),
+        (["--human", "best-response"], "needs an apprenticeship game"),
         (["--seed", "-1"], "seed must be an integer ≥ 0"),
+        (["--set", "scene.layout.units_per_bin=1"], "'scene.layout.units_per_bin' must be ≥ 2"),
     ],
 )
 def test_bad_input(tmp_path, capsys, extra, message):
@@ -71,6 +80,20 @@ def test_bad_input(tmp_path, capsys, extra, message):
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
     assert not out.exists()
+
+
+def _world(steps_units=2):
+    from cirl_mujoco.domains.chef_world_game import chef_world
+    from cirl_mujoco.domains.kitchen_scene import build_kitchen_scene, default_kitchen_config
+    from cirl_mujoco.domains.kitchen_world import KitchenWorld
+    from cirl_mujoco.sim.recorder import FrameRecorder
+
+    chef = chef_world([[1, 1], [2, 0]], 4)
+    config = default_kitchen_config()
+    config["randomization"]["level"] = "none"
+    config["layout"]["units_per_bin"] = steps_units
+    scene = build_kitchen_scene(config, 2)
+    return chef, KitchenWorld(chef, scene, 0, 0, FrameRecorder(scene, every=0), "human")
 
 
 @pytest.mark.parametrize(
@@ -82,15 +105,8 @@ def test_bad_input(tmp_path, capsys, extra, message):
     ],
 )
 def test_moves_out_of_turn_ruin_the_dish_as_in_the_game(steps):
-    from cirl_mujoco.domains.chef_world_episode import KitchenWorld
-    from cirl_mujoco.domains.chef_world_game import chef_world
-    from cirl_mujoco.sim.executor import FrameRecorder
-    from cirl_mujoco.sim.kitchen import build_kitchen_scene, default_kitchen_config
-
-    chef = chef_world([[1, 1], [2, 0]], 4)
-    scene = build_kitchen_scene(default_kitchen_config(2, units_per_bin=2))
-    world = KitchenWorld(chef, scene, FrameRecorder(scene, every=0), "human")
-    state = world.observe_state()
+    chef, world = _world()
+    state = world.start()
     for a_h, a_r in steps:
         outcome = world.step(a_h, a_r)
         assert all(e.status == "ok" for e in outcome.executions)
@@ -98,4 +114,30 @@ def test_moves_out_of_turn_ruin_the_dish_as_in_the_game(steps):
         assert outcome.state == int(np.argmax(chef.game.transition[state, a_h, a_r]))
         assert outcome.human_action == a_h
         state = outcome.state
-    assert state == chef.ruined and world.ruined
+    assert world.ruined
+
+
+def test_a_unit_r_knocks_in_is_rs_not_hs(monkeypatch):
+    """R adds on its turn and, during its own plan, a second unit falls into the pot: H's observed
+    action stays what H's own plan showed (a wait); the extra unit is R's doing."""
+    from cirl_mujoco.domains.kitchen_scene import stock, wait_plan
+
+    chef, world = _world(steps_units=3)
+    assert world.step(0, 0).human_action == 0  # H waits on its turn
+    scene, runner = world.scene, world.runner
+    real_run = runner.run
+
+    def clumsy_run(actor, action, make_plan):
+        execution = real_run(actor, action, make_plan)
+        if actor == "robot":  # a unit of ingredient 0 tips into the pot as R works
+            unit = stock(scene, 0)[0]
+            scene.data.qpos[unit.qpos_adr:unit.qpos_adr + 3] = scene.containers["pot"].to_world(
+                scene.data, (0.05, 0.05)) + [0, 0, 0.04]
+            runner.executor.run(wait_plan(scene, "robot"))
+        return execution
+
+    monkeypatch.setattr(runner, "run", clumsy_run)
+    outcome = world.step(0, 1)  # R's turn: R adds ingredient 0, H waits
+    assert world.contents().tolist() == [2, 0]
+    assert outcome.human_action == 0  # H's wait, not "add0"
+    assert not world.ruined and outcome.state == chef.state((2, 0), "human")

@@ -3,15 +3,13 @@
 import json
 
 import pytest
+from physics_invariants import GraspInvariants
 
 import cirl_mujoco
 from cirl_mujoco import cli
 from cirl_mujoco.viz.rerun import entity_paths
 
 EXPECTED_ENTITIES = {
-    "/belief/before",
-    "/belief/after",
-    "/belief/mean",
     "/counts/paperclips",
     "/counts/staples",
     "/decisions",
@@ -30,44 +28,84 @@ def task():
 
 
 @pytest.mark.parametrize(
-    "human, theta, expected_h, expected_r",
+    "human, robot, theta, expected_h, expected_r",
     [
-        ("expert", 0.49, [0, 2], [0, 90]),  # π_E below 1/2; IRL's reply to (0,2) is (0,90)
-        ("best-response", 0.49, [1, 1], [50, 50]),  # br(br(π_E)) teaches by playing (1,1) on (41/92, 51/92)
+        ("expert", "irl", 0.49, "0,2", "0,90"),  # π_E below 1/2; IRL's reply to (0,2) is (0,90)
+        ("best-response", "irl", 0.49, "1,1", "50,50"),  # br(br(π_E)) teaches with (1,1) on (41/92, 51/92)
+        ("expert", "oracle", 0.9, "2,0", "90,0"),
     ],
 )
-def test_episode_counts_come_from_physics_and_match_actions(task, tmp_path, human, theta, expected_h, expected_r):
+def test_episode_counts_come_from_physics(task, tmp_path, human, robot, theta, expected_h, expected_r):
     rrd, out = tmp_path / "ep.rrd", tmp_path / "ep.json"
-    result = task.run_episode(rrd=rrd, json_path=out, theta=theta, human=human)
-    assert [s["status"] for s in result["statuses"]] == ["ok", "ok"]
-    assert result["human_action"] == expected_h and result["robot_action"] == expected_r
-    assert result["counts"] == {"paperclips": expected_h[0] + expected_r[0], "staples": expected_h[1] + expected_r[1]}
+    invariants = GraspInvariants()
+    result = task.run_episode(rrd=rrd, json_path=out, theta=theta, human=human, robot=robot, observer=invariants)
+    assert [s["status"] for s in result["statuses"]] == ["ok", "ok"], result["statuses"]
+    assert [s["human"] for s in result["steps"]][:1] == [expected_h]
+    assert result["steps"][1]["robot"] == expected_r and result["steps"][1]["observed_human"] is None
+    assert result["steps"][0]["human"] == result["steps"][1]["state"][1:]  # R acted in the state physics showed
+    h, r = (tuple(map(int, a.split(","))) for a in (expected_h, expected_r))
+    assert result["counts"] == {"paperclips": h[0] + r[0], "staples": h[1] + r[1]}
     p, q = result["counts"]["paperclips"], result["counts"]["staples"]
-    assert result["reward"] == pytest.approx(theta * p + (1 - theta) * q)
-    assert result["belief"]["mean_before"] == pytest.approx(0.5)
-    assert result["sim_seconds"] > 1.0 and result["steps_per_second"] > 0
+    assert result["return"] == pytest.approx(theta * p + (1 - theta) * q)
+    # Physics as the issue asks: the crates rode in the fingers, nothing welded to the arm.
+    assert invariants.active_arm_equalities == 0 and invariants.ticks > 100
+    assert len(invariants.carry_ticks) == 2 and all(n > 10 for n in invariants.carry_ticks.values())
+    assert min(invariants.fewest_fingers.values()) >= 2
+    assert result["max_deviation_m"] < 0.01
+    assert all(p["success"] for p in result["primitives"])
     assert json.loads(out.read_text())["counts"] == result["counts"]
-    assert EXPECTED_ENTITIES <= entity_paths(rrd)
+    paths = entity_paths(rrd)
+    assert EXPECTED_ENTITIES <= paths
+    # The oracle holds no belief; a learning robot's is logged at each decision.
+    assert ({"/belief/current", "/belief/mean"} <= paths) == (robot != "oracle")
     assert not list(tmp_path.glob("*.partial"))
 
 
-def test_irl_belief_moves_towards_observation(task):
-    result = task.run_episode(theta=0.9, human="expert")
-    assert result["human_action"] == [2, 0] and result["robot_action"] == [90, 0]
-    assert result["belief"]["mean_after"] == pytest.approx(0.75, abs=1e-3)  # uniform on (0.5, 1]
+def test_irl_belief_moves_towards_the_observation(task):
+    result = task.run_episode(theta=0.9, human="expert", robot="irl")
+    assert result["steps"][1]["robot"] == "90,0"
+    before, after = result["beliefs"]
+    theta = task.game.theta_values
+    assert sum(p * t for p, t in zip(before, theta, strict=True)) == pytest.approx(0.5)
+    # uniform on (0.5, 1] but for the execution-noise floor ε/|A_H| everywhere
+    mean = sum(p * t for p, t in zip(after, theta, strict=True))
+    assert 0.70 < mean < 0.75
 
 
-def _without_wall_clock(result):
-    return {k: v for k, v in result.items() if k not in ("wall_seconds", "steps_per_second")}
+def test_abstract_and_physical_episodes_agree_when_physics_succeeds(task):
+    physical = task.run_episode(theta=0.49, human="best-response", robot="aware")
+    abstract = task.run_episode(theta=0.49, human="best-response", robot="aware", physics=False)
+    assert all(s["status"] == "ok" for s in physical["statuses"])
+    assert physical["counts"] == abstract["counts"] and physical["return"] == pytest.approx(abstract["return"])
 
 
-def test_same_seed_same_json(tmp_path):
+def _without_volatile(result):
+    return {k: v for k, v in result.items()
+            if k not in ("wall_seconds", "steps_per_second", "robot_steps_per_second", "logging_seconds")}
+
+
+def test_same_seed_same_json_and_another_seed_other_physics(tmp_path):
     runs = []
-    for i in range(2):
+    for i, seed in enumerate((7, 7, 8)):
         path = tmp_path / f"run{i}.json"
-        assert cli.main(["run", "office-supplies", "--theta", "0.3", "--seed", "7", "--json", str(path)]) == 0
-        runs.append(_without_wall_clock(json.loads(path.read_text())))
+        assert cli.main(["run", "office-supplies", "--theta", "0.3", "--seed", str(seed), "--json", str(path)]) == 0
+        runs.append(_without_volatile(json.loads(path.read_text())))
     assert runs[0] == runs[1]
+    assert runs[0]["randomization"] != runs[2]["randomization"]
+    assert runs[0]["sim_seconds"] != runs[2]["sim_seconds"]
+
+
+@pytest.mark.parametrize("override", ["scene.items.friction=0.02", "scene.items.mass_scale=1000"])
+def test_impossible_physics_fails_honestly_and_is_recorded(tmp_path, override):
+    out = tmp_path / "r.json"
+    assert cli.main(["run", "office-supplies", "--theta", "0.9", "--set", override, "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    robot = [s for s in result["statuses"] if s["actor"] == "robot"]
+    assert robot and robot[0]["status"] in ("missed", "dropped")
+    assert not any(p["success"] for p in result["primitives"] if p["kind"] == "pick" and p["actor"] == "robot")
+    assert result["counts"]["paperclips"] == 2 and result["return"] == pytest.approx(0.9 * 2)
+    key, value = override.split("=")
+    assert result["config"]["scene"]["items"][key.split(".")[-1]] == float(value)
 
 
 @pytest.mark.parametrize(
@@ -76,8 +114,12 @@ def test_same_seed_same_json(tmp_path):
         (["run", "no-such-task"], "unknown task 'no-such-task'"),
         (["run", "office-supplies", "--theta", "1.2"], "'theta' must lie in [0, 1]"),
         (["run", "office-supplies", "--theta", "-0.1"], "'theta' must lie in [0, 1]"),
-        (["run", "office-supplies", "--human", "oracle"], "'human' must be one of"),
-        (["run", "office-supplies", "--robot", "psychic"], "'robot' must be one of"),
+        (["run", "office-supplies", "--human", "psychic"], "unknown human model 'psychic'"),
+        (["run", "office-supplies", "--robot", "psychic"], "unknown robot 'psychic'"),
+        (["run", "office-supplies", "--robot", "no.such.module:Robot"], "cannot import robot"),
+        (["run", "office-supplies", "--set", "scene.items.friction=-1"], "'scene.items.friction' must be in"),
+        (["run", "office-supplies", "--set", "scene.randomization.level=chaos"], "level must be one of"),
+        (["run", "office-supplies", "--set", "scene.physics.timestep=-0.1"], "'scene.physics.timestep'"),
         (["reproduce", "office-supplies", "--resolution", "1"], "--resolution must be ≥ 2"),
         (["reproduce", "chess"], "unknown reproduction 'chess'"),
     ],
@@ -110,7 +152,7 @@ def test_spec_with_unknown_key_is_rejected_with_key_named():
 
     with pytest.raises(SpecError, match="unknown key 'game.theta_resolutoin'"):
         load_spec("office-supplies", overrides={"game": {"theta_resolutoin": 11}})
-    with pytest.raises(SpecError, match="'game.theta_resolution' must be ≥ 2"):
+    with pytest.raises(SpecError, match="'game.theta_resolution' must be in"):
         load_spec("office-supplies", overrides={"game": {"theta_resolution": 1}})
     with pytest.raises(SpecError, match="'game.theta_resolution' must be of type int"):
         load_spec("office-supplies", overrides={"game": {"theta_resolution": "many"}})

@@ -1,31 +1,51 @@
-"""The physical office-supply task: scene, plans, executor statuses, counts read from physics."""
+"""The physical office scene: finger grasps, Cartesian motion, statuses and counts from the read-back."""
 
 import numpy as np
 import pytest
 
 import cirl_mujoco.paths
+from cirl_mujoco.domains.office_scene import (
+    PlanError,
+    build_office_scene,
+    default_scene_config,
+    human_plan,
+    robot_plan,
+    tray_counts,
+)
 from cirl_mujoco.paths import MissingAssetError
-from cirl_mujoco.sim.abstraction import tray_counts, tray_counts_series
 from cirl_mujoco.sim.executor import (
-    Attach,
     Executor,
-    FrameRecorder,
+    Grasp,
     MoveArm,
     Plan,
+    Primitive,
     Release,
     Settle,
     raw_steps_per_second,
 )
-from cirl_mujoco.sim.office import PlanError, human_plan, robot_plan
-from cirl_mujoco.sim.scene import build_scene
+from cirl_mujoco.sim.randomization import HandNoise, Perception, Ranges, stream
+from cirl_mujoco.sim.readback import HELD, placements
+from cirl_mujoco.sim.recorder import FrameRecorder
 
 HUMAN_ACTIONS = [(0, 2), (1, 1), (2, 0)]
 ROBOT_ACTIONS = [(0, 90), (50, 50), (90, 0)]
 
 
+def _config(level="none", **items):
+    config = default_scene_config()
+    config["randomization"]["level"] = level
+    config["items"].update(items)
+    return config
+
+
+def _noise(scene, seed=0):
+    ranges = Ranges.of(scene.config["randomization"])
+    return HandNoise(ranges, stream(seed, "hand")), Perception(scene, ranges, stream(seed, "perception"))
+
+
 @pytest.fixture(scope="module")
 def executor():
-    return Executor(build_scene())
+    return Executor(build_office_scene(_config()))
 
 
 @pytest.fixture
@@ -38,64 +58,75 @@ def _counts(action):
     return {"paperclips": action[0], "staples": action[1]}
 
 
-def test_home_pose_has_no_arm_contacts(ex):
+def test_home_pose_touches_nothing_and_counts_nothing(ex):
     scene = ex.scene
     m, d = scene.model, scene.data
-    arm_bodies = {i for i in range(m.nbody) if m.body(i).name.startswith("jaco_arm/")}
-    touching = [
-        (m.geom(c.geom1).name, m.geom(c.geom2).name)
-        for c in d.contact[: d.ncon]
-        if m.geom_bodyid[c.geom1] in arm_bodies or m.geom_bodyid[c.geom2] in arm_bodies
-    ]
-    assert touching == []
-    assert d.ncon <= 4 * len(scene.items)  # only items resting on the table
+    assert not {g for c in d.contact[: d.ncon] for g in (c.geom1, c.geom2)} & scene.arm_geoms
     assert tray_counts(scene) == {"paperclips": 0, "staples": 0}
-    tool_axis = d.site_xmat[scene.ee_site_id].reshape(3, 3)[:, 2]
-    assert tool_axis[2] < -0.99
+    assert d.site_xmat[scene.ee_site_id].reshape(3, 3)[:, 2][2] < -0.99
+    # No attachment of any kind involves the Jaco: every equality is the hand proxy's.
+    arm_bodies = {b for b in range(m.nbody) if m.body(b).name.startswith("jaco_arm/")}
+    assert m.neq == len(scene.items)
+    assert not arm_bodies & ({int(b) for b in m.eq_obj1id} | {int(b) for b in m.eq_obj2id})
 
 
 def test_missing_asset_is_reported(monkeypatch, tmp_path):
     monkeypatch.setattr(cirl_mujoco.paths, "data_dir", lambda name: tmp_path)
     with pytest.raises(MissingAssetError, match="office/table.xml"):
-        build_scene()
+        build_office_scene()
 
 
 @pytest.mark.parametrize("action", HUMAN_ACTIONS)
 def test_human_actions(ex, action):
-    result = ex.run(human_plan(ex.scene, action))
+    hand, _ = _noise(ex.scene)
+    result = ex.run(human_plan(ex.scene, action, hand))
     assert result.status == "ok", result.detail
     assert tray_counts(ex.scene) == _counts(action)
 
 
 @pytest.mark.parametrize("action", ROBOT_ACTIONS)
-def test_robot_actions(ex, action):
-    result = ex.run(robot_plan(ex.scene, action))
+def test_robot_actions_carry_crates_in_the_fingers(ex, action):
+    _, seen = _noise(ex.scene)
+    result = ex.run(robot_plan(ex.scene, action, seen))
     assert result.status == "ok", result.detail
     assert tray_counts(ex.scene) == _counts(action)
-    assert result.steps > 0 and result.sim_seconds > 0
+    picks = [o for o in result.outcomes if o.kind == "pick"]
+    assert len(picks) == 2 and all(o.success for o in picks)
+    assert len(result.carry_contacts) == 2 and min(result.carry_contacts.values()) >= 2
+    assert result.max_deviation < 0.01  # straight Cartesian segments
+    assert not ex.scene.data.eq_active.any()
 
 
-def test_release_outside_the_tray_is_a_drop_and_changes_the_count(ex):
-    plan = robot_plan(ex.scene, (90, 0))
-    steps = list(plan.steps)
-    second_release = [i for i, s in enumerate(steps) if isinstance(s, Release)][1]
-    steps[second_release - 1] = MoveArm((0.30, -0.02, 0.15))  # over bare table, between the trays
-    result = ex.run(Plan(actor="robot", steps=tuple(steps), targets=plan.targets))
-    assert result.status == "dropped"
-    assert "paperclip_crate_40 ended in no region" in result.detail
+def test_release_over_bare_table_is_misplaced_and_counted_where_it_lies(ex):
+    _, seen = _noise(ex.scene)
+    plan = robot_plan(ex.scene, (90, 0), seen)
+    prims = list(plan.primitives)
+    second_place = [i for i, p in enumerate(prims) if p.kind == "place"][1]
+    over_table = (0.30, -0.02, 0.03)
+    steps = (MoveArm((0.30, -0.02, 0.12), None, "carry"), MoveArm(over_table, None, "approach"), Release("arm"),
+             MoveArm((0.30, -0.02, 0.12)))
+    prims[second_place] = Primitive("place", steps, item=prims[second_place].item, container="paperclip")
+    result = ex.run(Plan("robot", tuple(prims)))
+    assert result.status == "misplaced"
+    assert "paperclip_crate_40 ended in no container" in result.detail
+    assert [o.success for o in result.outcomes if o.kind == "place"] == [True, False]
     assert tray_counts(ex.scene) == {"paperclips": 50, "staples": 0}
 
 
-def test_missed_grasp_is_a_drop(ex):
-    result = ex.run(Plan(actor="robot", steps=(Attach("arm", "staple_crate_50"),), targets={}))
-    assert result.status == "dropped" and result.failed_step == 0
-    assert "missed" in result.detail
+def test_grasping_air_is_a_missed_pick(ex):
+    plan = Plan("robot", (Primitive("pick", (Grasp("arm", "staple_crate_50"),), item="staple_crate_50"),))
+    result = ex.run(plan)
+    assert result.status == "missed" and result.failed_primitive == 0
+    assert result.outcomes[0].success is False
+    # After the failure the fingers opened and the arm went home.
+    assert np.all(ex.scene.data.qpos[ex.scene.finger_qpos_adr] < 0.4)
 
 
 def test_unreachable_target_times_out(ex):
-    result = ex.run(Plan(actor="robot", steps=(MoveArm((2.0, 0.0, 0.1)),)))
+    plan = Plan("robot", (Primitive("move", (MoveArm((2.0, 0.0, 0.1)),)),))
+    result = ex.run(plan)
     assert result.status == "timeout"
-    assert "IK did not converge" in result.detail
+    assert "did not reach" in result.detail
 
 
 def test_blow_up_is_unstable(ex):
@@ -103,21 +134,53 @@ def test_blow_up_is_unstable(ex):
     # second one must be caught too.
     for _ in range(2):
         ex.scene.data.qvel[ex.scene.items[0].dof_adr] = 1e11
-        result = ex.run(Plan(actor="robot", steps=(Settle(),)))
+        result = ex.run(Plan("robot", (Primitive("settle", (Settle(),)),)))
         assert result.status == "unstable"
 
 
 def test_impossible_actions_are_refused(ex):
+    hand, seen = _noise(ex.scene)
     with pytest.raises(PlanError):
-        robot_plan(ex.scene, (30, 60))
+        robot_plan(ex.scene, (30, 60), seen)
     with pytest.raises(PlanError):
-        human_plan(ex.scene, (3, 0))
+        human_plan(ex.scene, (3, 0), hand)
+
+
+def test_held_item_counts_nowhere_and_a_moved_tray_is_read_where_it_is(ex):
+    scene = ex.scene
+    _, seen = _noise(scene)
+    # Stop a carry over the tray, crate still in the fingers: it is over the tray, but held.
+    plan = robot_plan(scene, (90, 0), seen)
+    first_place = next(p for p in plan.primitives if p.kind == "place")
+    hold = Primitive("place", first_place.steps[:2], item=first_place.item, container="paperclip")
+    ex.run(Plan("robot", (plan.primitives[0], hold)))
+    assert placements(scene)["paperclip_crate_50"].reason == HELD
+    assert tray_counts(scene)["paperclips"] == 0
+    ex.reset()
+    # Slide the paperclip tray 12 cm after the build: its region moves with it.
+    tray = scene.model.body("paperclip_tray").id
+    adr = scene.model.jnt_qposadr[scene.model.body_jntadr[tray]]
+    scene.data.qpos[adr] += 0.12
+    hand, seen = _noise(scene)
+    assert ex.run(human_plan(scene, (2, 0), hand)).status == "ok"
+    assert tray_counts(scene) == {"paperclips": 2, "staples": 0}
+
+
+@pytest.mark.parametrize("items", [{"friction": 0.02}, {"mass_scale": 1000.0}])
+def test_impossible_physics_fails_honestly(items):
+    ex = Executor(build_office_scene(_config(**items)))
+    _, seen = _noise(ex.scene)
+    result = ex.run(robot_plan(ex.scene, (90, 0), seen))
+    assert result.status in ("missed", "dropped")
+    assert not any(o.success for o in result.outcomes if o.kind == "pick")
+    assert tray_counts(ex.scene) == {"paperclips": 0, "staples": 0}  # what physics left
 
 
 def test_recorder_frames_match_physics(ex):
     recorder = FrameRecorder(ex.scene, every=7)
     recorder.record()
-    result = ex.run(human_plan(ex.scene, (1, 1)), recorder)
+    hand, _ = _noise(ex.scene)
+    result = ex.run(human_plan(ex.scene, (1, 1), hand), recorder)
     frames = recorder.arrays()
     n = len(frames["time"])
     assert n == 1 + result.steps // 7
@@ -125,20 +188,32 @@ def test_recorder_frames_match_physics(ex):
     assert frames["xpos"].shape == (n, nbody, 3) and frames["xquat"].shape == (n, nbody, 4)
     assert frames["hand"].shape == (n, 3) and frames["ee"].shape == (n, 3)
     assert np.all(np.diff(frames["time"]) > 0)
-    series = tray_counts_series(ex.scene, frames["xpos"])
-    assert series["paperclips"][0] == 0 and series["paperclips"][-1] == tray_counts(ex.scene)["paperclips"]
     assert raw_steps_per_second(ex.scene, steps=200) > 0
 
 
-def test_identical_runs_are_bit_identical():
-    finals = []
-    for _ in range(2):
-        ex = Executor(build_scene())
-        statuses = [
-            ex.run(human_plan(ex.scene, (1, 1))).status,
-            ex.run(robot_plan(ex.scene, (50, 50))).status,
-        ]
-        assert statuses == ["ok", "ok"]
-        assert tray_counts(ex.scene) == {"paperclips": 51, "staples": 51}
-        finals.append(ex.scene.data.qpos.copy())
-    assert np.array_equal(finals[0], finals[1])
+def _episode_qpos(seed, level):
+    scene = build_office_scene(_config(level), seed)
+    ex = Executor(scene)
+    hand, seen = _noise(scene, seed)
+    statuses = [ex.run(human_plan(scene, (1, 1), hand)).status, ex.run(robot_plan(scene, (50, 50), seen)).status]
+    return statuses, scene.data.qpos.copy()
+
+
+def test_same_seed_is_bit_identical_and_another_seed_is_other_physics():
+    (s1, q1), (s2, q2), (_, q3) = _episode_qpos(3, "nominal"), _episode_qpos(3, "nominal"), _episode_qpos(4, "nominal")
+    assert s1 == s2 == ["ok", "ok"]
+    assert np.array_equal(q1, q2)
+    assert not np.allclose(q1, q3)
+
+
+def test_randomization_moves_items_and_trays_within_their_ranges():
+    plain = build_office_scene(_config("none"), 0)
+    hard = build_office_scene(_config("hard"), 0)
+    ranges = Ranges.of(hard.config["randomization"])
+    for item in plain.items:
+        offset = hard.item_pos(hard.item(item.name))[:2] - plain.item_pos(item)[:2]
+        assert np.all(np.abs(offset) <= ranges.item_xy + 0.005)
+    draws = hard.extra.draws
+    assert any(abs(d["dyaw"]) > 0.01 for d in draws["items"].values())
+    assert any(abs(d["dx"]) > 0.001 for d in draws["trays"].values())
+    assert all(d["dx"] == 0 and d["dyaw"] == 0 for d in plain.extra.draws["items"].values())

@@ -4,9 +4,7 @@ import numpy as np
 import pytest
 
 import cirl_mujoco.paths
-from cirl_mujoco.paths import MissingAssetError
-from cirl_mujoco.sim.executor import Executor, FrameRecorder, MoveHand, Plan
-from cirl_mujoco.sim.reach import (
+from cirl_mujoco.domains.reach_scene import (
     build_reach_scene,
     cell_centre,
     cell_index,
@@ -19,6 +17,9 @@ from cirl_mujoco.sim.reach import (
     set_rbf,
     start_plan,
 )
+from cirl_mujoco.paths import MissingAssetError
+from cirl_mujoco.sim.executor import Executor, MoveHand, Plan, Primitive
+from cirl_mujoco.sim.recorder import FrameRecorder
 
 CENTRES = [[2.0, 3.0], [7.0, 7.0], [5.5, 0.5]]
 THETA = [0.9, -0.6, 0.0]
@@ -56,7 +57,7 @@ def test_scene_has_grid_markers_and_no_contacts(ex):
     m = scene.model
     info = scene.extra
     assert (info.rows, info.cols) == (10, 10) and scene.data.ncon == 0
-    assert not scene.items and not scene.regions and not scene.has_hand
+    assert not scene.items and not scene.containers and not scene.has_hand
     names = [m.body(i).name for i in range(m.nbody)]
     assert len(set(names)) == len(names) and {"grid", "rbf_0", "rbf_1", "rbf_2"} <= set(names)
     tiles = [g for g in range(m.ngeom) if m.geom(g).name.startswith("cell_")]
@@ -75,13 +76,16 @@ def test_missing_asset_is_reported(monkeypatch, tmp_path):
 
 
 def test_every_cell_is_reachable_and_discretises_back(ex):
+    from cirl_mujoco.sim.controllers import PlacementIK
+
     scene = ex.scene
     home = scene.home_qpos[scene.arm_qpos_adr]
+    ik = PlacementIK(scene)
     for index in range(scene.extra.num_cells):
         cell = index_cell(scene, index)
         assert cell_index(scene, cell) == index
         target = cell_centre(scene, cell)
-        assert ex.arm.ik.solve(home, target).converged, cell
+        assert ik.solve(home, target).converged, cell
         assert cell_of(scene, target) == cell
         assert np.allclose(grid_coords(scene, target), [cell[1], cell[0]])
 
@@ -118,7 +122,7 @@ def test_off_grid_is_none(ex):
     with pytest.raises(ValueError, match="cell"):
         move_plan(scene, (10, 0))
     with pytest.raises(ValueError, match="hand proxy"):
-        ex.run(Plan(actor="human", steps=(MoveHand((0.5, 0.0, 0.2)),)))
+        ex.run(Plan("human", (Primitive("move", (MoveHand((0.5, 0.0, 0.2)),)),)))
 
 
 def test_recorded_path_discretises_to_the_visited_cells(ex):
@@ -167,7 +171,7 @@ def test_identical_runs_are_bit_identical():
 def test_path_executor_for_the_navigation_game_is_history_free():
     from types import SimpleNamespace
 
-    from cirl_mujoco.sim.reach_executor import make_executor
+    from cirl_mujoco.domains.reach_executor import make_executor
 
     run = make_executor({"grid": {"width": 10, "height": 10}}, seed=0)
     trial = SimpleNamespace(stream="test", index=0, centres=np.array(CENTRES), theta=np.array(THETA))

@@ -1,16 +1,19 @@
-"""The chef-world task kind: the ChefWorld CIRL game built from a spec (tasks/chef-world-*.toml).
+"""The chef-world task kind: the ChefWorld CIRL game built from a spec (tasks/chef-world-*.toml),
+played in the physical kitchen (`kitchen_scene`, seen through `kitchen_world.KitchenWorld`).
 
 The spec's `game` table defines the abstract game (`chef_world_game.chef_world`); its `episode`
-table says which recipe the human wants in an episode. The task object carries the game and the
-world's state map; the physical kitchen joins it as a `scene` built from a further spec table.
+table says which recipe H wants, which robot and human model play, and R's execution noise ε; its
+`scene` table is the kitchen's config (`kitchen_scene.default_kitchen_config`).
 """
 
 from __future__ import annotations
 
 from functools import cached_property
 
+import numpy as np
+
 from cirl_mujoco.domains.chef_world_game import DISCOUNT, TURNS, ChefWorld, check_recipes, chef_world
-from cirl_mujoco.domains.episode_io import abandoned_on_failure, finish, reject_unknown_options, start_recording
+from cirl_mujoco.domains.finite_task import FiniteGameTask, check_epsilon
 from cirl_mujoco.domains.spec import TaskSpec, require
 from cirl_mujoco.errors import SpecError
 
@@ -18,6 +21,8 @@ KIND = "chef-world"
 
 
 def default_config() -> dict:
+    from cirl_mujoco.domains.kitchen_scene import default_kitchen_config
+
     return {
         "game": {
             "recipes": [[1, 1, 1, 0], [0, 1, 1, 1], [2, 0, 0, 1], [0, 2, 1, 0]],
@@ -25,59 +30,47 @@ def default_config() -> dict:
             "discount": DISCOUNT,
             "first": "human",
         },
-        "episode": {"recipe": 0, "solver": "generalized", "human": "rational", "beta": 5.0},
-        # The physical kitchen (sim.kitchen): units stocked per ingredient bin (≥ horizon, so no bin
-        # can run out before the episode ends).
-        "scene": {"units_per_bin": 8},
+        "episode": {"recipe": 0, "robot": "cirl-exact", "human": "rational", "beta": 5.0, "epsilon": 0.02},
+        "scene": default_kitchen_config(),
     }
 
 
 def validate(config: dict, where: str) -> None:
+    from cirl_mujoco.domains.scene_checks import check_scene
+
     game, episode = config["game"], config["episode"]
     try:
         recipes = check_recipes(game["recipes"])
     except SpecError as err:
         raise SpecError(f"{where}: game.{err}") from None
-    require(game["horizon"] >= 1, where, "game.horizon", f"must be ≥ 1, got {game['horizon']}")
-    require(
-        0.0 <= game["discount"] <= 1.0, where, "game.discount", f"must lie in [0, 1], got {game['discount']}"
-    )
-    require(
-        game["first"] in TURNS,
-        where,
-        "game.first",
-        f"must be one of {', '.join(TURNS)}, got '{game['first']}'",
-    )
-    check_recipe_index(episode["recipe"], len(recipes), where)
-    _check_episode(where, episode["solver"], episode["human"], episode["beta"])
-    units = config["scene"]["units_per_bin"]
-    require(units >= game["horizon"], where, "scene.units_per_bin", f"must be ≥ game.horizon, got {units}")
+    require(1 <= game["horizon"] <= 100, where, "game.horizon", f"must be in [1, 100], got {game['horizon']}")
+    require(0.0 <= game["discount"] <= 1.0, where, "game.discount", f"must lie in [0, 1], got {game['discount']}")
+    require(game["first"] in TURNS, where, "game.first", f"must be one of {', '.join(TURNS)}, got '{game['first']}'")
+    check_recipe_index(episode["recipe"], len(recipes), where, "episode.recipe")
+    require(episode["beta"] >= 0 and np.isfinite(episode["beta"]), where, "episode.beta",
+            f"(Boltzmann β) must be ≥ 0 and finite, got {episode['beta']}")
+    check_epsilon(episode["epsilon"], where)
+    scene = config["scene"]
+    check_scene(scene, where)
+    units, most = scene["layout"]["units_per_bin"], int(recipes.max())
+    require(units >= most, where, "scene.layout.units_per_bin",
+            f"must be ≥ {most} (the most units of one ingredient a recipe needs), got {units}")
 
 
-def _check_episode(where: str, solver: str, human: str, beta: float) -> None:
-    from cirl_mujoco.core.solvers.pomdp import HUMANS, METHODS
-
-    require(solver in METHODS, where, "solver", f"must be one of {', '.join(METHODS)}, got '{solver}'")
-    require(human in HUMANS, where, "human", f"must be one of {', '.join(HUMANS)}, got '{human}'")
-    require(beta >= 0, where, "beta", f"(Boltzmann β) must be ≥ 0, got {beta}")
-
-
-def check_recipe_index(recipe: int, count: int, where: str) -> None:
+def check_recipe_index(recipe: int, count: int, where: str, key: str = "recipe") -> None:
     """A recipe index names a θ: it must be one of the spec's recipes."""
-    message = f"must index one of the {count} recipes (0..{count - 1}), got {recipe}"
-    require(0 <= recipe < count, where, "episode.recipe", message)
+    require(0 <= recipe < count, where, key, f"must index one of the {count} recipes (0..{count - 1}), got {recipe}")
 
 
 def build(spec: TaskSpec, seed: int) -> ChefWorldTask:
     return ChefWorldTask(spec, seed)
 
 
-class ChefWorldTask:
-    """`cirl_mujoco.load("chef-world")`: the abstract ChefWorld game and the episode's recipe."""
+class ChefWorldTask(FiniteGameTask):
+    """`cirl_mujoco.load("chef-world")`: the abstract ChefWorld game, the kitchen, episode runs."""
 
-    def __init__(self, spec: TaskSpec, seed: int):
-        self.spec, self.seed, self.name = spec, seed, spec.name
-        self.config = spec.config
+    theta_option = "recipe"
+    plot_belief_mean = False
 
     @cached_property
     def world(self) -> ChefWorld:
@@ -88,101 +81,69 @@ class ChefWorldTask:
     def game(self):
         return self.world.game
 
-    @property
-    def recipe(self) -> int:
-        """The θ index of the human's recipe in an episode."""
-        return self.config["episode"]["recipe"]
+    def theta_index(self, value) -> int:
+        recipe = self.config["episode"]["recipe"] if value is None else value
+        if isinstance(recipe, bool) or not isinstance(recipe, (int, np.integer)):
+            raise SpecError(f"{self.name}: 'recipe' must be an integer, got {recipe!r}")
+        check_recipe_index(int(recipe), self.game.num_theta, self.name)
+        return int(recipe)
 
-    def run_episode(self, rrd=None, json_path=None, recipe=None, solver=None, human=None, beta=None, **other):
-        """One physical episode: solve the game, then play the policy in the kitchen (see
-        chef_world_episode); returns the results dict and writes the .rrd / JSON if asked."""
-        import time
+    def theta_label(self, index: int) -> int:
+        return int(index)
 
-        import numpy as np
+    def build_scene(self, seed: int = 0):
+        from cirl_mujoco.domains.kitchen_scene import build_kitchen_scene
 
-        from cirl_mujoco.core.solvers import solve
-        from cirl_mujoco.domains.chef_world_episode import KitchenWorld
-        from cirl_mujoco.episode import run_cirl_episode
-        from cirl_mujoco.sim.executor import FrameRecorder
-        from cirl_mujoco.sim.kitchen import build_kitchen_scene, default_kitchen_config
+        return build_kitchen_scene(self.config["scene"], self.world.ingredients, seed)
 
-        reject_unknown_options(self.name, other)
-        ep = self.config["episode"]
-        recipe = ep["recipe"] if recipe is None else recipe
-        solver, human = solver or ep["solver"], human or ep["human"]
-        beta = (ep["beta"] if beta is None else beta) if human == "boltzmann" else beta
-        check_recipe_index(recipe, self.game.num_theta, self.name)
-        _check_episode(self.name, solver, human, 0.0 if beta is None else beta)
-        wall0 = time.perf_counter()
-        solved = solve(self.game, method=solver, human=human, beta=beta)
-        scene_config = default_kitchen_config(self.world.ingredients, self.config["scene"]["units_per_bin"])
-        scene = build_kitchen_scene(scene_config)
-        recorder = FrameRecorder(scene, every=None if rrd else 0)
-        if recorder.enabled:
-            recorder.record()
-        world = KitchenWorld(self.world, scene, recorder, self.config["game"]["first"])
-        log = None
-        if rrd:
-            from cirl_mujoco.viz.rerun import GameBeliefLog, chef_world_blueprint
+    def make_world(self, scene, theta_index: int, seed: int, recorder, observer):
+        from cirl_mujoco.domains.kitchen_world import KitchenWorld
 
-            recording = start_recording(rrd, scene.model, self, chef_world_blueprint())
-            log = GameBeliefLog(recording, self.game, plot_mean=False)
+        return KitchenWorld(self.world, scene, theta_index, seed, recorder, self.config["game"]["first"], observer)
+
+    def blueprint(self):
+        from cirl_mujoco.viz.rerun import chef_world_blueprint
+
+        return chef_world_blueprint()
+
+    def outcome(self, world, trace, theta_index: int) -> dict:
+        """The pot's contents (read back, or the abstract state's pot), and whether the dish is
+        H's recipe, unruined."""
+        from cirl_mujoco.domains.kitchen_scene import INGREDIENTS
+        from cirl_mujoco.domains.kitchen_world import KitchenWorld
+
+        names = [name for name, _ in INGREDIENTS[: self.world.ingredients]]
+        if isinstance(world, KitchenWorld):
+            contents, ruined = world.contents(), world.ruined
         else:
-            recording = None
-        with abandoned_on_failure(recording):
-            trace = run_cirl_episode(self.game, solved.policy, recipe, world, np.random.default_rng(self.seed), log)
-            if recording:
-                from cirl_mujoco.viz.rerun import log_physics
-
-                log_physics(recording, scene, recorder.arrays(), world.results)
-                recording.close()
-        contents = world.contents()
-        names = self.game.human_action_names
-        result = {
-            "task": self.name,
-            "seed": self.seed,
-            "recipe": recipe,
-            "recipe_counts": self.world.recipes[recipe].tolist(),
-            "solver": solver,
-            "human": human,
-            "beta": beta,
-            "solver_value": solved.value,
-            "solver_stats": solved.stats,
-            "pot": {name: int(c) for name, c in zip(scene.extra.ingredient_names, contents, strict=True)},
-            "dish_complete": bool(np.array_equal(contents, self.world.recipes[recipe])) and not world.ruined,
-            "return": trace.discounted_return(self.game.discount),
-            "rewards": trace.rewards,
-            "steps": [
-                {"t": t, "state": self.game.state_names[s], "human": names[h], "robot": names[r],
-                 "observed_human": None if o is None else names[o]}
-                for t, (s, h, r, o) in enumerate(zip(trace.states, trace.human_actions, trace.robot_actions,
-                                                     trace.observed_human_actions, strict=False))
-            ],
-            "beliefs": [b.probs.tolist() for b in trace.beliefs],
-            "statuses": [{"actor": e.actor, "action": names[e.action], "status": e.status}
-                         for e in trace.executions],
-            "stopped_early": trace.stopped_early,
-            "sim_seconds": float(scene.data.time),
-            "wall_seconds": time.perf_counter() - wall0,
-            "logging_seconds": recording.seconds if recording else 0.0,
+            pot = self.world.pot(world.state)
+            ruined = pot is None
+            contents = np.zeros(self.world.ingredients, dtype=np.int64) if ruined else np.asarray(pot)
+        recipe = self.world.recipes[theta_index]
+        return {
+            "recipe_counts": recipe.tolist(),
+            "pot": {name: int(c) for name, c in zip(names, contents, strict=True)},
+            "ruined": bool(ruined),
+            "dish_complete": bool(not ruined and np.array_equal(contents, recipe)),
         }
-        return finish(result, self.config, json_path)
 
     @staticmethod
     def format_result(result: dict) -> str:
         ok = sum(s["status"] == "ok" for s in result["statuses"])
-        lines = [
-            f"recipe {result['recipe']} {result['recipe_counts']}, {result['human']} human, "
-            f"{result['solver']} solver (value {result['solver_value']:.4f})",
-        ]
+        lines = [f"recipe {result['recipe']} {result['recipe_counts']}, "
+                 f"{result['human']} human, {result['robot']} robot"]
         lines += [f"  t={s['t']} {s['state']}: H {s['human']} (R saw {s['observed_human']}), R {s['robot']}"
                   for s in result["steps"]]
         lines += [
             f"pot: {result['pot']}  dish complete: {result['dish_complete']}  return {result['return']:.4f}",
-            f"R's final belief over recipes: {[round(p, 3) for p in result['beliefs'][-1]]}",
-            f"statuses: {ok}/{len(result['statuses'])} ok;  sim {result['sim_seconds']:.2f} s in "
-            f"{result['wall_seconds']:.2f} s wall",
+            f"statuses: {ok}/{len(result['statuses'])} ok",
         ]
+        if result["beliefs"]:
+            belief = [round(p, 3) for p in result["beliefs"][-1]]
+            lines.append(f"R's belief over recipes at its last decision: {belief}")
+        if result.get("physics"):
+            lines.append(f"sim {result['sim_seconds']:.2f} s in {result['wall_seconds']:.2f} s wall, "
+                         f"randomization {result['randomization']['level']}")
         if result["stopped_early"]:
             lines.append(f"stopped early: {result['stopped_early']}")
         return "\n".join(lines)

@@ -23,7 +23,7 @@ EXACT_MAX_LEARNING_STEPS = 10
 
 # "module:function" of the physics executor factory, called in each worker process as
 # factory(config: dict, seed: int) -> PathExecutor; without that module, --physics says it is not available.
-PHYSICS_EXECUTOR = "cirl_mujoco.sim.reach_executor:make_executor"
+PHYSICS_EXECUTOR = "cirl_mujoco.domains.reach_executor:make_executor"
 
 
 def default_config() -> dict:
@@ -47,9 +47,9 @@ def default_config() -> dict:
 
 
 def scene_defaults() -> dict:
-    """The reach scene's tunables a spec may set (sim.reach.default_reach_config), less what the game
+    """The reach scene's tunables a spec may set (domains.reach_scene.default_reach_config), less what the game
     fixes: the grid's rows and columns and the RBF markers' centres and θ come from the trial."""
-    from cirl_mujoco.sim.reach import default_reach_config
+    from cirl_mujoco.domains.reach_scene import default_reach_config
 
     scene = default_reach_config()
     for key in ("rows", "cols"):

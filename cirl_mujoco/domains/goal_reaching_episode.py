@@ -40,8 +40,8 @@ def cross_validated_eta(game: NavigationGame, num_features: int, config: dict, s
 
 def run_physical_episode(config: dict, seed: int, human: str, eta: float | None, recording_factory=None) -> dict:
     """The episode's results dict; `recording_factory(model)` opens an EpisodeRecording if logging."""
-    from cirl_mujoco.sim.executor import FrameRecorder
-    from cirl_mujoco.sim.reach_executor import ReachPathExecutor
+    from cirl_mujoco.domains.reach_executor import ReachPathExecutor
+    from cirl_mujoco.sim.recorder import FrameRecorder
 
     if human not in HUMANS:
         raise SpecError(f"unknown human model '{human}' for goal-reaching (known: {', '.join(HUMANS)})")
@@ -135,7 +135,7 @@ def run_physical_episode(config: dict, seed: int, human: str, eta: float | None,
 
 def _log(recording, game, scene, trial, recordings, fit, true_reward, est_reward, planned_demo, planned_deploy):
     """Everything issue 3 asks the .rrd to show, the physical phases one after the other in sim time."""
-    from cirl_mujoco.sim.reach import cell_centre, index_cell
+    from cirl_mujoco.domains.reach_scene import cell_centre, index_cell
 
     def centres_of(path):
         return np.array([cell_centre(scene, index_cell(scene, int(i))) for i in path])

@@ -183,7 +183,8 @@ def build_kitchen_scene(config: dict | None = None, num_ingredients: int = 4, se
     units = layout["units_per_bin"]
     unit_names = [f"{name}_{u}" for name in names for u in range(units)]
     containers = [POT] + [f"bin_{i}" for i in range(num_ingredients)]
-    item_draws, container_draws = draw_layout(Ranges.of(config["randomization"]), stream(seed, "layout"), unit_names, containers)
+    ranges = Ranges.of(config["randomization"])
+    item_draws, container_draws = draw_layout(ranges, stream(seed, "layout"), unit_names, containers)
 
     root = load_root("common/workspace.xml")
     root.model = "kitchen"

@@ -1,6 +1,9 @@
-"""Everything that touches MuJoCo, and nothing that decides: scene, controllers, executor, abstraction.
+"""Everything that touches MuJoCo, and nothing that decides, and nothing task-specific.
 
-Scenes, all composed by scene.compose_scene on the same Jaco, controllers and executor: the office
-(scene.build_scene, office.py plans), the ChefWorld kitchen (kitchen.py) and goal reaching (reach.py;
-reach_executor.py adapts it to the navigation game's PathExecutor). timing.py prints wall-clock figures.
+scene (composition of our MJCF with dm_control's Jaco, items, containers), controllers (Cartesian
+arm, fingers, hand proxy, placement IK), executor (plans of primitives run in physics, statuses from
+the read-back), readback (where items rest), recorder (frames for the logger), randomization (seeded
+scene perturbations and sensing noise). Imports go one way: scene <- controllers, readback <-
+executor; randomization needs only scene. The task scenes (office, kitchen, goal reaching) are built
+beside their domains in cirl_mujoco/domains on top of these.
 """

@@ -146,7 +146,9 @@ def _point(p) -> tuple[float, float, float]:
     return (float(p[0]), float(p[1]), float(p[2]))
 
 
-def pick_and_place(carrier: str, item: str, grasp, place, container: str, transit_z: float, yaw=None) -> list[Primitive]:
+def pick_and_place(
+    carrier: str, item: str, grasp, place, container: str, transit_z: float, yaw=None
+) -> list[Primitive]:
     """A pick of `item` at the tool point `grasp` and a place with the tool point at `place` (world, m),
     travelling at height `transit_z` and approaching both points straight from above. For the arm,
     `yaw` is the tool yaw that aligns the fingers with the item (kept through the carry)."""
@@ -250,6 +252,8 @@ class Executor:
         self.hand = HandProxy(scene)
         self.observer = observer
         self.carried: dict[str, _Held] = {}
+        # The kind of the primitive running now ("recover" after a failure; None between plans).
+        self.phase: str | None = None
         self._cfg = cfg
         self._speeds = {name: float(cfg["arm"][f"{name}_speed"]) for name in SPEEDS}
         self._item_dofs = np.array(
@@ -298,6 +302,7 @@ class Executor:
         outcomes: list[PrimitiveOutcome] = []
         self.arm.hold(d.time)
         for index, primitive in enumerate(plan.primitives):
+            self.phase = primitive.kind
             try:
                 for step in primitive.steps:
                     self._execute(step, primitive.kind)
@@ -309,7 +314,9 @@ class Executor:
                 break
             outcomes.append(PrimitiveOutcome(primitive.kind, primitive.item, True))
         if status not in ("ok", "unstable"):
+            self.phase = "recover"
             status, detail = self._recover(status, detail)
+        self.phase = None
         if status != "unstable":
             after = placements(self.scene)
             outcomes = self._judge_places(plan, outcomes, after)
@@ -481,7 +488,9 @@ class Executor:
             return 0
         g1, g2 = d.contact.geom1[: d.ncon], d.contact.geom2[: d.ncon]
         owner, finger = self._owner_lookup, self._finger_lookup
-        touching = np.concatenate([g2[(owner[g1] == item.body_id) & finger[g2]], g1[(owner[g2] == item.body_id) & finger[g1]]])
+        touching = np.concatenate(
+            [g2[(owner[g1] == item.body_id) & finger[g2]], g1[(owner[g2] == item.body_id) & finger[g1]]]
+        )
         return int(np.unique(touching).size)
 
     def _check_pick(self, primitive: Primitive) -> None:
@@ -580,15 +589,16 @@ class Executor:
     # --- outcome ----------------------------------------------------------------------------------
 
     @staticmethod
-    def _judge_places(plan: Plan, outcomes: list[PrimitiveOutcome], after: dict[str, Placement]) -> list[PrimitiveOutcome]:
+    def _judge_places(
+        plan: Plan, outcomes: list[PrimitiveOutcome], after: dict[str, Placement]
+    ) -> list[PrimitiveOutcome]:
         """A place succeeded only if the read-back shows its item resting in its container."""
         judged = []
         for primitive, outcome in zip(plan.primitives, outcomes, strict=False):
             if primitive.kind == "place" and outcome.success and after[primitive.item].container != primitive.container:
                 where = after[primitive.item]
-                outcome = PrimitiveOutcome(
-                    "place", primitive.item, False, f"{primitive.item} is {where.reason or 'elsewhere'}, not in the {primitive.container}"
-                )
+                why = f"{primitive.item} is {where.reason or 'elsewhere'}, not in the {primitive.container}"
+                outcome = PrimitiveOutcome("place", primitive.item, False, why)
             judged.append(outcome)
         return judged
 

@@ -55,7 +55,8 @@ CONES = {"elliptic": "elliptic", "pyramidal": "pyramidal"}
 def common_config() -> dict:
     """The sections every scene shares (each task's default config starts from a fresh copy).
 
-    physics: integration and contact model. ik: placement IK (no motion uses it). arm: Cartesian tracking (controllers.CartesianArm).
+    physics: integration and contact model. ik: placement IK (no motion uses it). arm: Cartesian
+    tracking (controllers.CartesianArm).
     fingers: the Jaco fingers' velocity commands and when a grasp counts as closed. hand: the human
     hand proxy's motion. grasp: reach of the hand proxy's attachment, what counts as holding.
     executor: settling, tolerances, frame recording. readback: when an item counts as at rest.
@@ -278,7 +279,8 @@ class Scene:
     hand proxy); no equality constraint of any kind involves an arm body. finger_geoms are the Jaco's
     six finger geoms; arm_geoms every geom of the arm and hand; hand_geoms the hand proxy's.
     ee_site_id is the Jaco's pinch site (the tool point); hand_mocap_id indexes mocap_pos for the
-    hand proxy and hand_body_id is its body (both None: no hand in this scene). arm_* and finger_* index joints, dofs and actuators in
+    hand proxy and hand_body_id is its body (both None: no hand in this scene). arm_* and finger_*
+    index joints, dofs and actuators in
     joint_1..joint_6 / finger_1..finger_3 order. home_qpos is the full qpos `reset()` restores.
     xml and assets are the composed MJCF, for tools that load MJCF (the Rerun logger). extra holds
     the handles a task's own module defines. config is the scene config the scene was built from.

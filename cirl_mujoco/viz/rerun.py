@@ -47,10 +47,10 @@ def _beside_scene(scene_name: str, extra_contents: list[str], plots: list) -> rr
 
 
 def default_blueprint() -> rrb.Blueprint:
-    """Office supplies: R's belief (before/after bar charts, mean over time) and the tray counts."""
+    """Office supplies: R's belief over θ when it acts (bar chart, and its mean over time) and the
+    tray counts read back after each action."""
     return _beside_scene("scene", [], [
-        rrb.BarChartView(name="belief before", origin="belief/before"),
-        rrb.BarChartView(name="belief after", origin="belief/after"),
+        rrb.BarChartView(name="R's belief over θ", origin="belief/current"),
         rrb.TimeSeriesView(name="belief mean", origin="belief/mean"),
         rrb.TimeSeriesView(name="tray counts", origin="counts"),
     ])
@@ -181,7 +181,7 @@ class EpisodeRecording:
 
     @_timed
     def log_counts(self, times: np.ndarray, counts: dict[str, np.ndarray]) -> None:
-        """Tray counts over sim time, one series per tray."""
+        """Counts over sim time (tray counts, the pot's contents), one series per name."""
         if len(times) == 0:
             return
         index = [rr.TimeColumn(TIMELINE, duration=np.asarray(times, dtype=np.float64))]
@@ -261,21 +261,21 @@ HAND_COLOR = (230, 150, 60)
 ARM_COLOR = (60, 140, 230)
 
 
-def log_physics(recording: EpisodeRecording, scene, frames: dict, results) -> None:
-    """After an episode: all body transforms, the scene's counts and both agents' paths, in bulk.
+def log_physics(recording: EpisodeRecording, scene, frames: dict, results, count_log) -> None:
+    """After an episode: all body transforms, the read-back counts and both agents' paths, in bulk.
 
     `frames` is `FrameRecorder.arrays()`; `results` the executor's results in execution order, whose
-    cumulative sim time splits the paths so each grows at the end of the action that drew it.
-    Counts are `sim.abstraction.counts_series` (office trays, kitchen pot; none for goal reaching);
-    the hand path is skipped in scenes without a hand proxy.
+    cumulative sim time splits the paths so each grows at the end of the action that drew it;
+    `count_log` the [(sim_time, {name: count})] the world read back after each plan (the tray
+    counts, the pot's contents), plotted as step series. The hand path is skipped in scenes without
+    a hand proxy.
     """
-    from cirl_mujoco.sim.abstraction import counts_series
-
     times = frames["time"]
     recording.log_frames(times, frames["xpos"], frames["xquat"])
-    counts = counts_series(scene, frames["xpos"])
-    if counts:
-        recording.log_counts(times, counts)
+    if count_log and count_log[0][1]:
+        count_times = np.array([t for t, _ in count_log])
+        names = list(count_log[0][1])
+        recording.log_counts(count_times, {n: np.array([c[n] for _, c in count_log]) for n in names})
     start = 0.0
     for result in results:
         end = start + result.sim_seconds

@@ -1,18 +1,18 @@
 """The goal-reaching task's physics hook: `make_executor(config, seed)` -> a navigation_game.PathExecutor.
 
-The factory for domains/goal_reaching.py's PHYSICS_EXECUTOR ("cirl_mujoco.sim.reach_executor:
+The factory for domains/goal_reaching.py's PHYSICS_EXECUTOR ("cirl_mujoco.domains.reach_executor:
 make_executor"); the benchmark runner calls it once per worker process. The executor runs each
-abstract path in the reach scene (reach.py): the arm is placed at the path's first cell
+abstract path in the reach scene (reach_scene.py): the arm is placed at the path's first cell
 (executor.PlaceArm, no simulated time), then every further cell is one `move_plan` through the arm
 controller, whoever "drives" (phase "demonstration": H teleoperates, Plan.actor "human";
 "deployment": R, actor "robot"). After each move the physical end-effector is read back and
-discretised with reach.cell_of; those cells, not the commanded ones, are returned. An end-effector
+discretised with reach_scene.cell_of; those cells, not the commanded ones, are returned. An end-effector
 off the grid (only possible after a failed move) is reported as the nearest cell.
 
 Every call starts from a reset scene, so a path's outcome depends on the path and the trial only,
 never on which paths ran before in this process: results do not change with how trials are chunked
 across workers. Nothing here is random; `seed` is accepted for the factory signature and unused.
-The markers show the trial's centres and θ (reach.set_rbf); one scene is built per feature count.
+The markers show the trial's centres and θ (reach_scene.set_rbf); one scene is built per feature count.
 """
 
 from __future__ import annotations
@@ -22,8 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cirl_mujoco.sim.executor import Executor
-from cirl_mujoco.sim.reach import (
+from cirl_mujoco.domains.reach_scene import (
     build_reach_scene,
     cell_centre,
     cell_index,
@@ -35,6 +34,7 @@ from cirl_mujoco.sim.reach import (
     set_rbf,
     start_plan,
 )
+from cirl_mujoco.sim.executor import Executor
 
 PHASE_ACTOR = {"demonstration": "human", "deployment": "robot"}
 

@@ -10,8 +10,8 @@ and RBF centres are given in those units. In the world, grid x (columns) runs al
 from the robot base) and grid y (rows, the abstract game's N = row + 1) along world +y (the robot's
 left). The end-effector's target for a cell is the cell centre at `grid.ee_height` above the table.
 
-An abstract move is `move_plan(scene, cell)`: the pinch site to the next cell centre through the
-same IK + joint-trajectory controller as every other arm motion (H "teleoperates" with the same
+An abstract move is `move_plan(scene, cell)`: the pinch site to the next cell centre on a straight
+Cartesian segment, through the same controller as every other arm motion (H "teleoperates" with the same
 plans; only Plan.actor differs). `start_plan(scene, cell)` puts the arm at a cell at once (IK from
 the home pose written into the joints, no simulated time; see executor.PlaceArm): the deployment
 start, or the episode start. What the abstract layer sees is the physical end-effector read back
@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from cirl_mujoco.sim.executor import MoveArm, PlaceArm, Plan
+from cirl_mujoco.sim.executor import MoveArm, PlaceArm, Plan, Primitive
 from cirl_mujoco.sim.scene import Scene, common_config, compose_scene, jaco_layout, load_root
 
 ACTORS = ("human", "robot")
@@ -43,8 +43,8 @@ def default_reach_config(
 ) -> dict:
     """Every tunable of the goal-reaching scene, as plain TOML-friendly data.
 
-    Shared sections as in scene.default_scene_config; the arm is faster than in the other scenes
-    (full joint-speed limits, 0.1 s minimum move) because a move here is one short cell step. Plus:
+    Shared sections as in sim.scene.common_config; a move here is one short cell step, so its
+    minimum duration is shorter than in the other scenes (0.1 s). Plus:
     layout: arm base, home pose, finger opening (no hand proxy in this scene);
     grid: `rows`, `cols`, `cell_size` (m), `centre` (world x, y of the grid's middle), `ee_height`
       (pinch-site height above the table at a cell target), `tile_gap` (m between drawn tiles);
@@ -55,7 +55,7 @@ def default_reach_config(
     centres = [] if centres is None else [[float(c[0]), float(c[1])] for c in np.asarray(centres, dtype=float)]
     theta = [] if theta is None else [float(t) for t in np.asarray(theta, dtype=float).ravel()]
     config = common_config()
-    config["arm"].update({"speed_fraction": 1.0, "min_move_time": 0.1, "settle_timeout": 1.0})
+    config["arm"].update({"min_move_time": 0.1, "settle_timeout": 1.0})
     config["layout"] = jaco_layout()  # no hand proxy in this scene
     config["grid"] = {
         "rows": int(rows),
@@ -191,7 +191,7 @@ def build_reach_scene(config: dict | None = None) -> Scene:
             theta=theta.copy(),
         )
 
-    return compose_scene(root, config, [], lambda m, d: {}, kind="reach", extra=info)
+    return compose_scene(root, config, [], [], kind="reach", extra=info)
 
 
 def _info(scene: Scene) -> ReachInfo:
@@ -269,14 +269,16 @@ def move_plan(scene: Scene, cell, actor: str = "robot") -> Plan:
     driving: the same motion, `actor` only labels it). Status ok once it is within
     arm.position_tolerance and still; timeout if IK fails or it does not settle in time."""
     target = cell_centre(scene, cell)
-    return Plan(actor=_actor(actor), steps=(MoveArm((float(target[0]), float(target[1]), float(target[2]))),))
+    step = MoveArm((float(target[0]), float(target[1]), float(target[2])))
+    return Plan(actor=_actor(actor), primitives=(Primitive("move", (step,)),))
 
 
 def start_plan(scene: Scene, cell, actor: str = "robot") -> Plan:
     """Put the end-effector at `cell`'s centre at once (executor.PlaceArm: IK from home, joints set,
     zero velocity, no simulated time): the start of a phase, e.g. R's random deployment start."""
     target = cell_centre(scene, cell)
-    return Plan(actor=_actor(actor), steps=(PlaceArm((float(target[0]), float(target[1]), float(target[2]))),))
+    step = PlaceArm((float(target[0]), float(target[1]), float(target[2])))
+    return Plan(actor=_actor(actor), primitives=(Primitive("move", (step,)),))
 
 
 def set_rbf(scene: Scene, centres, theta) -> None:

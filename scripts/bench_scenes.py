@@ -1,11 +1,12 @@
-"""Wall-clock figures of the kitchen and goal-reaching scenes: `python -m cirl_mujoco.sim.timing [--json]`.
+"""Wall-clock figures of the kitchen and goal-reaching scenes: `python scripts/bench_scenes.py [--json]`.
 
-Kitchen: for 2, 4 and 7 ingredients (6 units per bin; --no-sleep turns MuJoCo's island sleeping off to
-show what it saves), build time, then 12 alternating add actions
-(H, R, H, ...) cycling over the ingredients; per actor the mean and max wall seconds per add and the
-mean simulated seconds. Reach: the default 10 x 10 grid, build time, then `episodes` 16-move episodes
-(start at the middle cell, 8 moves; start at a corner, 8 moves), wall per move and per episode.
-Every status must be ok, otherwise the figures are refused (a failed run is not a timing).
+Kitchen: for 2, 4 and 7 ingredients (3 units per bin, seed 0, nominal randomization; --no-sleep
+turns MuJoCo's island sleeping off to show what it saves), build time, then 6 alternating add
+actions (H, R, H, ...) cycling over the ingredients; per actor the mean and max wall seconds per
+add and the mean simulated seconds, and the largest deviation of the Jaco's tool point from its
+straight Cartesian segments. Reach: the default 10 x 10 grid, build time, then `episodes` 16-move
+episodes (start at the middle cell, 8 moves; start at a corner, 8 moves), wall per move and per
+episode. Every status must be ok, otherwise the figures are refused (a failed run is not a timing).
 """
 
 from __future__ import annotations
@@ -16,9 +17,10 @@ import time
 
 import numpy as np
 
+from cirl_mujoco.domains.kitchen_scene import add_plan, build_kitchen_scene, default_kitchen_config, pot_contents
+from cirl_mujoco.domains.reach_scene import build_reach_scene, default_reach_config, move_plan, start_plan
 from cirl_mujoco.sim.executor import Executor
-from cirl_mujoco.sim.kitchen import add_plan, build_kitchen_scene, default_kitchen_config, pot_contents
-from cirl_mujoco.sim.reach import build_reach_scene, default_reach_config, move_plan, start_plan
+from cirl_mujoco.sim.randomization import HandNoise, Perception, Ranges, stream
 
 _LEARNING = [(5, 5), (6, 5), (6, 6), (7, 6), (7, 7), (7, 8), (6, 8), (5, 8), (5, 9)]
 _DEPLOYMENT = [(0, 0), (0, 1), (1, 1), (2, 1), (2, 2), (2, 3), (1, 3), (1, 4), (0, 4)]
@@ -29,29 +31,33 @@ def _check(result, what: str) -> None:
         raise RuntimeError(f"{what}: status {result.status} ({result.detail}); no timing reported")
 
 
-def kitchen_figures(num_ingredients: int, adds: int = 12, units_per_bin: int = 6, sleep: bool = True) -> dict:
+def kitchen_figures(num_ingredients: int, adds: int = 6, sleep: bool = True) -> dict:
     start = time.perf_counter()
-    config = default_kitchen_config(num_ingredients, units_per_bin)
+    config = default_kitchen_config()
     config["physics"]["sleep"] = sleep
-    scene = build_kitchen_scene(config)
+    scene = build_kitchen_scene(config, num_ingredients, seed=0)
     executor = Executor(scene)
+    ranges = Ranges.of(config["randomization"])
+    hand, seen = HandNoise(ranges, stream(0, "hand")), Perception(scene, ranges, stream(0, "perception"))
     build = time.perf_counter() - start
     walls = {"human": [], "robot": []}
     sims = {"human": [], "robot": []}
+    deviation = 0.0
     for k in range(adds):
         actor = "human" if k % 2 == 0 else "robot"
-        ingredient = (k // 2) % num_ingredients
-        result = executor.run(add_plan(scene, actor, ingredient))
+        ingredient = k % num_ingredients
+        result = executor.run(add_plan(scene, actor, ingredient, hand, seen))
         _check(result, f"{actor} add {ingredient}")
         walls[actor].append(result.wall_seconds)
         sims[actor].append(result.sim_seconds)
+        deviation = max(deviation, result.max_deviation)
     if int(pot_contents(scene).sum()) != adds:
         raise RuntimeError(f"pot holds {pot_contents(scene).tolist()} after {adds} ok adds")
     return {
         "ingredients": num_ingredients,
-        "units_per_bin": units_per_bin,
         "sleep": sleep,
         "build_and_executor_s": build,
+        "max_deviation_m": deviation,
         **{
             f"{actor}_add": {
                 "n": len(walls[actor]),
@@ -117,6 +123,7 @@ def main(argv: list[str] | None = None) -> dict:
                     f" ({k[a + '_add']['sim_mean_s']:.1f} sim s, n={k[a + '_add']['n']})"
                     for a in ("human", "robot")
                 )
+                + f"; tool point off its segment by at most {k['max_deviation_m'] * 1000:.1f} mm"
             )
         r = figures["reach"]
         print(

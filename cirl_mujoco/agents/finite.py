@@ -1,0 +1,301 @@
+"""Built-in robots and human models for tasks whose game is a finite CIRLGame (office, ChefWorld).
+
+Robots (see agents/protocol.py for what each may know):
+  random       uniform over A_R, from its own seeded stream
+  oracle       knows θ (privileged: the upper reference): plays the full-information team optimum
+  irl          classic IRL: assumes H is an expert (plays the full-information optimum for θ,
+               ignoring what R learns), updates its belief by Bayes' rule with execution noise ε, and
+               acts on the posterior (Σ_θ b(θ) Q*_θ; in an apprenticeship game this is Theorem 2's
+               posterior-mean deployment)
+  aware        as irl, but assumes H plays its best response to the irl robot, br(br(π_E))
+               (apprenticeship games only)
+  cirl-exact   the generalized Bellman update's optimal policy (rational human), belief updated
+               with ε
+  point-based  the point-based solver's policy, likewise
+Humans (they know θ):
+  expert         demonstration by expert: the full-information optimum for θ
+  best-response  br(br(π_E)), H's best response to the irl robot (apprenticeship games only)
+  rational       the CIRL coordination optimum's π_H (generalized solver, rational human)
+  boltzmann      the Boltzmann-rational π_H of the generalized solver with rationality β
+Every agent that plans on a belief tracks the belief R holds, updated with what physics showed of
+H's actions (the same observation R gets), so a human model and the robot it was solved with stay
+in step even when physics garbles an action.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cirl_mujoco.agents.protocol import HumanInfo, Observation, TaskInfo, noisy_likelihood
+from cirl_mujoco.core import acirl
+from cirl_mujoco.core.belief import Belief
+from cirl_mujoco.core.game import CIRLGame, GameSpecError
+from cirl_mujoco.errors import UserError
+
+_TIE_TOL = 1e-12
+
+
+def full_information_q(game: CIRLGame) -> list[np.ndarray]:
+    """Q_t[s, a_H, a_R, θ] for t = 0..horizon-1 when both players know θ (joint control)."""
+    q = [None] * game.horizon
+    values = np.zeros((game.num_states, game.num_theta))
+    for t in reversed(range(game.horizon)):
+        q[t] = game.reward + game.discount * np.einsum("shrn,nk->shrk", game.transition, values)
+        values = q[t].max(axis=(1, 2))
+    return q
+
+
+def _first_best(values: np.ndarray, preference=None) -> int:
+    """Index of the best entry of a vector; ties (relative _TIE_TOL) to the first in `preference`
+    (an order of indices), else to the lowest index."""
+    best = values.max()
+    tied = np.flatnonzero(values >= best - _TIE_TOL * max(1.0, abs(best)))
+    if preference is None:
+        return int(tied[0])
+    return int(min(tied, key=list(preference).index))
+
+
+def expert_rule(game: CIRLGame, q: list[np.ndarray], preference=None) -> list[np.ndarray]:
+    """rule_t[s, θ, a_H]: the expert's one-hot action, the a_H of the full-information optimum."""
+    rules = []
+    for qt in q:
+        best_h = qt.max(axis=2)  # [s, a_H, θ]
+        rule = np.zeros((game.num_states, game.num_theta, game.num_human_actions))
+        for s in range(game.num_states):
+            for k in range(game.num_theta):
+                rule[s, k, _first_best(best_h[s, :, k], preference)] = 1.0
+        rules.append(rule)
+    return rules
+
+
+class _Tracker:
+    """R's belief over Θ, updated after each step with the likelihood of what physics showed of H."""
+
+    def __init__(self, info: TaskInfo):
+        self.info = info
+        self.game = info.game
+        self.belief: Belief | None = None
+        self.previous: tuple[int, int | None] | None = None  # (t, state) of the last act
+        self.ignored = 0  # observations the model could not explain (likelihood zero everywhere)
+
+    def start(self, state: int | None) -> None:
+        column = self.game.initial[state] if state is not None else self.game.initial.sum(axis=0)
+        self.belief = Belief.from_probs(column)
+        self.previous = None
+        self.ignored = 0
+
+    def observe(self, observation: Observation, likelihood) -> None:
+        """Update with H's previous action (skipped when physics showed none). `likelihood(t, s,
+        belief, a_H)` gives P(a_H | θ) under the assumed human model."""
+        if self.previous is None or observation.human_action is None:
+            return
+        t, s = self.previous
+        if s is None:
+            return
+        raw = likelihood(t, s, self.belief, observation.human_action)
+        weights = noisy_likelihood(raw, self.info.epsilon, self.game.num_human_actions)
+        if not np.any(weights * self.belief.probs > 0):
+            self.ignored += 1
+            return
+        self.belief = self.belief.update_with_probs(weights)
+
+    def acted(self, observation: Observation) -> None:
+        self.previous = (observation.t, observation.state)
+
+
+class RandomRobot:
+    """Uniform over A_R, from a stream seeded by the episode."""
+
+    def reset(self, info: TaskInfo) -> None:
+        self.rng = np.random.default_rng(np.random.SeedSequence(info.seed, spawn_key=(0x52,)))
+        self.actions = info.game.num_robot_actions
+
+    def act(self, observation: Observation) -> int:
+        return int(self.rng.integers(self.actions))
+
+
+class OracleRobot:
+    """Knows θ: plays its part of the full-information team optimum at (t, s) (ties: lowest a_R).
+    Privileged, so it is an upper reference, not an entrant."""
+
+    privileged = True
+
+    def __init__(self):
+        self._q: dict[int, list[np.ndarray]] = {}
+
+    def reset(self, info: HumanInfo) -> None:
+        game = info.game
+        if id(game) not in self._q:
+            self._q = {id(game): full_information_q(game)}
+        self.q, self.theta = self._q[id(game)], info.theta_index
+
+    def act(self, observation: Observation) -> int:
+        if observation.state is None or observation.t >= len(self.q):
+            return 0
+        joint = self.q[observation.t][observation.state, :, :, self.theta]
+        return _first_best(joint.max(axis=0))
+
+
+class _Rules:
+    """The full-information Q and an assumed human rule, built once per game and reused."""
+
+    def __init__(self, rules):
+        self._rules = rules
+        self._cache: dict[int, tuple] = {}
+
+    def of(self, info: TaskInfo) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        game = info.game
+        if id(game) not in self._cache:
+            q = full_information_q(game)
+            self._cache = {id(game): (q, self._rules(info, q))}
+        return self._cache[id(game)]
+
+
+def _expert_rules(info: TaskInfo, q):
+    return expert_rule(info.game, q, info.human_tie_preference)
+
+
+def _best_response_rules(info: TaskInfo, q):
+    """br(br(π_E)) in round 0, the expert's rule after it (where H's action does not matter)."""
+    game = info.game
+    try:
+        rule0 = acirl.best_response_chain(game, info.human_tie_preference)[2]
+    except GameSpecError as err:
+        raise UserError(f"the best-response human model needs an apprenticeship game: {err}") from None
+    rules = expert_rule(game, q, info.human_tie_preference)
+    rules[0] = rule0
+    return rules
+
+
+class AssumedRuleRobot:
+    """R assumes H plays a fixed rule (rule_t[s, θ, a_H]) and acts on its posterior: argmax over a_R
+    of Σ_θ b(θ) max_{a_H} Q*_t(s, a_H, a_R; θ)."""
+
+    def __init__(self, rules):
+        self._rules = _Rules(rules)
+
+    def reset(self, info: TaskInfo) -> None:
+        self.q, self.rule = self._rules.of(info)
+        self.tracker = _Tracker(info)
+
+    @property
+    def belief(self) -> Belief | None:
+        return self.tracker.belief
+
+    def act(self, observation: Observation) -> int:
+        tracker = self.tracker
+        if observation.t == 0:
+            tracker.start(observation.state)
+        else:
+            tracker.observe(observation, lambda t, s, b, a: self.rule[t][s, :, a])
+        tracker.acted(observation)
+        if observation.state is None:
+            return 0
+        q = self.q[observation.t][observation.state].max(axis=0)  # [a_R, θ]
+        return _first_best(q @ tracker.belief.probs)
+
+
+def irl_robot() -> AssumedRuleRobot:
+    return AssumedRuleRobot(_expert_rules)
+
+
+def aware_robot() -> AssumedRuleRobot:
+    return AssumedRuleRobot(_best_response_rules)
+
+
+class _Solved:
+    """One solve per (game, method, human model) per agent object, reused across episodes."""
+
+    def __init__(self, method: str, human: str, beta: float | None):
+        self.method, self.human, self.beta = method, human, beta
+        self._cache: dict[int, object] = {}
+
+    def policy(self, game: CIRLGame):
+        if id(game) not in self._cache:
+            from cirl_mujoco.core.solvers import solve
+
+            self._cache = {id(game): solve(game, method=self.method, human=self.human, beta=self.beta)}
+        return self._cache[id(game)]
+
+
+class PolicyRobot:
+    """R plays a solved CIRL policy's π_R(t, s, b), its belief updated with the policy's own human
+    model and execution noise ε. A (t, s) the policy never reached (physics left the abstraction's
+    reachable set) gets a_R = 0 and is counted in `off_policy`."""
+
+    def __init__(self, method: str):
+        self.solved = _Solved(method, "rational", None)
+
+    def reset(self, info: TaskInfo) -> None:
+        self.result = self.solved.policy(info.game)
+        self.policy = self.result.policy
+        self.tracker = _Tracker(info)
+        self.off_policy = 0
+
+    @property
+    def belief(self) -> Belief | None:
+        return self.tracker.belief
+
+    def act(self, observation: Observation) -> int:
+        return _policy_step(self, observation, lambda t, s, b: self.policy.robot_action(t, s, b))
+
+
+def _policy_step(agent, observation: Observation, choose) -> int:
+    tracker = agent.tracker
+    if observation.t == 0:
+        tracker.start(observation.state)
+    else:
+        tracker.observe(observation, agent.policy.human_likelihood)
+    tracker.acted(observation)
+    if observation.state is None or observation.state not in agent.policy.sets[observation.t]:
+        agent.off_policy += 1
+        tracker.previous = (observation.t, None)
+        return 0
+    return choose(observation.t, observation.state, tracker.belief)
+
+
+class RuleHuman:
+    """H plays a fixed rule for its θ: `expert` (the full-information optimum, ignoring R's
+    learning, ties in the task's preference order) or `best-response` (br(br(π_E)))."""
+
+    def __init__(self, rules):
+        self._rules = _Rules(rules)
+
+    def reset(self, info: HumanInfo) -> None:
+        _, self.rule = self._rules.of(info)
+        self.theta = info.theta_index
+
+    def act(self, observation: Observation) -> int:
+        if observation.state is None:
+            return 0
+        return int(np.argmax(self.rule[observation.t][observation.state, self.theta]))
+
+
+def expert_human() -> RuleHuman:
+    return RuleHuman(_expert_rules)
+
+
+def best_response_human() -> RuleHuman:
+    return RuleHuman(_best_response_rules)
+
+
+class PolicyHuman:
+    """H plays π_H(t, s, b, θ) of a solved policy (rational: the coordination optimum; boltzmann:
+    softmax over its action values with rationality β), drawing from its seeded stream."""
+
+    def __init__(self, human: str, beta: float | None = None):
+        self.solved = _Solved("generalized", human, beta)
+
+    def reset(self, info: HumanInfo) -> None:
+        self.policy = self.solved.policy(info.game).policy
+        self.tracker = _Tracker(info)
+        self.theta = info.theta_index
+        self.rng = np.random.default_rng(np.random.SeedSequence(info.seed, spawn_key=(0x48,)))
+        self.off_policy = 0
+
+    def act(self, observation: Observation) -> int:
+        def choose(t, s, b):
+            probs = self.policy.human_distribution(t, s, b, self.theta)
+            return int(np.argmax(probs)) if probs.max() == 1.0 else int(self.rng.choice(probs.size, p=probs))
+
+        return _policy_step(self, observation, choose)

@@ -1,0 +1,203 @@
+"""One episode of a task whose game is a finite CIRLGame (office supplies, ChefWorld), in physics or
+on the abstraction: what `run_episode` does for both.
+
+A task kind subclasses `FiniteGameTask` and supplies its game, how an episode's θ is named
+(`theta_option`), its scene and world, its blueprint and what its outcome is (`outcome`: the
+counts the trays hold, the pot's contents). Everything else is shared: the robot and the human
+model come from the agent registry (R gets the TaskInfo without θ, H and a privileged robot get θ),
+the scene is built from the seed with the spec's randomization, the episode loop runs, the Rerun log
+is written, and the results carry every figure physics produced.
+"""
+
+from __future__ import annotations
+
+import time
+from functools import cached_property
+
+from cirl_mujoco.agents.protocol import HumanInfo, TaskInfo
+from cirl_mujoco.agents.registry import is_privileged, make_human, make_robot
+from cirl_mujoco.domains.episode_io import abandoned_on_failure, finish, reject_unknown_options, start_recording
+from cirl_mujoco.domains.spec import TaskSpec, require
+from cirl_mujoco.episode import AbstractWorld, run_episode
+
+
+def check_epsilon(epsilon: float, where: str) -> None:
+    require(0.0 <= epsilon < 1.0, where, "episode.epsilon", f"(execution noise ε) must lie in [0, 1), got {epsilon}")
+
+
+class FiniteGameTask:
+    """`cirl_mujoco.load(name, seed=S)` for a finite-game task: .game, .build_scene(), .run_episode()."""
+
+    tie_preference: tuple[int, ...] | None = None
+    # Whether Θ has coordinates whose belief mean is worth plotting (office θ: yes; recipes: no).
+    plot_belief_mean = True
+
+    def __init__(self, spec: TaskSpec, seed: int):
+        self.spec, self.seed, self.name = spec, seed, spec.name
+        self.config = spec.config
+
+    # --- what a task kind provides --------------------------------------------------------------
+
+    @cached_property
+    def game(self):
+        raise NotImplementedError
+
+    theta_option: str = "theta"
+
+    def theta_index(self, value) -> int:
+        """The θ index of the episode option `theta_option` (default: the spec's)."""
+        raise NotImplementedError
+
+    def theta_label(self, index: int):
+        """How results name θ (the θ value, the recipe index)."""
+        raise NotImplementedError
+
+    def build_scene(self, seed: int):
+        raise NotImplementedError
+
+    def make_world(self, scene, theta_index: int, seed: int, recorder, observer):
+        raise NotImplementedError
+
+    def outcome(self, world, trace, theta_index: int) -> dict:
+        """The task's own figures of the final state (physics: read back; abstract: the game's)."""
+        raise NotImplementedError
+
+    def blueprint(self):
+        return None
+
+    # --- shared ---------------------------------------------------------------------------------
+
+    def info(self, seed: int) -> TaskInfo:
+        return TaskInfo(
+            task=self.name,
+            game=self.game,
+            epsilon=float(self.config["episode"]["epsilon"]),
+            seed=int(seed),
+            human_tie_preference=self.tie_preference,
+        )
+
+    def agents(self, robot: str, human: str, beta: float | None):
+        """Fresh robot and human objects by registry name (see agents/registry.py)."""
+        return make_robot(robot), make_human(human, beta=beta)
+
+    def run_episode(
+        self,
+        rrd=None,
+        json_path=None,
+        robot=None,
+        human=None,
+        beta=None,
+        physics: bool = True,
+        record=None,
+        observer=None,
+        agents=None,
+        **options,
+    ) -> dict:
+        """One episode with this task's seed; returns the results dict (and writes the .rrd / JSON).
+
+        robot / human are registry names (default: the spec's), or `agents` gives ready objects
+        (robot, human) to reuse across episodes; `physics=False` plays the abstract game instead of
+        the scene; `record` forces frame recording on or off (default: on when an .rrd is asked
+        for); `observer(executor)` is called after every control update (tests)."""
+        theta_value = options.pop(self.theta_option, None)
+        reject_unknown_options(self.name, options)
+        ep = self.config["episode"]
+        k = self.theta_index(theta_value)
+        robot_name, human_name = robot or ep["robot"], human or ep["human"]
+        beta = ep["beta"] if beta is None and human_name == "boltzmann" else beta
+        robot_agent, human_agent = agents if agents is not None else self.agents(robot_name, human_name, beta)
+        info = self.info(self.seed)
+        human_info = HumanInfo(**vars(info), theta_index=k)
+        wall0 = time.perf_counter()
+        robot_agent.reset(human_info if is_privileged(robot_agent) else info)
+        human_agent.reset(human_info)
+
+        scene = recording = recorder = None
+        if physics:
+            from cirl_mujoco.sim.recorder import FrameRecorder
+
+            scene = self.build_scene(self.seed)
+            record = bool(rrd) if record is None else record
+            recorder = FrameRecorder(scene, every=None if record else 0)
+            if recorder.enabled:
+                recorder.record()
+            world = self.make_world(scene, k, self.seed, recorder, observer)
+            recording = start_recording(rrd, scene.model, self, self.blueprint())
+        else:
+            world = AbstractWorld(self.game, k, self.seed)
+        with abandoned_on_failure(recording):
+            log = None
+            if recording:
+                from cirl_mujoco.viz.rerun import GameBeliefLog
+
+                log = GameBeliefLog(recording, self.game, self.plot_belief_mean)
+            trace = run_episode(self.game, world, robot_agent, human_agent, k, log)
+            if recording:
+                from cirl_mujoco.viz.rerun import log_physics
+
+                log_physics(recording, scene, recorder.arrays(), world.results, world.runner.count_log)
+                recording.close()
+        result = self._result(trace, world, k, robot_name, human_name, beta, physics)
+        result["wall_seconds"] = time.perf_counter() - wall0
+        result["logging_seconds"] = recording.seconds if recording else 0.0
+        return finish(result, self.config, json_path)
+
+    def _result(self, trace, world, k: int, robot: str, human: str, beta, physics: bool) -> dict:
+        game = self.game
+        names_h, names_r = game.human_action_names, game.robot_action_names
+        result = {
+            "task": self.name,
+            "seed": self.seed,
+            self.theta_option: self.theta_label(k),
+            "robot": robot,
+            "human": human,
+            "beta": beta,
+            "epsilon": float(self.config["episode"]["epsilon"]),
+            "physics": physics,
+            "return": trace.discounted_return,
+            "rewards": trace.rewards,
+            "steps": [
+                {
+                    "t": t,
+                    "state": None if s is None else game.state_names[s],
+                    "human": names_h[h],
+                    "robot": names_r[r],
+                    "observed_human": None if o is None else names_h[o],
+                    "exact": e,
+                }
+                for t, (s, h, r, o, e) in enumerate(
+                    zip(trace.states, trace.human_actions, trace.robot_actions, trace.observed_human_actions,
+                        trace.exact_states, strict=False)
+                )
+            ],
+            "beliefs": trace.beliefs,
+            "statuses": [
+                {"actor": e.actor, "action": (names_h if e.actor == "human" else names_r)[e.action],
+                 "status": e.status, "detail": e.detail}
+                for e in trace.executions
+            ],
+            "stopped_early": trace.stopped_early,
+            **self.outcome(world, trace, k),
+        }
+        if physics:
+            results = world.results
+            actors = [e.actor for e in trace.executions if e.status != "refused"]
+            steps = sum(r.steps for r in results)
+            executor_wall = sum(r.wall_seconds for r in results)
+            robot_steps = sum(r.steps for a, r in zip(actors, results, strict=True) if a == "robot")
+            robot_wall = sum(r.wall_seconds for a, r in zip(actors, results, strict=True) if a == "robot")
+            result.update(
+                primitives=[
+                    {"actor": plan_actor, "kind": o.kind, "item": o.item, "success": o.success, "detail": o.detail}
+                    for plan_actor, r in zip(actors, results, strict=True)
+                    for o in r.outcomes
+                ],
+                max_deviation_m=max((r.max_deviation for r in results), default=0.0),
+                carry_contacts={name: c for r in results for name, c in r.carry_contacts.items()},
+                randomization={"level": self.config["scene"]["randomization"]["level"],
+                               "draws": world.scene.extra.draws},
+                sim_seconds=float(world.scene.data.time),
+                steps_per_second=steps / executor_wall if executor_wall > 0 else 0.0,
+                robot_steps_per_second=robot_steps / robot_wall if robot_wall > 0 else 0.0,
+            )
+        return result

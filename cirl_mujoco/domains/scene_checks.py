@@ -1,0 +1,79 @@
+"""Range checks of a physical scene's config (the spec's `scene` table, after every override).
+
+The type of every key is checked by the spec loader against the defaults; this checks that the
+values make a simulation that can run: a positive, sane timestep and control period, an installed
+QP solver and a known cone name, positive speeds and gains, item properties physics accepts, a valid randomization
+table. Each failure names the dotted key, so `--set scene.physics.timestep=-1` is one clear line.
+"""
+
+from __future__ import annotations
+
+import math
+
+from cirl_mujoco.domains.spec import require
+from cirl_mujoco.sim.randomization import check_randomization
+from cirl_mujoco.sim.scene import CONES
+
+MAX_TIMESTEP = 0.01  # s: the Jaco's stiff contacts (solref 0.01) blow up above about 5 ms
+
+
+def _positive(value) -> bool:
+    return isinstance(value, (int, float)) and math.isfinite(value) and value > 0
+
+
+def check_scene(scene: dict, where: str) -> None:
+    physics = scene["physics"]
+    step = physics["timestep"]
+    require(
+        _positive(step) and step <= MAX_TIMESTEP, where, "scene.physics.timestep",
+        f"must be in (0, {MAX_TIMESTEP}] s, got {step}",
+    )
+    period = physics["control_period"]
+    require(
+        _positive(period) and step <= period <= 1.0, where, "scene.physics.control_period",
+        f"must be in [timestep, 1] s, got {period}",
+    )
+    cone = physics["cone"]
+    require(cone in CONES, where, "scene.physics.cone", f"must be one of {', '.join(CONES)}, got '{cone}'")
+    require(_positive(physics["impratio"]), where, "scene.physics.impratio", f"must be > 0, got {physics['impratio']}")
+    require(
+        0 <= physics["noslip_iterations"] <= 1000, where, "scene.physics.noslip_iterations",
+        f"must be in [0, 1000], got {physics['noslip_iterations']}",
+    )
+    require(
+        0 <= physics["settle_at_build"] <= 60 and math.isfinite(physics["settle_at_build"]), where,
+        "scene.physics.settle_at_build", f"must be in [0, 60] s, got {physics['settle_at_build']}",
+    )
+    import qpsolvers
+
+    ik, solvers = scene["ik"], qpsolvers.available_solvers
+    message = f"must be one of {', '.join(solvers)} (installed QP solvers), got '{ik['solver']}'"
+    require(ik["solver"] in solvers, where, "scene.ik.solver", message)
+    iters = ik["max_iters"]
+    require(1 <= iters <= 10_000, where, "scene.ik.max_iters", f"must be in [1, 10000], got {iters}")
+    for key in ("tolerance", "damping"):
+        require(_positive(ik[key]), where, f"scene.ik.{key}", f"must be > 0, got {ik[key]}")
+    for section in ("arm", "fingers", "hand", "grasp", "executor", "readback"):
+        for key, value in scene[section].items():
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                continue
+            if key in ("open",):
+                ok = math.isfinite(value) and value < 0
+                require(ok, where, f"scene.{section}.{key}", f"must be < 0, got {value}")
+            elif key == "record_every":
+                require(0 <= value <= 10_000, where, f"scene.{section}.{key}", f"must be in [0, 10000], got {value}")
+            elif key == "min_finger_contacts":
+                require(1 <= value <= 6, where, f"scene.{section}.{key}", f"must be in [1, 6], got {value}")
+            else:
+                require(_positive(value), where, f"scene.{section}.{key}", f"must be > 0 and finite, got {value}")
+    items = scene["items"]
+    require(
+        _positive(items["friction"]) and items["friction"] <= 10, where, "scene.items.friction",
+        f"must be in (0, 10], got {items['friction']}",
+    )
+    require(
+        _positive(items["mass_scale"]) and items["mass_scale"] <= 1e4, where, "scene.items.mass_scale",
+        f"must be in (0, 10000], got {items['mass_scale']}",
+    )
+    problem = check_randomization(scene["randomization"])
+    require(problem is None, where, "scene.randomization", problem or "")

@@ -1,0 +1,108 @@
+"""Robots and human models behind the one protocol: registry, plug-ins, and that each built-in does
+what its name says, checked on the abstract games against independent computations."""
+
+import numpy as np
+import pytest
+
+import cirl_mujoco
+from cirl_mujoco.agents.protocol import HumanInfo, Observation, TaskInfo, noisy_likelihood
+from cirl_mujoco.agents.registry import ROBOTS, listing, make_human, make_robot
+from cirl_mujoco.core import acirl
+from cirl_mujoco.core.solvers import solve
+from cirl_mujoco.core.solvers.bounds import full_information_values
+from cirl_mujoco.domains.office_game import EXPERT_TIE_PREFERENCE, START, after_human, office_supply_game
+from cirl_mujoco.errors import UnknownNameError, UserError
+
+
+@pytest.fixture(scope="module")
+def office():
+    return office_supply_game(101)
+
+
+def _info(game, epsilon=0.0, seed=0, theta=None):
+    base = TaskInfo("test", game, epsilon, seed, tuple(EXPERT_TIE_PREFERENCE))
+    return base if theta is None else HumanInfo(**vars(base), theta_index=theta)
+
+
+def _deployment_action(robot, game, a_h, epsilon=0.0):
+    robot.reset(_info(game, epsilon))
+    robot.act(Observation(0, START, None, None))
+    return robot.act(Observation(1, after_human(a_h), a_h, 0))
+
+
+@pytest.mark.parametrize("name, rule_index", [("irl", 0), ("aware", 2)])
+def test_irl_and_aware_robots_are_acirls_best_responses(office, name, rule_index):
+    """With ε = 0, irl answers each human action as br(π_E) does and aware as the best response to
+    br(br(π_E)) does (acirl's independent construction)."""
+    rule = acirl.best_response_chain(office, EXPERT_TIE_PREFERENCE)[rule_index]
+    reference = acirl.robot_best_response(office, rule)
+    for a_h in range(3):
+        expected = reference.action(START, a_h, 1, after_human(a_h))
+        assert _deployment_action(make_robot(name), office, a_h) == expected
+
+
+def test_execution_noise_keeps_an_impossible_observation_from_crashing(office):
+    """(1,1) is something π_E never plays at θ = 0.2 ... but an irl robot seeing it in a world where
+    physics garbles actions keeps a belief that still covers every θ."""
+    robot = make_robot("irl")
+    robot.reset(_info(office, epsilon=0.05))
+    robot.act(Observation(0, START, None, None))
+    robot.act(Observation(1, after_human(1), 1, 0))
+    probs = robot.belief.probs
+    assert np.all(probs > 0) and probs.sum() == pytest.approx(1.0)
+    assert noisy_likelihood(np.array([0.0, 1.0]), 0.1, 3) == pytest.approx([0.1 / 3, 0.9 + 0.1 / 3])
+
+
+def test_oracle_earns_the_full_information_value_on_every_theta(office):
+    task = cirl_mujoco.load("chef-world-small", seed=0)
+    for game, run in ((task.game, lambda k: task.run_episode(recipe=k, robot="oracle", human="expert",
+                                                             physics=False)),):
+        bound = full_information_values(game)
+        start = int(np.flatnonzero(game.initial.sum(axis=1))[0])
+        for k in range(game.num_theta):
+            assert run(k)["return"] == pytest.approx(bound[start, k])
+
+
+def test_cirl_exact_with_a_rational_human_earns_the_solver_value():
+    task = cirl_mujoco.load("chef-world", seed=0)
+    value = solve(task.game, method="generalized").value
+    returns = [task.run_episode(recipe=k, robot="cirl-exact", human="rational", physics=False)["return"]
+               for k in range(task.game.num_theta)]
+    assert np.mean(returns) == pytest.approx(value)  # uniform prior over the recipes
+
+
+def test_random_robot_is_seeded_and_covers_its_actions(office):
+    def actions(seed):
+        robot = make_robot("random")
+        robot.reset(_info(office, seed=seed))
+        return [robot.act(Observation(t, START, None, None)) for t in range(60)]
+
+    assert actions(1) == actions(1) and actions(1) != actions(2)
+    assert set(actions(1)) == {0, 1, 2}
+
+
+def test_the_oracle_alone_is_told_theta():
+    task = cirl_mujoco.load("office-supplies", seed=0)
+    robot = make_robot("plugin_agents:FirstActionRobot", tag="x")
+    human = make_human("expert")
+    result = task.run_episode(theta=0.8, agents=(robot, human), physics=False)
+    assert robot.tag == "x" and result["steps"][1]["robot"] == "0,90"
+    (info,) = robot.infos
+    assert not hasattr(info, "theta_index") and info.game is task.game
+    assert [o.t for o in robot.observations] == [0, 1]
+    assert robot.observations[1].human_action == 2  # π_E at θ = 0.8 plays (2,0), seen by R
+
+
+def test_names_resolve_and_bad_names_are_one_line():
+    assert {"random", "oracle", "irl", "aware", "cirl-exact", "point-based"} <= set(ROBOTS)
+    rows = listing()
+    assert {r["name"] for r in rows["humans"]} >= {"expert", "best-response", "rational", "boltzmann"}
+    with pytest.raises(UnknownNameError, match="unknown robot 'nope'"):
+        make_robot("nope")
+    with pytest.raises(UnknownNameError, match="cannot import robot"):
+        make_robot("no_such_module_here:Robot")
+    with pytest.raises(UnknownNameError, match="has no attribute Nope"):
+        make_robot("plugin_agents:Nope")
+    with pytest.raises(UserError, match="takes no option --beta"):
+        make_human("expert", beta=2.0)
+    assert make_human("boltzmann", beta=2.0).solved.beta == 2.0
