@@ -23,7 +23,9 @@ from cirl_mujoco.core.game import CIRLGame
 class Execution:
     """What the world reports after running one plan: who ran it, for which abstract action, how it
     went (executor status, or "ok" on the abstraction), when it ended, how many physics steps it
-    took, and why it failed (empty when ok)."""
+    took, why it failed (empty when ok), and its effect: how each count the world reads back (tray
+    counts, the pot's contents) changed during the plan (non-zero changes only; None where
+    nothing is read back, on the abstraction)."""
 
     actor: str
     action: int
@@ -31,6 +33,7 @@ class Execution:
     sim_time: float
     physics_steps: int
     detail: str = ""
+    effect: dict | None = None
 
 
 @dataclass(frozen=True)

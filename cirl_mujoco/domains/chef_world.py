@@ -71,6 +71,7 @@ class ChefWorldTask(FiniteGameTask):
 
     theta_option = "recipe"
     plot_belief_mean = False
+    outcome_keys = ("pot", "ruined")
 
     @cached_property
     def world(self) -> ChefWorld:
@@ -105,6 +106,12 @@ class ChefWorldTask(FiniteGameTask):
         from cirl_mujoco.viz.rerun import chef_world_blueprint
 
         return chef_world_blueprint()
+
+    def intended_effect(self, actor: str, action: int) -> dict:
+        from cirl_mujoco.domains.chef_world_game import WAIT
+        from cirl_mujoco.domains.kitchen_scene import INGREDIENTS
+
+        return {} if action == WAIT else {INGREDIENTS[action - 1][0]: 1}
 
     def outcome(self, world, trace, theta_index: int) -> dict:
         """The pot's contents (read back, or the abstract state's pot), and whether the dish is

@@ -31,6 +31,8 @@ class FiniteGameTask:
     tie_preference: tuple[int, ...] | None = None
     # Whether Θ has coordinates whose belief mean is worth plotting (office θ: yes; recipes: no).
     plot_belief_mean = True
+    # The results' keys that make up the task's outcome, compared between physics and abstraction.
+    outcome_keys: tuple[str, ...] = ()
 
     def __init__(self, spec: TaskSpec, seed: int):
         self.spec, self.seed, self.name = spec, seed, spec.name
@@ -60,6 +62,11 @@ class FiniteGameTask:
 
     def outcome(self, world, trace, theta_index: int) -> dict:
         """The task's own figures of the final state (physics: read back; abstract: the game's)."""
+        raise NotImplementedError
+
+    def intended_effect(self, actor: str, action: int) -> dict:
+        """What a plan for `action` is meant to change in the counts the world reads back
+        (non-zero changes only), the yardstick of an "ok" status."""
         raise NotImplementedError
 
     def blueprint(self):
@@ -173,7 +180,8 @@ class FiniteGameTask:
             "beliefs": trace.beliefs,
             "statuses": [
                 {"actor": e.actor, "action": (names_h if e.actor == "human" else names_r)[e.action],
-                 "status": e.status, "detail": e.detail}
+                 "status": e.status, "detail": e.detail, "effect": e.effect,
+                 "intended": self.intended_effect(e.actor, e.action)}
                 for e in trace.executions
             ],
             "stopped_early": trace.stopped_early,

@@ -58,6 +58,7 @@ class OfficeSuppliesTask(FiniteGameTask):
 
     tie_preference = tuple(EXPERT_TIE_PREFERENCE)
     theta_option = "theta"
+    outcome_keys = ("counts",)
 
     @cached_property
     def game(self):
@@ -85,6 +86,10 @@ class OfficeSuppliesTask(FiniteGameTask):
         from cirl_mujoco.domains.office_world import OfficeWorld
 
         return OfficeWorld(scene, self.game.theta_values[theta_index], seed, recorder, observer)
+
+    def intended_effect(self, actor: str, action: int) -> dict:
+        p, q = (HUMAN_ACTIONS if actor == "human" else ROBOT_ACTIONS)[action]
+        return {name: units for name, units in (("paperclips", p), ("staples", q)) if units}
 
     def outcome(self, world, trace, theta_index: int) -> dict:
         """The counts the trays hold: read back from physics, or on the abstract game the units H's

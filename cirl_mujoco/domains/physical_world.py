@@ -40,9 +40,12 @@ class PlanRunner:
             plan = make_plan()
         except PlanError as err:
             return Execution(actor, action, REFUSED, float(d.time), 0, str(err))
+        before = self.count_log[-1][1]
         result = self.executor.run(plan, self.recorder)
         self.results.append(result)
-        self.count_log.append((float(d.time), self.counts()))
+        after = self.counts()
+        self.count_log.append((float(d.time), after))
         if result.status == "unstable":
             self.broken = f"physics became unstable ({result.detail})"
-        return Execution(actor, action, result.status, float(d.time), result.steps, result.detail)
+        effect = {name: after[name] - before[name] for name in after if after[name] != before[name]}
+        return Execution(actor, action, result.status, float(d.time), result.steps, result.detail, effect)

@@ -363,9 +363,10 @@ def _make_jaco() -> tuple[kinova.JacoArm, kinova.JacoHand]:
 
     gravcomp=1 makes MuJoCo apply each body's weight back as a passive force, so the velocity servos
     only fight inertia and payload; without it they sag under load. dm_control's Jaco files disable
-    MuJoCo's native convex collision (falling back to libccd), and with libccd every finger contact
-    of a held item vanishes now and then for a step, which drops the item (docs/physics.md); the
-    native collider is MuJoCo's default and keeps them, so it is switched back on.
+    MuJoCo's native convex collider (falling back to the legacy libccd); it is switched back on,
+    MuJoCo's default. With libccd and 4.5 cm crates the finger contacts of a held crate were seen to
+    vanish for a step and the crate fell; on the shipped 4 cm crates the two colliders measure
+    alike (scripts/bench_grasp.py, docs/physics.md).
     """
     arm = kinova.JacoArm()
     hand = kinova.JacoHand(use_pinch_site_as_tcp=True)

@@ -1,0 +1,157 @@
+"""The fidelity experiment: how far physics is from the abstraction it is planned on, measured.
+
+Each unit is one seeded episode of a finite-game task (office supplies, ChefWorld) at a given
+randomization level: θ is drawn from the episode's seed over the task's range (θ ~ U[0, 1] on the
+office grid, a uniform recipe in ChefWorld), the episode is played in physics and, with the same
+seed and agents, on the abstract game. Its row records every primitive's outcome, every plan's
+status with the counts it changed (read back) beside the counts it meant to change, both returns
+and both outcomes. From the rows:
+- success rate per primitive kind (pick, place, move) of the Jaco, and of the hand proxy;
+- outcome agreement: the share of episodes whose physical outcome (tray counts; pot contents and
+  whether the dish is ruined) equals the abstract prediction;
+- ok-but-wrong: the share of "ok" statuses whose read-back effect differs from the intended one
+  (an honest executor keeps this at 0);
+- the return gap, physical minus abstract, with a bootstrap 95% interval;
+each rate with its Wilson 95% interval and n.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cirl_mujoco.domains import registry
+
+KINDS = ("pick", "place", "move")
+_THETA_STREAM = 0x7E7A  # the spawn key of the episode's θ draw, apart from every physics stream
+_AGENTS: dict[tuple, tuple] = {}
+
+
+def wilson(successes: int, n: int, z: float = 1.959963984540054) -> dict:
+    """Rate with its Wilson score interval (95% by default); n = 0 gives nulls."""
+    if n == 0:
+        return {"rate": None, "low": None, "high": None, "n": 0}
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return {"rate": p, "low": max(0.0, centre - half), "high": min(1.0, centre + half), "n": n}
+
+
+def bootstrap_mean(values, seed: int = 0, draws: int = 2000) -> dict:
+    """Mean with a percentile-bootstrap 95% interval (seeded, so reruns agree)."""
+    values = np.asarray(values, dtype=float)
+    if values.size == 0:
+        return {"mean": None, "low": None, "high": None, "n": 0}
+    rng = np.random.default_rng(seed)
+    means = values[rng.integers(0, values.size, size=(draws, values.size))].mean(axis=1)
+    return {"mean": float(values.mean()), "low": float(np.quantile(means, 0.025)),
+            "high": float(np.quantile(means, 0.975)), "n": int(values.size)}
+
+
+def episode_theta(task, seed: int):
+    """The episode's θ option, drawn from its seed over the task's range."""
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_THETA_STREAM,)))
+    if task.theta_option == "theta":
+        return float(task.game.theta_values[rng.integers(task.game.num_theta)])
+    return int(rng.integers(task.game.num_theta))
+
+
+def _agents(task, robot: str, human: str, beta):
+    """One (robot, human) pair per task config and names per process: solves are reused."""
+    key = (task.name, repr(task.config["game"]), robot, human, beta)
+    if key not in _AGENTS:
+        _AGENTS.clear()
+        _AGENTS[key] = task.agents(robot, human, beta)
+    return _AGENTS[key]
+
+
+def episode_row(task_name: str, overrides: dict, seed: int, robot: str, human: str, beta=None) -> dict:
+    """One fidelity episode (physics and abstraction, same seed and agents) as a JSON-ready row."""
+    task = registry.load(task_name, seed=seed, overrides=overrides)
+    theta = episode_theta(task, seed)
+    agents = _agents(task, robot, human, beta)
+    common = {task.theta_option: theta, "robot": robot, "human": human, "beta": beta, "agents": agents}
+    physical = task.run_episode(physics=True, record=False, **common)
+    abstract = task.run_episode(physics=False, **common)
+    keys = task.outcome_keys
+    return {
+        "seed": seed,
+        "theta": theta,
+        "return_physical": physical["return"],
+        "return_abstract": abstract["return"],
+        "outcome_physical": {k: physical[k] for k in keys},
+        "outcome_abstract": {k: abstract[k] for k in keys},
+        "agree": all(physical[k] == abstract[k] for k in keys),
+        "primitives": [{"actor": p["actor"], "kind": p["kind"], "success": p["success"]} for p in physical["primitives"]],
+        "actions": [{"actor": s["actor"], "status": s["status"], "effect": s["effect"], "intended": s["intended"]}
+                    for s in physical["statuses"]],
+        "stopped_early": physical["stopped_early"],
+        "max_deviation_m": physical["max_deviation_m"],
+        "sim_seconds": physical["sim_seconds"],
+    }
+
+
+def summarize(rows: list[dict], seed: int = 0) -> dict:
+    """The experiment's figures from its rows (see the module docstring)."""
+    by_actor: dict[str, dict[str, list[bool]]] = {}
+    for row in rows:
+        for p in row["primitives"]:
+            by_actor.setdefault(p["actor"], {}).setdefault(p["kind"], []).append(p["success"])
+    primitives = {actor: {kind: wilson(sum(v), len(v)) for kind, v in kinds.items() if kind in KINDS}
+                  for actor, kinds in sorted(by_actor.items())}
+    robot = by_actor.get("robot", {})
+    actions = [a for row in rows for a in row["actions"]]
+    ok = [a for a in actions if a["status"] == "ok"]
+    statuses: dict[str, int] = {}
+    for a in actions:
+        statuses[a["status"]] = statuses.get(a["status"], 0) + 1
+    gaps = [row["return_physical"] - row["return_abstract"] for row in rows]
+    return {
+        "episodes": len(rows),
+        "pick_success": wilson(sum(robot.get("pick", [])), len(robot.get("pick", []))),
+        "place_success": wilson(sum(robot.get("place", [])), len(robot.get("place", []))),
+        "move_success": wilson(sum(robot.get("move", [])), len(robot.get("move", []))),
+        "primitives": primitives,
+        "outcome_agreement": wilson(sum(row["agree"] for row in rows), len(rows)),
+        "ok_but_wrong": wilson(sum(a["effect"] != a["intended"] for a in ok), len(ok)),
+        "return_gap": {
+            **bootstrap_mean(gaps, seed),
+            "physical_mean": float(np.mean([r["return_physical"] for r in rows])) if rows else None,
+            "abstract_mean": float(np.mean([r["return_abstract"] for r in rows])) if rows else None,
+        },
+        "statuses": dict(sorted(statuses.items())),
+        "stopped_early": sum(row["stopped_early"] is not None for row in rows),
+        "max_deviation_m": max((row["max_deviation_m"] for row in rows), default=0.0),
+    }
+
+
+def plot(summary: dict, title: str, path) -> None:
+    """Success rates with their Wilson 95% intervals, beside the return gap's bootstrap interval."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels, rates, lows, highs = [], [], [], []
+    for name in ("pick_success", "place_success", "move_success", "outcome_agreement", "ok_but_wrong"):
+        figure = summary[name]
+        if figure["n"]:
+            labels.append(f"{name.replace('_', ' ')}\n(n={figure['n']})")
+            rates.append(figure["rate"])
+            lows.append(figure["rate"] - figure["low"])
+            highs.append(figure["high"] - figure["rate"])
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4), gridspec_kw={"width_ratios": [3, 1]})
+    left.bar(range(len(rates)), rates, yerr=[lows, highs], capsize=4, color="#4c72b0")
+    left.set_xticks(range(len(rates)), labels, fontsize=8)
+    left.set_ylim(0, 1.05)
+    left.set_ylabel("rate (error bars: Wilson 95% interval)")
+    gap = summary["return_gap"]
+    if gap["n"]:
+        right.errorbar([0], [gap["mean"]], yerr=[[gap["mean"] - gap["low"]], [gap["high"] - gap["mean"]]],
+                       fmt="o", capsize=6, color="#c44e52")
+    right.axhline(0.0, color="grey", lw=0.8)
+    right.set_xticks([0], [f"return gap\n(n={gap['n']})"], fontsize=8)
+    right.set_ylabel("physical − abstract return (bootstrap 95%)")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
