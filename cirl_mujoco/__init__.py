@@ -4,7 +4,9 @@
 abstract CIRL game (`.game`) and, built on first use, its physical scene and episode runner.
 """
 
-from cirl_mujoco.domains.registry import load
+# Set before any submodule is imported: results.py stamps it into every results JSON.
+__version__ = "0.1.0"
+
+from cirl_mujoco.domains.registry import load  # noqa: E402
 
 __all__ = ["load"]
-__version__ = "0.1.0"

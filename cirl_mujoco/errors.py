@@ -11,3 +11,10 @@ class SpecError(UserError):
 
 class UnknownNameError(UserError):
     """A task, human model, robot policy, solver or experiment name that does not exist."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C, carrying what the interrupted command kept (the CLI prints it in one line, exit 130).
+
+    A plain KeyboardInterrupt means the command kept nothing: its outputs are removed on the way out.
+    """

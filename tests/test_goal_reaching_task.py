@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from volatile import comparable
 
 import cirl_mujoco
 from cirl_mujoco import cli
@@ -40,8 +41,9 @@ def test_same_seed_same_episode(tmp_path):
         path = tmp_path / f"g{i}.json"
         assert cli.main(["run", "goal-reaching", "--human", "expert", "--features", "2", "--seed", "5",
                          "--json", str(path)]) == 0
-        runs.append({k: v for k, v in json.loads(path.read_text()).items() if k != "wall_seconds"})
-    assert runs[0] == runs[1]
+        runs.append(json.loads(path.read_text()))
+    assert runs[0]["command"] != runs[1]["command"]  # the --json paths differ; nothing else may
+    assert comparable(runs[0]) == comparable(runs[1])
 
 
 @pytest.mark.parametrize(

@@ -2,20 +2,31 @@
 
 One place for the contract the CLI promises: an option a task does not take is one line; a failed
 episode leaves no .rrd behind (the recording is abandoned, its partial file removed); a finished one
-records its resolved config and package versions beside its figures and is written atomically.
+is written atomically inside the provenance envelope (results.stamp): resolved config, seed, command
+line, versions. Each recording's id is derived from the task, its resolved config and the seed, so
+recordings of different tasks or configs opened together in the Rerun viewer do not merge, and the
+same episode run twice keeps its id.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 from contextlib import contextmanager
 
 from cirl_mujoco.errors import UserError
-from cirl_mujoco.results import package_versions, write_json
+from cirl_mujoco.results import stamp, write_json
 
 
 def reject_unknown_options(task_name: str, options: dict) -> None:
     if options:
         raise UserError(f"{task_name} does not take --{', --'.join(sorted(options))}")
+
+
+def recording_id(task_name: str, config: dict, seed: int) -> str:
+    """`<task>-<hash>`: a hash of the task's name, its resolved config and the seed."""
+    key = json.dumps([task_name, config, seed], sort_keys=True)
+    return f"{task_name}-{hashlib.sha256(key.encode()).hexdigest()[:16]}"
 
 
 def start_recording(rrd, model, task, blueprint=None):
@@ -24,7 +35,8 @@ def start_recording(rrd, model, task, blueprint=None):
         return None
     from cirl_mujoco.viz.rerun import EpisodeRecording
 
-    return EpisodeRecording(rrd, model, recording_id=f"{task.name}-seed{task.seed}", blueprint=blueprint)
+    rid = recording_id(task.name, task.config, task.seed)
+    return EpisodeRecording(rrd, model, recording_id=rid, blueprint=blueprint)
 
 
 @contextmanager
@@ -39,8 +51,8 @@ def abandoned_on_failure(recording):
 
 
 def finish(result: dict, config: dict, json_path) -> dict:
-    """Add the episode's resolved config and the package versions; write the JSON if asked."""
-    result = {**result, "config": config, "versions": package_versions()}
+    """The episode's result in the provenance envelope; written to `json_path` if asked."""
+    result = stamp(result, config, result.get("seed"))
     if json_path:
         write_json(json_path, result)
     return result
