@@ -1,9 +1,15 @@
-"""`cirl-mujoco list`: every task spec in tasks/ with its kind and description."""
+"""`cirl-mujoco list`: every task spec in tasks/ with its kind and description.
+
+A spec file that cannot be read does not hide the others: every readable task is listed, and each
+broken file is named on stderr (and under "broken" in the JSON), one line each.
+"""
 
 from __future__ import annotations
 
+import sys
+
 from cirl_mujoco.domains import registry
-from cirl_mujoco.results import write_json
+from cirl_mujoco.results import stamp, write_json
 
 
 def register(subparsers) -> None:
@@ -15,12 +21,12 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    rows = registry.describe_all()
+    rows, broken = registry.describe_all()
     width = max((len(r["name"]) for r in rows), default=4)
     for row in rows:
         print(f"{row['name']:<{width}}  {row['kind']:<16}  {row['description']}")
+    for bad in broken:
+        print(f"cirl-mujoco: warning: skipped {bad['file']}: {' '.join(bad['error'].split())}", file=sys.stderr)
     if args.json:
-        write_json(args.json, {"tasks": rows})
+        write_json(args.json, stamp({"tasks": rows, "broken": broken}, None, None))
     return 0
-
-

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cirl_mujoco.domains.spec import TaskSpec, merge_config, read_toml
+from cirl_mujoco.domains.spec import TaskSpec, merge_config, read_toml, require
 from cirl_mujoco.errors import SpecError, UnknownNameError, UserError
 from cirl_mujoco.paths import tasks_dir
 
@@ -66,7 +66,67 @@ def load_spec(name: str, overrides: dict | None = None) -> TaskSpec:
     if overrides:
         config = merge_config(config, overrides, f"{full} (overrides)")
     module.validate(config, full)
+    check_sizes(kind, config, full)
+    if "physics" in config.get("scene", {}):
+        check_scene_common(config["scene"], full)
     return TaskSpec(name=full, kind=kind, config=config, source=str(path))
+
+
+# The largest games each kind builds within memory and minutes, checked when a spec is loaded so an
+# oversized one is refused before anything is allocated (the domains' validate checks the lower ends).
+# office-supplies at 1,000,001 Θ points: `reproduce` takes 6 s and 1 GB here, growing linearly.
+# goal-reaching at 100×100 cells: an expert trial takes about 1 s, and the cost grows with the cells.
+SIZE_LIMITS = {
+    "office-supplies": (("game.theta_resolution", lambda c: c["game"]["theta_resolution"], 1_000_001),),
+    "goal-reaching": (
+        ("grid.width × grid.height", lambda c: c["grid"]["width"] * c["grid"]["height"], 10_000),
+        ("horizon", lambda c: c["horizon"], 1_000),
+        ("instructive.beam_width", lambda c: c["instructive"]["beam_width"], 100_000),
+        ("instructive.validation_samples", lambda c: c["instructive"]["validation_samples"], 100_000),
+        ("instructive.eta_grid (its length)", lambda c: len(c["instructive"]["eta_grid"]), 1_000),
+        ("irl.max_iters", lambda c: c["irl"]["max_iters"], 100_000),
+    ),
+}
+
+
+def check_sizes(kind: str, config: dict, where: str) -> None:
+    """SpecError naming the key and the limit where a size of the spec exceeds SIZE_LIMITS."""
+    for key, size_of, limit in SIZE_LIMITS.get(kind, ()):
+        size = size_of(config)
+        require(size <= limit, where, key, f"must be at most {limit:,}, got {size:,}")
+
+
+# MuJoCo timesteps a scene may use: above 5 ms the Jaco's stiff contacts (solref 0.01) go unstable
+# (sim.scene's note), below 0.1 ms an episode needs over 40 times the default's physics steps.
+TIMESTEP_RANGE = (1e-4, 5e-3)
+
+
+def check_scene_common(scene: dict, where: str) -> None:
+    """The physics and IK settings every physical scene shares: a timestep MuJoCo can use, a control
+    period of at least one step, and an IK solver that is installed (else the first move fails)."""
+    physics, ik = scene["physics"], scene["ik"]
+    low, high = TIMESTEP_RANGE
+    step = physics["timestep"]
+    require(low <= step <= high, where, "scene.physics.timestep", f"must lie in [{low:g}, {high:g}] s, got {step!r}")
+    period = physics["control_period"]
+    require(
+        step <= period <= 1.0,
+        where,
+        "scene.physics.control_period",
+        f"must lie in [timestep, 1] s = [{step:g}, 1], got {period!r}",
+    )
+    import qpsolvers
+
+    solvers = qpsolvers.available_solvers
+    require(
+        ik["solver"] in solvers,
+        where,
+        "scene.ik.solver",
+        f"must be an installed QP solver ({', '.join(solvers)}), got '{ik['solver']}'",
+    )
+    require(ik["max_iters"] >= 1, where, "scene.ik.max_iters", f"must be ≥ 1, got {ik['max_iters']}")
+    require(ik["tolerance"] > 0, where, "scene.ik.tolerance", f"must be > 0, got {ik['tolerance']}")
+    require(ik["damping"] >= 0, where, "scene.ik.damping", f"must be ≥ 0, got {ik['damping']}")
 
 
 def load(name: str, seed: int = 0, overrides: dict | None = None):
@@ -78,9 +138,15 @@ def load(name: str, seed: int = 0, overrides: dict | None = None):
     return domain(spec.kind).build(spec, seed=seed)
 
 
-def describe_all() -> list[dict]:
-    rows = []
+def describe_all() -> tuple[list[dict], list[dict]]:
+    """(rows, broken): name, kind and description of every readable spec, and the name and error of
+    every spec file that cannot be read, so one broken file hides no other task."""
+    rows, broken = [], []
     for name, path in spec_files().items():
-        raw = read_toml(path)
+        try:
+            raw = read_toml(path)
+        except SpecError as err:
+            broken.append({"name": name, "file": str(path), "error": str(err)})
+            continue
         rows.append({"name": name, "kind": raw.get("kind", "?"), "description": raw.get("description", "")})
-    return rows
+    return rows, broken

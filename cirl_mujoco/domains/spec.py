@@ -1,14 +1,15 @@
 """Task specs are data: tasks/<name>-v<N>.toml, checked against the domain's `default_config()`.
 
 The defaults are the schema: a spec may only use keys the defaults have, with values of the same
-type (ints are accepted where floats are expected). Anything else is rejected with the dotted key
-named, so a typo never silently falls back to a default. Overrides (from the CLI or from code)
+type (ints are accepted where floats are expected) and finite. Anything else is rejected with the
+dotted key named, so a typo never silently falls back to a default. Overrides (from the CLI or from code)
 go through the same check and are recorded in the resolved config that results carry.
 """
 
 from __future__ import annotations
 
 import copy
+import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,11 +29,16 @@ class TaskSpec:
 
 
 def read_toml(path: Path) -> dict:
+    """The spec file's table; unreadable, non-UTF-8 or malformed files are a SpecError naming it."""
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
+    except UnicodeDecodeError as err:
+        raise SpecError(f"{path.name}: not UTF-8 text (byte {err.start} is 0x{err.object[err.start]:02x})") from None
     except tomllib.TOMLDecodeError as err:
         raise SpecError(f"{path.name}: malformed TOML: {err}") from None
+    except OSError as err:
+        raise SpecError(f"{path.name}: cannot read: {err.strerror or err}") from None
 
 
 def _type_ok(default: Any, value: Any) -> bool:
@@ -43,6 +49,15 @@ def _type_ok(default: Any, value: Any) -> bool:
     if isinstance(default, list):
         return isinstance(value, list)
     return isinstance(value, type(default))
+
+
+def _finite(value: Any) -> bool:
+    """TOML has inf and nan; no setting of any task means either, so they never get past a spec."""
+    if isinstance(value, float):
+        return math.isfinite(value)
+    if isinstance(value, list):
+        return all(map(_finite, value))
+    return True
 
 
 def merge_config(defaults: dict, overrides: dict, where: str, prefix: str = "") -> dict:
@@ -61,6 +76,8 @@ def merge_config(defaults: dict, overrides: dict, where: str, prefix: str = "") 
             raise SpecError(
                 f"{where}: '{dotted}' must be of type {type(default).__name__}, got {value!r}"
             )
+        elif not _finite(value):
+            raise SpecError(f"{where}: '{dotted}' must be finite, got {value!r}")
         else:
             merged[key] = float(value) if isinstance(default, float) else copy.deepcopy(value)
     return merged
