@@ -3,8 +3,12 @@
 Each subcommand lives in its own module here with a `register(subparsers)` function that adds its
 parser and sets ``func`` (called with the parsed arguments, returning an exit code). Errors that are
 the user's (bad task name, malformed spec, out-of-range value, missing asset, an output path that
-cannot be written) arrive as one of USER_FACING below and are printed as one line with exit status 2,
-never as a traceback; any other exception is a bug and keeps its traceback.
+cannot be written or is in use by another run) arrive as one of USER_FACING below and are printed as
+one line with exit status 2, never as a traceback; so are argument errors. Ctrl-C prints one line
+saying what was kept and exits 130. Any other exception is a bug and keeps its traceback.
+
+Every output file a command writes is claimed on `args.outputs` (results.Outputs) before the work
+starts: checked, locked against a concurrent run, and removed again if the command does not finish.
 """
 
 from __future__ import annotations
@@ -13,14 +17,16 @@ import argparse
 import importlib
 import sys
 
+from cirl_mujoco import __version__
 from cirl_mujoco.core.belief import ImpossibleObservationError
 from cirl_mujoco.core.game import GameSpecError
-from cirl_mujoco.errors import UserError
+from cirl_mujoco.errors import Interrupted, UserError
 from cirl_mujoco.paths import MissingAssetError
-from cirl_mujoco.results import check_output_path
+from cirl_mujoco.results import Outputs, check_output_path, command_line
 
 # Errors whose message is the whole story for the user: printed as one line, exit status 2.
 USER_FACING = (UserError, GameSpecError, MissingAssetError, ImpossibleObservationError)
+INTERRUPTED = 130  # the shell's status for a process ended by SIGINT
 
 COMMAND_MODULES = (
     "cirl_mujoco.cli.list_cmd",
@@ -31,8 +37,16 @@ COMMAND_MODULES = (
 )
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line like every other bad input (the usage is in --help)."""
+
+    def error(self, message: str):
+        self.exit(2, f"cirl-mujoco: error: {message} (see `{self.prog} --help`)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="cirl-mujoco", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="cirl-mujoco", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"cirl-mujoco {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(subparsers)
@@ -40,18 +54,28 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        for name in ("json", "rrd"):
-            if getattr(args, name, None):
-                check_output_path(getattr(args, name))
-        if getattr(args, "out", None):
-            check_output_path(args.out, directory=True)
-        return int(args.func(args) or 0)
+        args = build_parser().parse_args(argv)
+    except SystemExit as done:  # --help, --version, or a usage error already printed
+        return done.code if isinstance(done.code, int) else 2
+    try:
+        with command_line(["cirl-mujoco", *argv]), Outputs() as outputs:
+            args.outputs = outputs
+            if getattr(args, "out", None):
+                check_output_path(args.out, directory=True)
+            for name in ("json", "rrd"):
+                if getattr(args, name, None):
+                    outputs.claim(getattr(args, name))
+            return int(args.func(args) or 0)
     except USER_FACING as err:
-        print(f"cirl-mujoco: error: {err}", file=sys.stderr)
+        message = " ".join(str(err).split())  # one line, whatever a library message held
+        print(f"cirl-mujoco: error: {message}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as err:
+        kept = str(err) if isinstance(err, Interrupted) else "nothing written"
+        print(f"cirl-mujoco: interrupted: {kept}", file=sys.stderr)
+        return INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from cirl_mujoco.domains.registry import check_sizes
 from cirl_mujoco.errors import SpecError, UnknownNameError
-from cirl_mujoco.results import package_versions, write_json
+from cirl_mujoco.results import stamp, write_json
 
 REPRODUCTIONS = ("office-supplies",)
 
@@ -23,12 +24,14 @@ def run(args) -> int:
         raise UnknownNameError(f"unknown reproduction '{args.name}' (known: {', '.join(REPRODUCTIONS)})")
     if args.resolution < 2:
         raise SpecError(f"--resolution must be ≥ 2, got {args.resolution}")
+    config = {"game": {"theta_resolution": args.resolution}}
+    check_sizes("office-supplies", config, "--resolution")
+    target = args.json or (args.outputs.claim(f"{args.out}/reproduce-office-supplies.json") if args.out else None)
     from cirl_mujoco.bench.office_analysis import analyse, format_table
 
     result = analyse(args.resolution)
     print(format_table(result))
-    target = args.json or (f"{args.out}/reproduce-office-supplies.json" if args.out else None)
     if target:
-        write_json(target, {**result, "versions": package_versions()})
+        write_json(target, stamp(result, config, args.seed))
         print(f"wrote {target}")
     return 0

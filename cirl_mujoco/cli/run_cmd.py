@@ -36,8 +36,8 @@ def run(args) -> int:
     task = registry.load(args.task, seed=args.seed)
     options = {k: getattr(args, k) for k in _TASK_OPTIONS if getattr(args, k) is not None}
     out = Path(args.out) if args.out else None
-    rrd = args.rrd or (out / f"{task.name}.rrd" if out else None)
-    json_path = args.json or (out / f"{task.name}.json" if out else None)
+    rrd = args.rrd or (args.outputs.claim(out / f"{task.name}.rrd") if out else None)
+    json_path = args.json or (args.outputs.claim(out / f"{task.name}.json") if out else None)
     result = task.run_episode(rrd=rrd, json_path=json_path, **options)
     print(task.format_result(result))
     if rrd:

@@ -9,7 +9,12 @@ from cirl_mujoco.core.solvers import solve
 from cirl_mujoco.core.solvers.pomdp import HUMANS, METHODS
 from cirl_mujoco.domains import registry
 from cirl_mujoco.errors import UserError
-from cirl_mujoco.results import package_versions, write_json
+from cirl_mujoco.results import stamp, write_json
+
+# The sizes `solve` takes, as (least, most): an absurd one is refused before the solver allocates.
+# The least horizon is the solver's to check (it says why); the others' least values are checked here
+# because below them the solver's own message would not name the option.
+LIMITS = {"horizon": (None, 1_000), "points": (1, 100_000), "max_actions": (1, 10**9)}
 
 
 def register(subparsers) -> None:
@@ -29,13 +34,25 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
+def _check_sizes(args) -> None:
+    for name, (least, most) in LIMITS.items():
+        value = getattr(args, name)
+        option = "--" + name.replace("_", "-")
+        if value is not None and least is not None and value < least:
+            raise UserError(f"{option} must be ≥ {least}, got {value}")
+        if value is not None and value > most:
+            raise UserError(f"{option} must be at most {most:,}, got {value:,}")
+
+
 def run(args) -> int:
+    _check_sizes(args)
     task = registry.load(args.task, seed=args.seed)
     if not isinstance(task.game, CIRLGame):
         raise UserError(
             f"{task.name} ({task.spec.kind}) has no finite CIRL game to solve; "
             "solve takes the office-supplies and chef-world tasks"
         )
+    path = args.outputs.claim(Path(args.out) / f"{task.name}-solve.json") if args.out else None
     opts = {"seed": args.seed} if args.solver == "point-based" else {}
     if args.points is not None:
         opts["points"] = args.points
@@ -49,19 +66,17 @@ def run(args) -> int:
         "stats": stats,
         "game": {"states": game.num_states, "theta": game.num_theta, "horizon": game.horizon},
         "task": task.name,
-        "seed": args.seed,
+        "options": {"solver": args.solver, "human": args.human, "beta": args.beta, "horizon": args.horizon, **opts},
     }
+    payload = stamp(payload, task.spec.config, args.seed)
     print(
         f"{task.name}: {args.solver} ({args.human}) value {result.value:.9g} in {stats['seconds']:.3f} s, "
         f"{stats['alpha_vectors']} α-vectors over {stats['state_steps']} (t, s)"
     )
     if "gap" in stats:
         print(f"  upper bound {stats['upper_bound']:.9g}, gap {stats['gap']:.3g}")
-    if args.json:
-        write_json(args.json, payload)
-        print(f"results JSON: {args.json}")
-    if args.out:
-        path = Path(args.out) / f"{task.name}-solve.json"
-        write_json(path, {**payload, "config": task.spec.config, "versions": package_versions()})
-        print(f"results JSON: {path}")
+    for target in (args.json, path):
+        if target:
+            write_json(target, payload)
+            print(f"results JSON: {target}")
     return 0
