@@ -9,6 +9,7 @@ import time
 
 import pandas as pd
 import pytest
+from volatile import comparable
 
 from cirl_mujoco.bench import factorial_stats
 from cirl_mujoco.bench.results_store import ResultsStore
@@ -116,8 +117,20 @@ def test_lambda_sweep_and_figure0(tmp_path, capsys):
         (["lambda-sweep", "--lambdas", "0.1", "0"], "--lambdas (λ) must all be > 0"),
         (["instructive-vs-expert", "--eta", "-0.5"], "--eta must be ≥ 0"),
         (["instructive-vs-expert", "--set", "instructive.eta_grid=[0.0, -1.0]"], "η must be ≥ 0"),
-        (["instructive-vs-expert", "--set", "instructive.eta_grid=[0.0, inf]"], "η must be ≥ 0 and finite"),
-        (["instructive-vs-expert", "--samples", "1"], "--samples must be ≥ 2"),
+        (["instructive-vs-expert", "--set", "instructive.eta_grid=[0.0, inf]"],
+         "'instructive.eta_grid' must be finite"),
+        (["instructive-vs-expert", "--eta", "inf"], "--eta must be ≥ 0 and finite"),
+        (["instructive-vs-expert", "--eta", "nan"], "--eta must be ≥ 0 and finite"),
+        (["lambda-sweep", "--lambdas", "1", "inf"], "--lambdas (λ) must all be > 0 and finite"),
+        (["instructive-vs-expert", "--set", "sigma=inf"], "'sigma' must be finite"),
+        (["instructive-vs-expert", "--set", "rationality=nan"], "'rationality' must be finite"),
+        (["instructive-vs-expert", "--samples", "1"], "--samples must be in [2, 100,000]"),
+        (["instructive-vs-expert", "--samples", "1000000000"], "--samples must be in [2, 100,000]"),
+        (["instructive-vs-expert", "--workers", "100000"], "--workers must be in [1, 256]"),
+        (["instructive-vs-expert", "--set", "grid.width=100000", "--set", "grid.height=100000"],
+         "'grid.width × grid.height' must be at most 10,000, got 10,000,000,000"),
+        (["instructive-vs-expert", "--set", "instructive.validation_samples=10000000"],
+         "'instructive.validation_samples' must be at most 100,000"),
         (["bogus"], "unknown experiment 'bogus'"),
         (["figure0", "--samples", "5"], "figure0 draws one game: it takes no --samples"),
         (["instructive-vs-expert", "--set", "nosuchkey=1"], "unknown key 'nosuchkey'"),
@@ -128,7 +141,7 @@ def test_bad_input_is_one_clear_line(capsys, tmp_path, args, message):
     code, captured = _run(capsys, *args, "--out", str(tmp_path / "x"))
     assert code == 2
     assert message in captured.err and captured.err.count("\n") == 1
-    assert not (tmp_path / "x" / "trials.jsonl").exists()
+    assert list(tmp_path.iterdir()) == []  # not even the folder
 
 
 def test_statistics_of_identical_human_models_are_null_not_nan():
@@ -154,17 +167,29 @@ def test_a_missing_physics_executor_is_a_clear_error():
 
 def test_store_keeps_complete_units_and_refuses_another_run(tmp_path):
     run = {"experiment": "e", "seed": 0, "config": {"a": 1}}
-    store = ResultsStore(tmp_path, run)
-    store.append("u1", [{"v": 1.0}, {"v": 0.1 + 0.2}])
+    with ResultsStore(tmp_path, run) as store:
+        store.append("u1", [{"v": 1.0}, {"v": 0.1 + 0.2}])
     with open(tmp_path / "trials.jsonl", "a") as fh:  # a killed write: half a unit, then a torn line
         fh.write(json.dumps({"unit": "u2", "unit_size": 2, "v": 3.0}) + "\n" + '{"unit": "u2", "uni')
-    again = ResultsStore(tmp_path, run)
-    assert list(again.done) == ["u1"] and again.done["u1"][1]["v"] == 0.1 + 0.2
-    assert (tmp_path / "trials.jsonl").read_text().count("\n") == 2
-    again.append("u2", [{"v": 3.0}, {"v": 4.0}])
-    assert list(ResultsStore(tmp_path, run).done) == ["u1", "u2"]
+    with ResultsStore(tmp_path, run) as again:
+        assert list(again.done) == ["u1"] and again.done["u1"][1]["v"] == 0.1 + 0.2 and again.rows == 2
+        assert (tmp_path / "trials.jsonl").read_text().count("\n") == 2
+        again.append("u2", [{"v": 3.0}, {"v": 4.0}])
+    with ResultsStore(tmp_path, run) as reopened:
+        assert list(reopened.done) == ["u1", "u2"]
     with pytest.raises(UserError, match="different run"):
         ResultsStore(tmp_path, {**run, "seed": 1})
+
+
+def test_a_store_in_use_is_refused_with_its_holder_named(tmp_path):
+    run = {"experiment": "e", "seed": 0, "config": {"a": 1}}
+    with ResultsStore(tmp_path / "s", run) as store:
+        store.append("u1", [{"v": 1.0}])
+        with pytest.raises(UserError, match=rf"s is in use by another run \(pid {os.getpid()}: "):
+            ResultsStore(tmp_path / "s", run)
+    assert not list(tmp_path.glob(".*.lock"))  # released and removed
+    with ResultsStore(tmp_path / "s", run) as again:
+        assert again.rows == 1  # the refused run discarded nothing
 
 
 RESUMABLE = [
@@ -212,9 +237,9 @@ def test_a_killed_run_resumes_without_redoing_units_and_matches_an_uninterrupted
     assert len(after) == len(set(after)) == 150 * 2 + 50 * 2 + 50  # expert, instructive, CV (2 η), gap
 
     assert uninterrupted.wait() == 0
-    assert (killed / "instructive-vs-expert.json").read_text() == (
-        whole / "instructive-vs-expert.json"
-    ).read_text()
+    resumed, fresh = (json.loads((d / "instructive-vs-expert.json").read_text()) for d in (killed, whole))
+    assert resumed["command"] != fresh["command"]  # --out and --workers differ: the results may not
+    assert comparable(resumed) == comparable(fresh)
 
 
 def test_instructive_vs_expert_in_physics(tmp_path, capsys):

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -23,9 +24,10 @@ import pandas as pd
 
 from cirl_mujoco.bench import factorial_stats, navigation_plots
 from cirl_mujoco.bench.results_store import ResultsStore
-from cirl_mujoco.bench.runner import Unit, chunked, run_units
+from cirl_mujoco.bench.runner import Runner, Unit, chunked
 from cirl_mujoco.domains.navigation_game import NavigationGame
-from cirl_mujoco.results import write_json
+from cirl_mujoco.errors import Interrupted
+from cirl_mujoco.results import stamp, write_json
 
 EXPERIMENTS = ("figure0", "instructive-vs-expert", "lambda-sweep")
 CHUNK_SIZE = 50
@@ -68,54 +70,75 @@ def default_out(config: dict) -> Path:
 
 
 def run(config: dict, out: Path, workers: int = 1, executor: str | None = None) -> dict:
-    """Run (or resume) the experiment into `out`; returns the result also written to <out>/<name>.json."""
-    store = ResultsStore(out, {"experiment": config["experiment"], "seed": config["seed"], "config": config})
-    experiment = {
-        "figure0": _figure0,
-        "instructive-vs-expert": _instructive_vs_expert,
-        "lambda-sweep": _lambda_sweep,
-    }[config["experiment"]]
-    result = experiment(config, store, workers, executor)
-    write_json(out / f"{config['experiment']}.json", result)
+    """Run (or resume) the experiment into `out`; returns the result also written to <out>/<name>.json.
+
+    The plan is fixed up front: the η cross-validation units and every unit that does not depend on η
+    run first (in one stage, keeping every worker busy), then the units played at the chosen η. A
+    Ctrl-C raises `Interrupted` saying how many trial rows the folder kept.
+    """
+    name = config["experiment"]
+    units_of, result_of = _EXPERIMENTS[name]
+    settings = _settings(config)
+    validation = _validation_units(config, settings)
+    # Unit sizes do not depend on η's value, so any η plans the second stage's size.
+    planned = units_of(config, {s: 0.0 for s in settings}, executor)
+    total = sum(u.size for us in validation.values() for u in us) + sum(u.size for u in planned)
+    run_info = {"experiment": name, "seed": config["seed"], "config": config}
+    with ResultsStore(out, run_info) as store:
+        if store.done:
+            print(f"resuming {out}: found {store.rows} of {total} trial rows done", file=sys.stderr)
+        try:
+            with Runner(config["task_config"], config["seed"], store, workers, total) as runner:
+                first = [u for us in validation.values() for u in us] + [u for u in planned if not u.etas]
+                rows = runner.run(first, "cross-validating η" if validation else "trials")
+                etas = _chosen_etas(config, settings, validation, rows)
+                units = units_of(config, {s: etas[s]["eta"] for s in settings}, executor)
+                runner.run(units, "trials")
+        except KeyboardInterrupt:
+            raise Interrupted(
+                f"kept {store.rows} of {total} trial rows in {out}; rerun the same command to resume"
+            ) from None
+        result = stamp(result_of(config, store, etas, units), config, config["seed"])
+        write_json(out / f"{name}.json", result)
     return result
 
 
-def _choose_etas(config: dict, store: ResultsStore, workers: int, settings, alongside=()) -> dict:
-    """η per (k, λ) in `settings`: the fixed --eta, or the grid value of least validation regret.
+def _settings(config: dict) -> list[tuple[int, float]]:
+    """The (k, λ) pairs an experiment needs an η for."""
+    if config["experiment"] == "lambda-sweep":
+        return [(k, float(lam)) for k in config["features"] for lam in config["lambdas"]]
+    return [(k, float(config["task_config"]["rationality"])) for k in config["features"]]
 
-    `alongside` are units that do not depend on η, run in the same pool to keep every worker busy.
-    """
-    task = config["task_config"]
-    grid = task["instructive"]["eta_grid"]
-    n_val = task["instructive"]["validation_samples"]
+
+def _validation_units(config: dict, settings) -> dict:
+    """The cross-validation units per (k, λ): every η of the grid on the validation stream (none when
+    η is fixed by --eta)."""
     if config["eta"] is not None:
-        units = {}
-    else:
-        units = {
-            s: chunked("play", "validation", "instructive", *s, grid, n_val, config["chunk_size"])
-            for s in settings
-        }
-    rows = run_units(
-        [u for us in units.values() for u in us] + list(alongside),
-        task,
-        config["seed"],
-        store,
-        workers,
-        desc="cross-validating η" if units else "trials",
-    )
-    if not units:
+        return {}
+    inst = config["task_config"]["instructive"]
+    return {
+        s: chunked("play", "validation", "instructive", *s, inst["eta_grid"], inst["validation_samples"],
+                   config["chunk_size"])
+        for s in settings
+    }
+
+
+def _chosen_etas(config: dict, settings, validation: dict, rows: dict) -> dict:
+    """η per (k, λ): the fixed --eta, or the grid value of least mean validation regret."""
+    if not validation:
         return {s: {"eta": config["eta"], "source": "fixed"} for s in settings}
+    task = config["task_config"]
     chosen = {}
-    for s, us in units.items():
+    for s, us in validation.items():
         curve = []
-        for eta in grid:
+        for eta in task["instructive"]["eta_grid"]:
             regrets = [r["regret"] for u in us for r in rows[u.uid] if r["eta"] == float(eta)]
             curve.append({"eta": float(eta), **_prefixed("regret", factorial_stats.mean_sem(regrets))})
         best = min(curve, key=lambda c: c["regret_mean"])  # first (smallest η) among equal means
         chosen[s] = {
             "eta": best["eta"],
             "source": "cross-validation",
-            "validation_samples": n_val,
+            "validation_samples": task["instructive"]["validation_samples"],
             "curve": curve,
         }
     return chosen
@@ -129,29 +152,30 @@ def _test_units(config, human, k, lam, etas, executor) -> list[Unit]:
     return chunked("play", "test", human, k, lam, etas, config["samples"], config["chunk_size"], executor)
 
 
-def _instructive_vs_expert(config: dict, store: ResultsStore, workers: int, executor: str | None) -> dict:
-    task, ks = config["task_config"], config["features"]
-    lam = task["rationality"]
-    expert = {k: _test_units(config, "expert", k, lam, (), executor) for k in ks}
-    etas = _choose_etas(
-        config, store, workers, [(k, lam) for k in ks], [u for us in expert.values() for u in us]
-    )
-    eta = {k: etas[(k, lam)]["eta"] for k in ks}
-    instructive = {k: _test_units(config, "instructive", k, lam, (eta[k],), executor) for k in ks}
-    gaps = {}
+def _instructive_vs_expert_units(config: dict, etas: dict, executor: str | None) -> list[Unit]:
+    """Per k: the beam-vs-exact gap units (exact search only; the slowest, so first), the instructive
+    test units at the chosen η, and the expert's test units (no η)."""
+    task, lam = config["task_config"], float(config["task_config"]["rationality"])
+    n_val = task["instructive"]["validation_samples"]
+    units = []
     if task["instructive"]["search"] == "exact":
-        n_val = task["instructive"]["validation_samples"]
-        gaps = {
-            k: chunked("gap", "validation", "instructive", k, lam, (eta[k],), n_val, config["chunk_size"])
-            for k in ks
-        }
-    units = [u for us in (*gaps.values(), *instructive.values()) for u in us]  # slowest (beam) first
-    run_units(units, task, config["seed"], store, workers, desc="instructive trials")
+        for k in config["features"]:
+            units += chunked("gap", "validation", "instructive", k, lam, (etas[(k, lam)],), n_val, config["chunk_size"])
+    for k in config["features"]:
+        units += _test_units(config, "instructive", k, lam, (etas[(k, lam)],), executor)
+    for k in config["features"]:
+        units += _test_units(config, "expert", k, lam, (), executor)
+    return units
 
+
+def _instructive_vs_expert(config: dict, store: ResultsStore, etas: dict, units: list[Unit]) -> dict:
+    task, ks = config["task_config"], config["features"]
+    lam = float(task["rationality"])
     records = []
     for k in ks:
-        for human, units_k in (("expert", expert[k]), ("instructive", instructive[k])):
-            for r in (r for u in units_k for r in store.done[u.uid]):
+        for human in ("expert", "instructive"):
+            mine = [u for u in units if u.kind == "play" and u.human == human and u.num_features == k]
+            for r in (r for u in mine for r in store.done[u.uid]):
                 records.append(
                     {"subject": f"{k}/{r['index']}", "human": human, "num_features": k}
                     | {m: r[m] for m in MEASURES}
@@ -171,15 +195,14 @@ def _instructive_vs_expert(config: dict, store: ResultsStore, workers: int, exec
                 }
                 | (_physics_summary(part) if config["physics"] else {})
             )
+    gaps = {k: [r for u in units if u.kind == "gap" and u.num_features == k for r in store.done[u.uid]] for k in ks}
     result = {
         "conditions": conditions,
         "anova": {m: factorial_stats.anova(frame, m) for m in MEASURES},
         "tukey": {m: factorial_stats.tukey(frame, m) for m in MEASURES},
-        "eta": {str(k): eta[k] for k in ks},
+        "eta": {str(k): etas[(k, lam)]["eta"] for k in ks},
         "eta_selection": {str(k): etas[(k, lam)] for k in ks},
-        "search_gap": {
-            str(k): _gap_summary(task, [r for u in gaps[k] for r in store.done[u.uid]]) for k in gaps
-        },
+        "search_gap": {str(k): _gap_summary(task, rows) for k, rows in gaps.items() if rows},
         "config": config,
     }
     navigation_plots.measure_bars(conditions, store.directory / "instructive-vs-expert.png")
@@ -209,27 +232,20 @@ def _gap_summary(task: dict, rows: list[dict]) -> dict:
     }
 
 
-def _lambda_sweep(config: dict, store: ResultsStore, workers: int, executor: str | None) -> dict:
-    task, ks, lambdas = config["task_config"], config["features"], config["lambdas"]
-    settings = [(k, float(lam)) for k in ks for lam in lambdas]
-    etas = _choose_etas(config, store, workers, settings)
-    units = {s: _test_units(config, "instructive", *s, (etas[s]["eta"],), executor) for s in settings}
-    rows = run_units(
-        [u for us in units.values() for u in us],
-        task,
-        config["seed"],
-        store,
-        workers,
-        desc="instructive trials",
-    )
+def _lambda_sweep_units(config: dict, etas: dict, executor: str | None) -> list[Unit]:
+    return [u for s, eta in etas.items() for u in _test_units(config, "instructive", *s, (eta,), executor)]
+
+
+def _lambda_sweep(config: dict, store: ResultsStore, etas: dict, units: list[Unit]) -> dict:
     points = []
-    for (k, lam), us in units.items():
-        regrets = [r["regret"] for u in us for r in rows[u.uid]]
+    for (k, lam), chosen in etas.items():
+        mine = [u for u in units if (u.num_features, u.rationality) == (k, lam)]
+        regrets = [r["regret"] for u in mine for r in store.done[u.uid]]
         points.append(
             {
                 "lambda": lam,
                 "num_features": k,
-                "eta": etas[(k, lam)]["eta"],
+                "eta": chosen["eta"],
                 "n": len(regrets),
                 **_prefixed("regret", factorial_stats.mean_sem(regrets)),
             }
@@ -237,22 +253,25 @@ def _lambda_sweep(config: dict, store: ResultsStore, workers: int, executor: str
     navigation_plots.lambda_curve(points, store.directory / "lambda-sweep.png")
     return {
         "points": points,
-        "eta_selection": {f"{k}/{lam!r}": etas[(k, lam)] for k, lam in settings},
+        "eta_selection": {f"{k}/{lam!r}": chosen for (k, lam), chosen in etas.items()},
         "config": config,
     }
 
 
-def _figure0(config: dict, store: ResultsStore, workers: int, executor: str | None) -> dict:
+def _figure0_units(config: dict, etas: dict, executor: str | None) -> list[Unit]:
+    """The figure's one trial, played by the expert and by the instructive human at its η."""
+    ((k, lam), eta), = etas.items()
+    return [
+        Unit("play", "figure", human, k, lam, human_etas, 0, 1, executor)
+        for human, human_etas in (("expert", ()), ("instructive", (eta,)))
+    ]
+
+
+def _figure0(config: dict, store: ResultsStore, etas: dict, units: list[Unit]) -> dict:
     task, (k,) = config["task_config"], config["features"]
-    lam = task["rationality"]
-    eta = _choose_etas(config, store, workers, [(k, lam)])[(k, lam)]
+    ((_, eta),) = etas.items()
     game = NavigationGame.from_config(task)
-    units = {
-        human: Unit("play", "figure", human, k, float(lam), etas, 0, 1, executor)
-        for human, etas in (("expert", ()), ("instructive", (eta["eta"],)))
-    }
-    rows = run_units(list(units.values()), task, config["seed"], store, 1, desc="figure trial")
-    figure = {human: rows[unit.uid][0] for human, unit in units.items()}
+    figure = {unit.human: store.done[unit.uid][0] for unit in units}
     trial = game.sample_trial(k, "figure", 0, config["seed"])
     theta_text = ", ".join(f"{x:+.2f}" for x in trial.theta)
     panels = [
@@ -281,6 +300,14 @@ def _figure0(config: dict, store: ResultsStore, workers: int, executor: str | No
         **{human: {key: figure[human][key] for key in keep} for human in figure},
         "config": config,
     }
+
+
+# Each experiment: (its units given η per (k, λ), its result from the completed store).
+_EXPERIMENTS = {
+    "figure0": (_figure0_units, _figure0),
+    "instructive-vs-expert": (_instructive_vs_expert_units, _instructive_vs_expert),
+    "lambda-sweep": (_lambda_sweep_units, _lambda_sweep),
+}
 
 
 def summary(result: dict) -> str:

@@ -16,16 +16,33 @@ import tempfile
 from pathlib import Path
 
 from cirl_mujoco.errors import UserError
-from cirl_mujoco.results import package_versions, write_json
+from cirl_mujoco.results import OutputLock, stamp, write_json
 
 
 class ResultsStore:
-    """run.json + trials.jsonl in `directory`; `done` maps each complete unit id to its rows."""
+    """run.json + trials.jsonl in `directory`; `done` maps each complete unit id to its rows.
+
+    The folder is locked (results.OutputLock) from opening until `close`, so a second run on the
+    same folder is refused with one line naming the first instead of appending every row twice.
+    Use it with `with`, or call `close`.
+    """
 
     def __init__(self, directory: Path, run: dict):
         self.directory = Path(directory)
         self.rows_path = self.directory / "trials.jsonl"
-        self.directory.mkdir(parents=True, exist_ok=True)
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise UserError(f"cannot write {self.directory}: {err.strerror or err}") from None
+        self._lock = OutputLock(self.directory)
+        self._lock.acquire()
+        try:
+            self._open(run)
+        except BaseException:
+            self.close()
+            raise
+
+    def _open(self, run: dict) -> None:
         info_path = self.directory / "run.json"
         if info_path.exists():
             previous = json.loads(info_path.read_text())
@@ -35,8 +52,22 @@ class ResultsStore:
                     "use another --out"
                 )
         else:
-            write_json(info_path, {**run, "versions": package_versions()})
+            write_json(info_path, stamp(run, run["config"], run["seed"]))
         self.done = self._load()
+
+    @property
+    def rows(self) -> int:
+        """How many rows the complete units hold."""
+        return sum(map(len, self.done.values()))
+
+    def close(self) -> None:
+        self._lock.release()
+
+    def __enter__(self) -> ResultsStore:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     def _load(self) -> dict[str, list[dict]]:
         if not self.rows_path.exists():

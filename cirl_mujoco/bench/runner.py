@@ -5,13 +5,24 @@ of a grid); its rows depend on nothing but the unit and the config. Units are fi
 worker starts and every process computes with one torch thread, so a unit's rows are the same bits
 whichever worker runs it, however many workers there are, and whether or not the run was resumed.
 The parent process is the only writer of the store.
+
+One `Runner` serves a whole experiment: with more than one worker it keeps one pool of processes,
+started once, whose workers stay warm between the experiment's stages (torch imported, the game and
+the instructive candidate set built on first use and kept). Workers die with the parent process,
+even under SIGKILL, and leave Ctrl-C to it: the parent stops them and keeps the completed units.
 """
 
 from __future__ import annotations
 
+import ctypes
 import importlib
 import json
 import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
@@ -84,7 +95,7 @@ _EXECUTORS: dict[str, object] = {}
 
 
 def _game(task_config: dict, rationality: float) -> NavigationGame:
-    """One game per (config, λ) per process, so the instructive candidate set is built once."""
+    """One game per (config, λ) per process (the candidate set they share is cached by the game)."""
     key = json.dumps([task_config, rationality], sort_keys=True)
     if key not in _GAMES:
         _GAMES[key] = NavigationGame.from_config(task_config, rationality=rationality)
@@ -132,33 +143,84 @@ def _single_thread() -> Iterator[None]:
         torch.set_num_threads(previous)
 
 
-def _init_worker() -> None:
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def die_with_parent(parent_pid: int) -> None:
+    """Make this process end when `parent_pid` does, however it ends (SIGKILL included).
+
+    On Linux the kernel sends SIGKILL at the parent's death (PR_SET_PDEATHSIG); elsewhere a daemon
+    thread polls the parent pid. Either way, a parent already gone by the time this runs ends us now.
+    """
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
+    else:
+
+        def watch() -> None:
+            while os.getppid() == parent_pid:
+                time.sleep(0.5)
+            os._exit(1)
+
+        threading.Thread(target=watch, name="parent-watchdog", daemon=True).start()
+    if os.getppid() != parent_pid:
+        os._exit(1)
+
+
+def _init_worker(parent_pid: int) -> None:
+    die_with_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group; the parent handles it
     torch.set_num_threads(1)
 
 
-def run_units(
-    units: list[Unit],
-    task_config: dict,
-    seed: int,
-    store: ResultsStore,
-    workers: int = 1,
-    desc: str = "trials",
-) -> dict[str, list[dict]]:
-    """Every unit's rows (from the store where done, else computed and stored), by unit id."""
-    pending = [u for u in units if u.uid not in store.done]
-    with tqdm(total=sum(u.size for u in units), desc=desc, unit="row", dynamic_ncols=True) as bar:
-        bar.update(sum(u.size for u in units) - sum(u.size for u in pending))
-        if workers <= 1 or len(pending) <= 1:
+class Runner:
+    """Runs an experiment's units into `store` (`run`, once per stage), with one progress bar over
+    all `total` rows and, for workers > 1, one process pool for every stage; use it with `with`."""
+
+    def __init__(self, task_config: dict, seed: int, store: ResultsStore, workers: int, total: int):
+        self.task_config, self.seed, self.store, self.workers = task_config, seed, store, workers
+        self._bar = tqdm(total=total, initial=store.rows, unit="row", dynamic_ncols=True)
+        self._pool: ProcessPoolExecutor | None = None
+        self._before: set = set()  # child processes that are not the pool's
+        self._workers: list = []
+
+    def __enter__(self) -> Runner:
+        return self
+
+    def run(self, units: list[Unit], desc: str) -> dict[str, list[dict]]:
+        """Every unit's rows (from the store where done, else computed and stored), by unit id."""
+        pending = [u for u in units if u.uid not in self.store.done]
+        self._bar.set_description(desc)
+        if self.workers <= 1:
             with _single_thread():
                 for unit in pending:
-                    store.append(unit.uid, execute_unit(task_config, seed, unit))
-                    bar.update(unit.size)
-        else:
-            context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(min(workers, len(pending)), context, initializer=_init_worker) as pool:
-                futures = {pool.submit(execute_unit, task_config, seed, u): u for u in pending}
-                for future in as_completed(futures):
-                    unit = futures[future]
-                    store.append(unit.uid, future.result())
-                    bar.update(unit.size)
-    return {u.uid: store.done[u.uid] for u in units}
+                    self._store(unit, execute_unit(self.task_config, self.seed, unit))
+        elif pending:
+            pool = self._warm_pool()
+            futures = {pool.submit(execute_unit, self.task_config, self.seed, u): u for u in pending}
+            self._workers = [p for p in multiprocessing.active_children() if p not in self._before]
+            for future in as_completed(futures):
+                self._store(futures[future], future.result())
+        return {u.uid: self.store.done[u.uid] for u in units}
+
+    def _store(self, unit: Unit, rows: list[dict]) -> None:
+        self.store.append(unit.uid, rows)
+        self._bar.update(unit.size)
+
+    def _warm_pool(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            self._before = set(multiprocessing.active_children())
+            self._pool = ProcessPoolExecutor(
+                self.workers, multiprocessing.get_context("spawn"), initializer=_init_worker, initargs=(os.getpid(),)
+            )
+        return self._pool
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self._bar.close()
+        if self._pool is None:
+            return
+        if exc_type is not None:  # interrupted or failed: stop the workers now, not after their units
+            for process in self._workers:
+                process.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=True)

@@ -6,10 +6,12 @@ goal-reaching spec's overrides, so they are validated and recorded exactly like 
 
 from __future__ import annotations
 
+import math
 import tomllib
 from pathlib import Path
 
 from cirl_mujoco.errors import UnknownNameError, UserError
+from cirl_mujoco.results import check_output_path, write_json
 
 DEFAULT_SAMPLES = {"figure0": 1, "instructive-vs-expert": 500, "lambda-sweep": 100}
 DEFAULT_FEATURES = {"figure0": [3], "instructive-vs-expert": [3, 10], "lambda-sweep": [3]}
@@ -87,14 +89,20 @@ def run(args) -> int:
         args.name, spec.name, spec.config, args.seed, samples, features, args.eta, args.physics, args.lambdas
     )
     out = Path(args.out) if args.out else experiments.default_out(config)
+    check_output_path(out, directory=True)
     result = experiments.run(config, out, workers=args.workers, executor=executor)
     if args.json:
-        from cirl_mujoco.results import write_json
-
         write_json(args.json, result)
     print(experiments.summary(result))
     print(f"results: {out}/{args.name}.json, {out}/{args.name}.png (rows: {out}/trials.jsonl)")
     return 0
+
+
+# Upper ends of the sizes an experiment takes, so an absurd one is refused before any work: at the
+# default settings 500 samples take about 20 s, so the sample limit is hours, not the machine's memory.
+MAX_SAMPLES = 100_000
+MAX_VALUES = 100  # of --features and of --lambdas: conditions, each a full set of trials
+MAX_WORKERS = 256
 
 
 def _check(args, samples: int, features: list[int]) -> None:
@@ -103,21 +111,27 @@ def _check(args, samples: int, features: list[int]) -> None:
             raise UserError("figure0 draws one game: it takes no --samples")
         if len(features) != 1:
             raise UserError(f"figure0 draws one game: give one --features value, got {features}")
-    elif samples < 2:
-        raise UserError(f"--samples must be ≥ 2 (the statistics need two samples), got {samples}")
+    elif not 2 <= samples <= MAX_SAMPLES:
+        raise UserError(
+            f"--samples must be in [2, {MAX_SAMPLES:,}] (the statistics need two samples), got {samples}"
+        )
     if any(k < 1 for k in features):
         raise UserError(f"--features must be ≥ 1, got {features}")
     if len(set(features)) != len(features):
         raise UserError(f"--features has repeated values: {features}")
-    if args.eta is not None and not args.eta >= 0:
-        raise UserError(f"--eta must be ≥ 0, got {args.eta}")
+    if len(features) > MAX_VALUES:
+        raise UserError(f"--features takes at most {MAX_VALUES} values, got {len(features)}")
+    if args.eta is not None and not 0 <= args.eta < math.inf:
+        raise UserError(f"--eta must be ≥ 0 and finite, got {args.eta}")
     if args.lambdas is not None:
         if args.name != "lambda-sweep":
             raise UserError("--lambdas applies to lambda-sweep only")
-        if not all(lam > 0 for lam in args.lambdas):
-            raise UserError(f"--lambdas (λ) must all be > 0, got {args.lambdas}")
-    if args.workers < 1:
-        raise UserError(f"--workers must be ≥ 1, got {args.workers}")
+        if not all(0 < lam < math.inf for lam in args.lambdas):
+            raise UserError(f"--lambdas (λ) must all be > 0 and finite, got {args.lambdas}")
+        if len(args.lambdas) > MAX_VALUES:
+            raise UserError(f"--lambdas takes at most {MAX_VALUES} values, got {len(args.lambdas)}")
+    if not 1 <= args.workers <= MAX_WORKERS:
+        raise UserError(f"--workers must be in [1, {MAX_WORKERS}], got {args.workers}")
     if args.seed < 0:
         raise UserError(f"--seed must be ≥ 0, got {args.seed}")
 

@@ -15,7 +15,6 @@ the realized demonstration. Without an executor the realized path is the planned
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 from typing import Protocol
 
 import numpy as np
@@ -37,6 +36,7 @@ from cirl_mujoco.core.solvers.mdp import DeterministicMDP, rollout, value_iterat
 MOVES = ((0, 1), (0, -1), (1, 0), (-1, 0), (0, 0))  # (dx, dy) of N, S, E, W, no-op; N is +y (row + 1)
 HUMANS = ("expert", "instructive")
 STREAMS = {"test": 0, "validation": 1, "figure": 2, "run": 3}
+_CANDIDATES: dict[tuple, PathCandidates] = {}  # see NavigationGame.candidates
 
 
 def grid_mdp(width: int, height: int, device: str = "cpu") -> DeterministicMDP:
@@ -120,10 +120,15 @@ class NavigationGame:
     def num_cells(self) -> int:
         return self.width * self.height
 
-    @cached_property
+    @property
     def candidates(self) -> PathCandidates:
-        """The exact instructive search's candidate paths (built on first use, then reused)."""
-        return PathCandidates.build(self.mdp, self.start, self.learning_steps)
+        """The exact instructive search's candidate paths: built on first use, then shared by every game
+        of this process with the same grid, start and learning steps (they depend on nothing else: not
+        on λ, σ, θ or the centres), so a λ sweep builds them once per process, not once per λ."""
+        key = (self.width, self.height, self.start, self.learning_steps, str(self.mdp.device))
+        if key not in _CANDIDATES:
+            _CANDIDATES[key] = PathCandidates.build(self.mdp, self.start, self.learning_steps)
+        return _CANDIDATES[key]
 
     def sample_trial(self, num_features: int, stream: str, index: int, seed: int) -> Trial:
         """Trial `index` of `stream`: a function of (seed, stream, k, index) only, so trials can be
