@@ -31,7 +31,9 @@ DECISION = "decision"
 
 
 def _beside_scene(scene_name: str, extra_contents: list[str], plots: list) -> rrb.Blueprint:
-    """Every task's layout: the 3D scene over the decision log, beside a column of plots."""
+    """Every task's layout: the 3D scene over the decision log, beside a column of plots, with
+    `sim_time` the active timeline (the viewer would otherwise open on its own `log_time`, where the
+    physics, sent in bulk after the episode, all sits at one instant)."""
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
@@ -42,6 +44,7 @@ def _beside_scene(scene_name: str, extra_contents: list[str], plots: list) -> rr
             rrb.Vertical(*plots),
             column_shares=[3, 2],
         ),
+        rrb.TimePanel(state="collapsed", timeline=TIMELINE),
         collapse_panels=True,
     )
 
