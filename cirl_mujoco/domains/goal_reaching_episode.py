@@ -5,15 +5,22 @@ controller as teleoperation; R observes the end-effector's physical path read ba
 to cells, fits θ̂ by MaxEnt IRL on those cells, then drives the arm from its random start along the
 path optimal for θ̂. Regret is reported twice: abstractly (cells) and physically (the true RBF reward
 of the end-effector's actual positions). η for the instructive human is cross-validated on the
-abstract game's validation trials, as in the experiments, unless given.
+abstract game's validation trials, as in the experiments, unless given; the result is cached
+(`cache_dir()`), keyed by everything it depends on, so a second run with the same settings skips it.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
+from tqdm import tqdm
 
 from cirl_mujoco.core.features import rbf_features
 from cirl_mujoco.core.irl import fit_maxent_irl, path_feature_counts
@@ -21,21 +28,74 @@ from cirl_mujoco.core.metrics import deployment_kl, regret_by_start, reward_l2
 from cirl_mujoco.core.solvers.mdp import rollout, value_iteration
 from cirl_mujoco.domains.episode_io import abandoned_on_failure
 from cirl_mujoco.domains.navigation_game import HUMANS, NavigationGame, Trial
-from cirl_mujoco.errors import SpecError
+from cirl_mujoco.errors import SpecError, UserError
+from cirl_mujoco.results import write_json
 
 DEMO_COLOR, DEPLOY_COLOR = (230, 150, 60), (60, 140, 230)
 
 
-def cross_validated_eta(game: NavigationGame, num_features: int, config: dict, seed: int) -> tuple[float, list]:
-    """η of least mean regret on the validation stream (ties: the smallest η), with its curve."""
+# Validation trials per progress step of the η cross-validation (a row's bits do not depend on how
+# the trials are batched, so this only sets how often the bar moves).
+CV_CHUNK = 10
+# The settings the cross-validation depends on (besides k and the seed): not the scene, not the episode.
+_CV_KEYS = ("grid", "horizon", "learning_steps", "sigma", "rationality", "instructive", "irl")
+
+
+def cache_dir() -> Path:
+    """Where cross-validated η are kept: $CIRL_MUJOCO_CACHE_DIR, else $XDG_CACHE_HOME/cirl-mujoco,
+    else ~/.cache/cirl-mujoco."""
+    if os.environ.get("CIRL_MUJOCO_CACHE_DIR"):
+        return Path(os.environ["CIRL_MUJOCO_CACHE_DIR"])
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "cirl-mujoco"
+
+
+def _code_digest() -> str:
+    """A hash of the source the cross-validation runs (the game-theory core and the navigation game),
+    so a cached η is never reused by code that would compute a different one."""
+    package = Path(__file__).resolve().parent.parent
+    digest = hashlib.sha256()
+    for path in sorted([*package.glob("core/**/*.py"), package / "domains" / "navigation_game.py"]):
+        digest.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
+def _cv_key(num_features: int, config: dict, seed: int) -> str:
+    key = {
+        "config": {k: config[k] for k in _CV_KEYS},
+        "num_features": num_features,
+        "seed": seed,
+        "code": _code_digest(),
+        "torch": torch.__version__,
+    }
+    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
+
+
+def cross_validated_eta(game: NavigationGame, num_features: int, config: dict, seed: int) -> dict:
+    """{"eta", "curve", "cached", "cache"}: η of least mean regret on the validation stream (ties: the
+    smallest η) with its curve, read from the cache when this exact cross-validation ran before."""
+    path = cache_dir() / "eta" / f"{_cv_key(num_features, config, seed)}.json"
+    if path.exists():
+        return {**json.loads(path.read_text()), "cached": True, "cache": str(path)}
     inst = config["instructive"]
+    grid = inst["eta_grid"]
     trials = [game.sample_trial(num_features, "validation", i, seed) for i in range(inst["validation_samples"])]
-    rows = game.play(trials, "instructive", etas=inst["eta_grid"])
+    rows = []
+    with tqdm(total=len(trials) * len(grid), desc="cross-validating η", unit="row", dynamic_ncols=True) as bar:
+        for i in range(0, len(trials), CV_CHUNK):
+            chunk = trials[i : i + CV_CHUNK]
+            rows += game.play(chunk, "instructive", etas=grid)
+            bar.update(len(chunk) * len(grid))
     curve = [
         {"eta": float(eta), "regret_mean": float(np.mean([r["regret"] for r in rows if r["eta"] == float(eta)]))}
-        for eta in inst["eta_grid"]
+        for eta in grid
     ]
-    return min(curve, key=lambda c: c["regret_mean"])["eta"], curve
+    found = {"eta": min(curve, key=lambda c: c["regret_mean"])["eta"], "curve": curve}
+    try:
+        write_json(path, found)
+    except UserError as err:  # the run does not need the cache, but the user should know it is off
+        print(f"cirl-mujoco: warning: η not cached: {err}", file=sys.stderr)
+        return {**found, "cached": False, "cache": None}
+    return {**found, "cached": False, "cache": str(path)}
 
 
 def run_physical_episode(config: dict, seed: int, human: str, eta: float | None, recording_factory=None) -> dict:
@@ -56,8 +116,8 @@ def run_physical_episode(config: dict, seed: int, human: str, eta: float | None,
     eta_info = {"eta": None, "source": "not used (expert)"}
     if human == "instructive":
         if eta is None:
-            eta, curve = cross_validated_eta(game, k, config, seed)
-            eta_info = {"eta": eta, "source": "cross-validation", "curve": curve}
+            eta_info = {"source": "cross-validation", **cross_validated_eta(game, k, config, seed)}
+            eta = eta_info["eta"]
         else:
             eta_info = {"eta": float(eta), "source": "given"}
     features, theta = game.batch([trial])
@@ -171,7 +231,8 @@ def format_result(result: dict) -> str:
     ok = sum(s["status"] == "ok" for s in result["statuses"])
     return "\n".join([
         f"{result['human']} human, {result['num_features']} RBF features"
-        + (f", η = {eta} ({result['eta']['source']})" if eta is not None else ""),
+        + (f", η = {eta} ({result['eta']['source']}{', cached' if result['eta'].get('cached') else ''})"
+           if eta is not None else ""),
         f"θ_GT = {np.round(result['theta'], 3).tolist()}  θ̂ = {np.round(result['theta_hat'], 3).tolist()}"
         f"  ({result['irl_iterations']} IRL iterations)",
         f"demonstration cells: {result['demonstration']['realized']}",
