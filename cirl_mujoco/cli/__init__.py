@@ -20,12 +20,15 @@ import sys
 from cirl_mujoco import __version__
 from cirl_mujoco.core.belief import ImpossibleObservationError
 from cirl_mujoco.core.game import GameSpecError
+from cirl_mujoco.core.irl import IRLError
 from cirl_mujoco.errors import Interrupted, UserError
 from cirl_mujoco.paths import MissingAssetError
 from cirl_mujoco.results import Outputs, check_output_path, command_line
 
-# Errors whose message is the whole story for the user: printed as one line, exit status 2.
-USER_FACING = (UserError, GameSpecError, MissingAssetError, ImpossibleObservationError)
+# Errors whose message is the whole story for the user: printed as one line, exit status 2. An IRLError
+# (NaN, failed line search, no convergence) names the demonstration and follows from the spec's
+# σ, λ and irl settings, which the user chose.
+USER_FACING = (UserError, GameSpecError, MissingAssetError, ImpossibleObservationError, IRLError)
 INTERRUPTED = 130  # the shell's status for a process ended by SIGINT
 
 COMMAND_MODULES = (
@@ -55,8 +58,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser()
     try:
-        args = build_parser().parse_args(argv)
+        for token in argv:  # argparse (3.11) turns `--opt=--` into [] whatever the option's type
+            name, sep, value = token.partition("=")
+            if name.startswith("--") and sep and value == "--":
+                parser.error(f"argument {name}: '--' is not a value")
+        args = parser.parse_args(argv)
     except SystemExit as done:  # --help, --version, or a usage error already printed
         return done.code if isinstance(done.code, int) else 2
     try:

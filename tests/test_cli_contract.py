@@ -1,0 +1,280 @@
+"""The command line under bad input, interruption, concurrency and reruns: one test per class of input.
+
+Bad input is one line `cirl-mujoco: error: ...` on stderr, exit 2, and nothing left in the output
+folder; Ctrl-C is one line and exit 130; a second run on an output in use is refused naming the
+first; workers die with their parent; and every results JSON carries the provenance envelope.
+"""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from rerun.chunk import RrdReader
+
+from cirl_mujoco import __version__, cli
+from cirl_mujoco.domains import registry
+from cirl_mujoco.paths import tasks_dir
+from cirl_mujoco.results import SCHEMA_VERSION, OutputLock
+
+ENVELOPE = {"schema_version", "command", "package_version", "git", "timestamp", "config", "seed", "versions"}
+FAST_CV = ["--set", "instructive.validation_samples=2", "--set", "instructive.eta_grid=[0.0, 1.0]"]
+
+
+def _one_line_error(capsys, argv, message):
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("cirl-mujoco: error: ") and err.count("\n") == 1, err
+    assert message in err, err
+    return err
+
+
+@pytest.fixture
+def tasks(tmp_path, monkeypatch):
+    """A private copy of tasks/ that a test may break."""
+    folder = tmp_path / "tasks"
+    shutil.copytree(tasks_dir(), folder)
+    monkeypatch.setattr(registry, "tasks_dir", lambda: folder)
+    return folder
+
+
+def test_version(capsys):
+    assert cli.main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"cirl-mujoco {__version__}"
+    from importlib import metadata
+
+    assert __version__ == metadata.version("cirl-mujoco")
+
+
+def test_usage_errors_are_one_line(capsys):
+    _one_line_error(capsys, ["run", "office-supplies", "--seed", "x"], "argument --seed: invalid int value: 'x'")
+    _one_line_error(capsys, ["nosuch"], "invalid choice: 'nosuch'")
+
+
+def test_sizes_are_checked_up_front_and_say_the_limit(capsys, tmp_path):
+    start = time.perf_counter()
+    _one_line_error(
+        capsys,
+        ["reproduce", "office-supplies", "--resolution", "1000000000", "--json", str(tmp_path / "r.json")],
+        "'game.theta_resolution' must be at most 1,000,001, got 1,000,000,000",
+    )
+    assert time.perf_counter() - start < 5  # refused before anything was allocated
+    _one_line_error(capsys, ["solve", "chef-world-small", "--max-actions", "-1"], "--max-actions must be ≥ 1, got -1")
+    _one_line_error(capsys, ["solve", "chef-world-small", "--points", "10000000000"],
+                    "--points must be at most 100,000")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        ("[scene.physics]\ntimestep = -0.004", "'scene.physics.timestep' must lie in [0.0001, 0.005] s, got -0.004"),
+        ("[scene.physics]\ntimestep = 1e9", "'scene.physics.timestep' must lie in [0.0001, 0.005] s, got 1000000000.0"),
+        ("[scene.physics]\ncontrol_period = 0.0", "'scene.physics.control_period' must lie in [timestep, 1] s"),
+        ('[scene.ik]\nsolver = "nosuch"', "'scene.ik.solver' must be an installed QP solver (daqp"),
+        ("[scene.physics]\ntimestep = nan", "'scene.physics.timestep' must be finite, got nan"),
+        ("theta_resolution = 10000000", "'game.theta_resolution' must be at most 1,000,001, got 10,000,000"),
+        ("theta_resolution = inf", "'game.theta_resolution' must be of type int, got inf"),
+        ("theta = nan", "'episode.theta' must be finite, got nan"),
+    ],
+)
+def test_bad_spec_values_are_one_line(tasks, tmp_path, capsys, edit, message):
+    """A value replaces the spec's own line where it has one, else its table is appended."""
+    spec = tasks / "office-supplies-v1.toml"
+    text = spec.read_text()
+    key = edit.split(" =")[0]
+    lines = [line for line in text.splitlines() if line.split(" =")[0] == key]
+    spec.write_text(text.replace(lines[0], edit) if lines else text + "\n" + edit + "\n")
+    out = tmp_path / "o"
+    _one_line_error(capsys, ["run", "office-supplies", "--out", str(out)], message)
+    assert not out.exists()
+
+
+def test_a_spec_that_is_not_utf8_is_one_line_and_list_still_lists_the_others(tasks, capsys, tmp_path):
+    (tasks / "broken-v1.toml").write_bytes(b'kind = "office-supplies"\ndescription = "caf\xe9"\n')
+    (tasks / "garbled-v1.toml").write_text('kind = "office-supplies\n')
+    _one_line_error(capsys, ["run", "broken"], "broken-v1.toml: not UTF-8 text (byte 43 is 0xe9)")
+    listing = tmp_path / "list.json"
+    assert cli.main(["list", "--json", str(listing)]) == 0
+    captured = capsys.readouterr()
+    assert "office-supplies-v1" in captured.out and "broken" not in captured.out
+    warnings = captured.err.splitlines()
+    assert len(warnings) == 2 and all(w.startswith("cirl-mujoco: warning: skipped ") for w in warnings)
+    assert "broken-v1.toml: not UTF-8" in warnings[0] and "garbled-v1.toml: malformed TOML" in warnings[1]
+    written = json.loads(listing.read_text())
+    assert [b["name"] for b in written["broken"]] == ["broken-v1", "garbled-v1"]
+    assert "office-supplies-v1" in {t["name"] for t in written["tasks"]}
+
+
+def test_a_path_ending_in_slash_is_not_a_file_name(tmp_path, capsys):
+    target = f"{tmp_path}/rec/"
+    _one_line_error(capsys, ["run", "office-supplies", "--rrd", target], "a path ending in '/' names a directory")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_unwritable_default_out_is_one_line(tmp_path, monkeypatch, capsys):
+    (tmp_path / "out").write_text("a file where the default out/ folder would go")
+    monkeypatch.chdir(tmp_path)
+    _one_line_error(capsys, ["experiment", "figure0", "--eta", "1"], "is not a writable directory")
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]
+
+
+def test_the_same_outputs_twice_replace_each_other(tmp_path, capsys):
+    """`make run` twice: the second run replaces the first's files, leaving no lock or partial file."""
+    argv = ["run", "office-supplies", "--theta", "0.3", "--rrd", str(tmp_path / "o/ep.rrd"),
+            "--json", str(tmp_path / "o/ep.json")]
+    stamps = []
+    for _ in range(2):
+        assert cli.main(argv) == 0
+        stamps.append(json.loads((tmp_path / "o" / "ep.json").read_text()))
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["ep.json", "ep.rrd"]
+    result = stamps[1]
+    assert ENVELOPE <= set(result) and result["schema_version"] == SCHEMA_VERSION
+    assert list(result)[0] == "schema_version"
+    assert result["command"] == ["cirl-mujoco", *argv] and result["seed"] == 0
+    assert result["package_version"] == __version__ and result["timestamp"].endswith("+00:00")
+    assert result["config"]["game"]["theta_resolution"] == 1001 and "torch" in result["versions"]
+    assert set(result["git"]) == {"commit", "dirty"}
+    # The recording: its id is derived from (task, resolved config, seed), its active timeline is sim_time.
+    reader = RrdReader(str(tmp_path / "o" / "ep.rrd"))
+    (recording,) = reader.recordings()
+    assert recording.recording_id.startswith("office-supplies-v1-") and len(recording.recording_id) == 35
+    (blueprint,) = reader.blueprints()
+    panel = [c.to_record_batch().to_pydict() for c in reader.stream(store=blueprint)
+             if str(c.entity_path) == "/time_panel"]
+    assert [row["TimePanelBlueprint:timeline"] for row in panel] == [[["sim_time"]]]
+
+
+def test_recording_ids_differ_by_config_and_seed():
+    from cirl_mujoco.domains.episode_io import recording_id
+
+    base = recording_id("t", {"a": 1}, 0)
+    assert base == recording_id("t", {"a": 1}, 0)
+    others = [recording_id("t", {"a": 2}, 0), recording_id("t", {"a": 1}, 1), recording_id("u", {"a": 1}, 0)]
+    assert len({base, *others}) == 4
+
+
+def test_solve_and_experiment_json_carry_the_envelope(tmp_path):
+    assert cli.main(["solve", "chef-world-small", "--json", str(tmp_path / "s.json")]) == 0
+    solved = json.loads((tmp_path / "s.json").read_text())
+    assert ENVELOPE <= set(solved) and solved["config"]["game"]["horizon"] == 4
+    argv = ["experiment", "figure0", "--eta", "1", "--out", str(tmp_path / "f"), "--json", str(tmp_path / "f.json")]
+    assert cli.main(argv) == 0
+    for path in (tmp_path / "f.json", tmp_path / "f" / "figure0.json", tmp_path / "f" / "run.json"):
+        result = json.loads(path.read_text())
+        assert ENVELOPE <= set(result) and result["config"]["eta"] == 1.0 and result["seed"] == 0
+    assert not list(tmp_path.glob(".*.lock"))
+
+
+def test_a_second_run_on_an_output_in_use_is_refused_naming_the_first(tmp_path, capsys):
+    holder = OutputLock(tmp_path / "ep.json")
+    holder.acquire()
+    try:
+        _one_line_error(capsys, ["solve", "chef-world-small", "--json", str(tmp_path / "ep.json")],
+                        f"ep.json is in use by another run (pid {os.getpid()}: ")
+    finally:
+        holder.release()
+    assert list(tmp_path.iterdir()) == []
+
+
+def _cli(*args, **kwargs):
+    code = "import sys; from cirl_mujoco.cli import main; sys.exit(main(sys.argv[1:]))"
+    return subprocess.Popen([sys.executable, "-c", code, *args], text=True, **kwargs)
+
+
+def _workers(pid: int) -> set[int]:
+    """Live (not zombie) pool workers of process `pid` (multiprocessing's spawned children)."""
+    found = set()
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            fields = (proc / "stat").read_text().rsplit(")", 1)[1].split()
+            cmdline = (proc / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z" and b"spawn_main" in cmdline:
+            found.add(int(proc.name))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _wait_for(condition, seconds=90.0):
+    deadline = time.monotonic() + seconds
+    while not condition():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.05)
+
+
+EXPERIMENT = ["experiment", "instructive-vs-expert", "--samples", "150", "--features", "2", "--seed", "3",
+              "--set", "instructive.validation_samples=50", "--set", "instructive.eta_grid=[0.0, 1.0]"]
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_a_concurrent_run_is_refused_and_workers_die_with_a_killed_parent(tmp_path, capsys):
+    out = tmp_path / "exp"
+    proc = _cli(*EXPERIMENT, "--workers", "2", "--out", str(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        _wait_for(lambda: len(_workers(proc.pid)) == 2)  # the store is open and locked by now
+        _one_line_error(capsys, [*EXPERIMENT, "--out", str(out)], f"exp is in use by another run (pid {proc.pid}: ")
+        workers = _workers(proc.pid)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        _wait_for(lambda: not any(_alive(pid) for pid in workers), seconds=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    rows = (out / "trials.jsonl").read_text().splitlines() if (out / "trials.jsonl").exists() else []
+    assert len(rows) == len(set(rows))  # the refused run wrote nothing into the folder
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_ctrl_c_in_an_experiment_keeps_the_rows_and_says_how_to_resume(tmp_path):
+    out = tmp_path / "exp"
+    proc = _cli(*EXPERIMENT, "--workers", "2", "--out", str(out), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                start_new_session=True)
+    rows = out / "trials.jsonl"
+    _wait_for(lambda: rows.exists() and rows.read_text().count("\n") >= 1)
+    workers = _workers(proc.pid)
+    os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does: the whole process group
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err
+    kept = rows.read_text().count("\n")
+    assert 1 <= kept < 450
+    assert err.strip().splitlines()[-1] == (
+        f"cirl-mujoco: interrupted: kept {kept} of 450 trial rows in {out}; rerun the same command to resume"
+    )
+    assert workers and not any(_alive(pid) for pid in workers)
+    assert not list(tmp_path.glob(".*.lock"))
+    resumed = _cli(*EXPERIMENT, "--out", str(out), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, err = resumed.communicate(timeout=300)
+    assert resumed.returncode == 0 and f"resuming {out}: found {kept} of 450 trial rows done" in err
+
+
+def test_ctrl_c_in_run_writes_nothing(tmp_path):
+    out = tmp_path / "o"
+    env = {**os.environ, "CIRL_MUJOCO_CACHE_DIR": str(tmp_path / "cache")}
+    proc = _cli("run", "goal-reaching", "--human", "instructive", "--out", str(out), stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE, env=env, start_new_session=True)
+    stderr = []
+
+    def cross_validating():
+        stderr.append(os.read(proc.stderr.fileno(), 4096).decode(errors="replace"))
+        return "cross-validating η" in "".join(stderr)
+
+    _wait_for(cross_validating)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, rest = proc.communicate(timeout=60)
+    err = "".join(stderr) + rest
+    assert proc.returncode == 130 and "Traceback" not in err
+    assert err.strip().splitlines()[-1].endswith("cirl-mujoco: interrupted: nothing written")
+    assert list(tmp_path.iterdir()) == []  # no out/ (made for the outputs, then removed), no cache
