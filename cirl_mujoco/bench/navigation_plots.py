@@ -35,14 +35,20 @@ def measure_bars(conditions: list[dict], path: Path) -> None:
                 color=HUMAN_COLOURS[human],
                 label=human,
             )
-        ax.set_xticks(np.arange(len(counts)), [f"{k} features" for k in counts])
-        ax.set_title(label)
+        ax.set_xticks(np.arange(len(counts)), [f"{k} features\n{_n(conditions, k)}" for k in counts])
+        ax.set_title(f"{label}, mean ± SEM")
     fig.axes[0].legend(frameon=False)
     fig.savefig(path, dpi=120)
 
 
+def _n(rows: list[dict], k: int) -> str:
+    """'n = N' for feature count k: the samples behind each mean (one figure if all rows agree)."""
+    ns = sorted({r["n"] for r in rows if r["num_features"] == k})
+    return f"n = {ns[0]}" if len(ns) == 1 else f"n = {ns[0]}–{ns[-1]}"
+
+
 def lambda_curve(points: list[dict], path: Path) -> None:
-    """Experiment 2: instructive regret (mean ± SEM) against R's assumed rationality λ, log scale."""
+    """Experiment 2: instructive regret (mean, ± SEM band) against R's assumed rationality λ, log scale."""
     fig = Figure(figsize=(5, 3.6), layout="constrained")
     ax = fig.subplots()
     for k in sorted({p["num_features"] for p in points}):
@@ -50,11 +56,12 @@ def lambda_curve(points: list[dict], path: Path) -> None:
         lam = np.array([p["lambda"] for p in rows])
         mean = np.array([p["regret_mean"] for p in rows])
         sem = np.array([p["regret_sem"] or 0.0 for p in rows])
-        ax.plot(lam, mean, marker="o", label=f"{k} features")
+        ax.plot(lam, mean, marker="o", label=f"{k} features, {_n(rows, k)} per λ")
         ax.fill_between(lam, mean - sem, mean + sem, alpha=0.25)
     ax.set_xscale("log")
     ax.set_xlabel("λ (rationality R assumes)")
     ax.set_ylabel("regret of the instructive human")
+    ax.set_title("mean; band: ± SEM", fontsize=10)
     ax.legend(frameon=False)
     fig.savefig(path, dpi=120)
 
@@ -77,5 +84,5 @@ def reward_panels(panels: list[dict], centres: np.ndarray, positions: np.ndarray
         ax.set_title(panel["title"], fontsize=10)
         ax.set_xticks([])
         ax.set_yticks([])
-        fig.colorbar(image, ax=ax, shrink=0.8)
+        fig.colorbar(image, ax=ax, shrink=0.8, label="reward φ(s)ᵀθ")
     fig.savefig(path, dpi=120)
