@@ -72,3 +72,24 @@ def test_a_grid_too_large_for_the_table_is_a_spec_error():
     task = cirl_mujoco.load("goal-reaching", seed=0, overrides={"grid": {"width": 40, "height": 40}})
     with pytest.raises(SpecError, match="goal-reaching scene: .*grid"):
         task.run_episode(human="expert", features=2)
+
+
+def test_the_cross_validated_eta_is_cached_and_says_so(tmp_path, monkeypatch):
+    """The second run with the same settings reads η from the cache (same η, same curve); another
+    seed is another key."""
+    monkeypatch.setenv("CIRL_MUJOCO_CACHE_DIR", str(tmp_path / "cache"))
+    small = {"instructive": {"validation_samples": 2, "eta_grid": [0.0, 1.0, 10.0]}}
+    from cirl_mujoco.domains import goal_reaching_episode as episode
+
+    task = cirl_mujoco.load("goal-reaching", seed=1, overrides=small)
+    first = episode.cross_validated_eta(task.game, 2, task.config, 1)
+    again = episode.cross_validated_eta(task.game, 2, task.config, 1)
+    assert first["cached"] is False and again["cached"] is True and again["cache"] == first["cache"]
+    assert (again["eta"], again["curve"]) == (first["eta"], first["curve"])
+    assert [c["eta"] for c in first["curve"]] == [0.0, 1.0, 10.0]
+    other = episode.cross_validated_eta(task.game, 2, task.config, 2)
+    assert other["cached"] is False and other["cache"] != first["cache"]
+    assert len(list((tmp_path / "cache" / "eta").iterdir())) == 2
+    result = task.run_episode(human="instructive", features=2)
+    assert result["eta"]["source"] == "cross-validation" and result["eta"]["cached"] is True
+    assert result["eta"]["eta"] == first["eta"]
