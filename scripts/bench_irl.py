@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy loads its BLAS: both sides single-threaded
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -30,6 +31,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
+from tqdm import tqdm  # noqa: E402
 
 from cirl_mujoco.core.demonstrations import expert_paths  # noqa: E402
 from cirl_mujoco.core.features import cell_centres, rbf_features  # noqa: E402
@@ -116,6 +118,7 @@ def main(argv=None) -> int:
     demos = expert_paths(mdp, features, theta_gt, start, HORIZON)
     counts = path_feature_counts(features, demos)
 
+    print("building irl-maxent's time-expanded model ...", file=sys.stderr, flush=True)
     p, big_features, end = time_expanded(next_state, phi)
     trajectories = [to_trajectory(d.tolist(), WIDTH * HEIGHT, end) for d in demos]
 
@@ -146,8 +149,8 @@ def main(argv=None) -> int:
         ours_runs.append(time.perf_counter() - t0)
     ours_s = statistics.median(ours_runs)
 
-    t0 = time.perf_counter()
-    for demo in trajectories:
+    t0 = time.perf_counter()  # one bar update per fit; a fit takes seconds (0.585 fits/s in the README)
+    for demo in tqdm(trajectories, desc="irl-maxent fits", unit="fit", file=sys.stderr):
         theta = irl_maxent_fit(p, big_features, end, demo, args.steps, lr=0.1)
         if not np.all(np.isfinite(theta)):
             raise SystemExit("irl-maxent produced a non-finite θ")
