@@ -188,15 +188,14 @@ def _cli(*args, **kwargs):
 
 
 def _workers(pid: int) -> set[int]:
-    """Live (not zombie) pool workers of process `pid` (multiprocessing's spawned children)."""
+    """Live (not zombie) pool workers of process `pid`: its forked children."""
     found = set()
     for proc in Path("/proc").glob("[0-9]*"):
         try:
             fields = (proc / "stat").read_text().rsplit(")", 1)[1].split()
-            cmdline = (proc / "cmdline").read_bytes()
         except OSError:
             continue
-        if int(fields[1]) == pid and fields[0] != "Z" and b"spawn_main" in cmdline:
+        if int(fields[1]) == pid and fields[0] != "Z":
             found.add(int(proc.name))
     return found
 

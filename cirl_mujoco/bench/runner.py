@@ -7,9 +7,9 @@ whichever worker runs it, however many workers there are, and whether or not the
 The parent process is the only writer of the store.
 
 One `Runner` serves a whole experiment: with more than one worker it keeps one pool of processes,
-started once, whose workers stay warm between the experiment's stages (torch imported, the game and
-the instructive candidate set built on first use and kept). Workers die with the parent process,
-even under SIGKILL, and leave Ctrl-C to it: the parent stops them and keeps the completed units.
+forked once from the parent (torch already imported, the instructive candidate set already built),
+whose workers stay warm between the experiment's stages. Workers die with the parent process, even
+under SIGKILL, and leave Ctrl-C to it: the parent stops them and keeps the completed units.
 """
 
 from __future__ import annotations
@@ -210,9 +210,16 @@ class Runner:
 
     def _warm_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
+            if self.task_config["instructive"]["search"] == "exact":  # built once, inherited by every worker
+                with _single_thread():
+                    _ = _game(self.task_config, float(self.task_config["rationality"])).candidates
             self._before = set(multiprocessing.active_children())
+            # fork, not spawn: a spawned worker imports torch again (2 CPU-s, and 8-10 s of wall time
+            # on a busy 2-core machine), which cost more than a second worker saved. The parent has run
+            # no torch op and holds no other thread's lock when it forks (the pool forks its workers
+            # before starting its own manager thread), so the children start clean and at once.
             self._pool = ProcessPoolExecutor(
-                self.workers, multiprocessing.get_context("spawn"), initializer=_init_worker, initargs=(os.getpid(),)
+                self.workers, multiprocessing.get_context("fork"), initializer=_init_worker, initargs=(os.getpid(),)
             )
         return self._pool
 
