@@ -94,12 +94,12 @@ def run(config: dict, out: Path, workers: int = 1, executor: str | None = None) 
                 etas = _chosen_etas(config, settings, validation, rows)
                 units = units_of(config, {s: etas[s]["eta"] for s in settings}, executor)
                 runner.run(units, "trials")
+            result = stamp(result_of(config, store, etas, units), config, config["seed"])
+            write_json(out / f"{name}.json", result)
         except KeyboardInterrupt:
             raise Interrupted(
                 f"kept {store.rows} of {total} trial rows in {out}; rerun the same command to resume"
             ) from None
-        result = stamp(result_of(config, store, etas, units), config, config["seed"])
-        write_json(out / f"{name}.json", result)
     return result
 
 

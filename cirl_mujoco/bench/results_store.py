@@ -30,6 +30,7 @@ class ResultsStore:
     def __init__(self, directory: Path, run: dict):
         self.directory = Path(directory)
         self.rows_path = self.directory / "trials.jsonl"
+        self._created = not self.directory.exists()
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
         except OSError as err:
@@ -66,7 +67,14 @@ class ResultsStore:
     def __enter__(self) -> ResultsStore:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, exc_type, exc, tb) -> None:
+        """On a failure (not an interrupt, whose message names the folder) a folder this store made
+        and that holds no rows is removed: a run that failed before its first unit leaves nothing."""
+        if exc_type is not None and not issubclass(exc_type, KeyboardInterrupt) and self._created and not self.done:
+            for path in (self.directory / "run.json", self.rows_path):
+                path.unlink(missing_ok=True)
+            if not any(self.directory.iterdir()):
+                self.directory.rmdir()
         self.close()
 
     def _load(self) -> dict[str, list[dict]]:
