@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 from physics_invariants import GraspInvariants
+from volatile import EPISODE_WALL_CLOCK, comparable
 
 import cirl_mujoco
 from cirl_mujoco import cli
@@ -56,8 +57,7 @@ def test_same_seed_same_json(tmp_path):
         path = tmp_path / f"c{i}.json"
         argv = ["run", "chef-world-small", "--human", "boltzmann", "--beta", "2", "--seed", "4", "--json", str(path)]
         assert cli.main(argv) == 0
-        runs.append({k: v for k, v in json.loads(path.read_text()).items()
-                     if k not in ("wall_seconds", "steps_per_second", "robot_steps_per_second", "logging_seconds")})
+        runs.append(comparable(json.loads(path.read_text()), EPISODE_WALL_CLOCK))
     assert runs[0] == runs[1]
 
 

@@ -4,6 +4,7 @@ import json
 
 import pytest
 from physics_invariants import GraspInvariants
+from volatile import EPISODE_WALL_CLOCK, comparable
 
 import cirl_mujoco
 from cirl_mujoco import cli
@@ -79,17 +80,12 @@ def test_abstract_and_physical_episodes_agree_when_physics_succeeds(task):
     assert physical["counts"] == abstract["counts"] and physical["return"] == pytest.approx(abstract["return"])
 
 
-def _without_volatile(result):
-    return {k: v for k, v in result.items()
-            if k not in ("wall_seconds", "steps_per_second", "robot_steps_per_second", "logging_seconds")}
-
-
 def test_same_seed_same_json_and_another_seed_other_physics(tmp_path):
     runs = []
     for i, seed in enumerate((7, 7, 8)):
         path = tmp_path / f"run{i}.json"
         assert cli.main(["run", "office-supplies", "--theta", "0.3", "--seed", str(seed), "--json", str(path)]) == 0
-        runs.append(_without_volatile(json.loads(path.read_text())))
+        runs.append(comparable(json.loads(path.read_text()), EPISODE_WALL_CLOCK))
     assert runs[0] == runs[1]
     assert runs[0]["randomization"] != runs[2]["randomization"]
     assert runs[0]["sim_seconds"] != runs[2]["sim_seconds"]
@@ -152,7 +148,7 @@ def test_spec_with_unknown_key_is_rejected_with_key_named():
 
     with pytest.raises(SpecError, match="unknown key 'game.theta_resolutoin'"):
         load_spec("office-supplies", overrides={"game": {"theta_resolutoin": 11}})
-    with pytest.raises(SpecError, match="'game.theta_resolution' must be in"):
+    with pytest.raises(SpecError, match="'game.theta_resolution' must be ≥ 2"):
         load_spec("office-supplies", overrides={"game": {"theta_resolution": 1}})
     with pytest.raises(SpecError, match="'game.theta_resolution' must be of type int"):
         load_spec("office-supplies", overrides={"game": {"theta_resolution": "many"}})

@@ -47,7 +47,7 @@ def default_config() -> dict:
 
 
 def scene_defaults() -> dict:
-    """The reach scene's tunables a spec may set (domains.reach_scene.default_reach_config), less what the game
+    """The reach scene's tunables a spec may set (reach_scene.default_reach_config), less what the game
     fixes: the grid's rows and columns and the RBF markers' centres and θ come from the trial."""
     from cirl_mujoco.domains.reach_scene import default_reach_config
 
@@ -60,6 +60,9 @@ def scene_defaults() -> dict:
 
 
 def validate(config: dict, where: str) -> None:
+    from cirl_mujoco.domains.scene_checks import check_scene
+
+    check_scene(config["scene"], where)
     grid = config["grid"]
     for key in ("width", "height"):
         require(grid[key] >= 2, where, f"grid.{key}", f"must be ≥ 2, got {grid[key]}")

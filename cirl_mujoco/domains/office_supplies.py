@@ -20,8 +20,6 @@ from cirl_mujoco.domains.office_game import (
 from cirl_mujoco.domains.spec import TaskSpec, require
 
 KIND = "office-supplies"
-# The largest Θ grid accepted: the exact solvers hold |Θ|-long vectors per plan.
-MAX_THETA_RESOLUTION = 100_001
 
 
 def default_config() -> dict:
@@ -40,10 +38,7 @@ def validate(config: dict, where: str) -> None:
 
     game, ep = config["game"], config["episode"]
     resolution = game["theta_resolution"]
-    require(
-        2 <= resolution <= MAX_THETA_RESOLUTION, where, "game.theta_resolution",
-        f"must be in [2, {MAX_THETA_RESOLUTION}], got {resolution}",
-    )
+    require(resolution >= 2, where, "game.theta_resolution", f"must be ≥ 2, got {resolution}")
     require(0.0 <= ep["theta"] <= 1.0, where, "episode.theta", f"must lie in [0, 1], got {ep['theta']}")
     check_epsilon(ep["epsilon"], where)
     check_scene(config["scene"], where)

@@ -14,7 +14,9 @@ from cirl_mujoco.domains.spec import require
 from cirl_mujoco.sim.randomization import check_randomization
 from cirl_mujoco.sim.scene import CONES
 
-MAX_TIMESTEP = 0.01  # s: the Jaco's stiff contacts (solref 0.01) blow up above about 5 ms
+# MuJoCo timesteps a scene may use: above 5 ms the Jaco's stiff contacts (solref 0.01) go unstable,
+# below 0.1 ms an episode needs over 40 times the default's physics steps.
+TIMESTEP_RANGE = (1e-4, 5e-3)
 
 
 def _positive(value) -> bool:
@@ -23,15 +25,13 @@ def _positive(value) -> bool:
 
 def check_scene(scene: dict, where: str) -> None:
     physics = scene["physics"]
+    low, high = TIMESTEP_RANGE
     step = physics["timestep"]
-    require(
-        _positive(step) and step <= MAX_TIMESTEP, where, "scene.physics.timestep",
-        f"must be in (0, {MAX_TIMESTEP}] s, got {step}",
-    )
+    require(low <= step <= high, where, "scene.physics.timestep", f"must lie in [{low:g}, {high:g}] s, got {step!r}")
     period = physics["control_period"]
     require(
-        _positive(period) and step <= period <= 1.0, where, "scene.physics.control_period",
-        f"must be in [timestep, 1] s, got {period}",
+        step <= period <= 1.0, where, "scene.physics.control_period",
+        f"must lie in [timestep, 1] s = [{step:g}, 1], got {period!r}",
     )
     cone = physics["cone"]
     require(cone in CONES, where, "scene.physics.cone", f"must be one of {', '.join(CONES)}, got '{cone}'")
@@ -47,14 +47,14 @@ def check_scene(scene: dict, where: str) -> None:
     import qpsolvers
 
     ik, solvers = scene["ik"], qpsolvers.available_solvers
-    message = f"must be one of {', '.join(solvers)} (installed QP solvers), got '{ik['solver']}'"
+    message = f"must be an installed QP solver ({', '.join(solvers)}), got '{ik['solver']}'"
     require(ik["solver"] in solvers, where, "scene.ik.solver", message)
     iters = ik["max_iters"]
     require(1 <= iters <= 10_000, where, "scene.ik.max_iters", f"must be in [1, 10000], got {iters}")
     for key in ("tolerance", "damping"):
         require(_positive(ik[key]), where, f"scene.ik.{key}", f"must be > 0, got {ik[key]}")
     for section in ("arm", "fingers", "hand", "grasp", "executor", "readback"):
-        for key, value in scene[section].items():
+        for key, value in scene.get(section, {}).items():
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 continue
             if key in ("open",):
@@ -66,7 +66,9 @@ def check_scene(scene: dict, where: str) -> None:
                 require(1 <= value <= 6, where, f"scene.{section}.{key}", f"must be in [1, 6], got {value}")
             else:
                 require(_positive(value), where, f"scene.{section}.{key}", f"must be > 0 and finite, got {value}")
-    items = scene["items"]
+    items = scene.get("items")
+    if items is None:
+        return
     require(
         _positive(items["friction"]) and items["friction"] <= 10, where, "scene.items.friction",
         f"must be in (0, 10], got {items['friction']}",
@@ -75,5 +77,6 @@ def check_scene(scene: dict, where: str) -> None:
         _positive(items["mass_scale"]) and items["mass_scale"] <= 1e4, where, "scene.items.mass_scale",
         f"must be in (0, 10000], got {items['mass_scale']}",
     )
-    problem = check_randomization(scene["randomization"])
-    require(problem is None, where, "scene.randomization", problem or "")
+    if "randomization" in scene:
+        problem = check_randomization(scene["randomization"])
+        require(problem is None, where, "scene.randomization", problem or "")
