@@ -3,7 +3,6 @@ envelope's volatile fields) and wall-clock figures. Everything else must be the 
 
 from cirl_mujoco.results import VOLATILE_FIELDS
 
-
 # The wall-clock figures a physical episode reports.
 EPISODE_WALL_CLOCK = ("wall_seconds", "steps_per_second", "robot_steps_per_second", "logging_seconds")
 

@@ -81,7 +81,9 @@ def episode_row(task_name: str, overrides: dict, seed: int, robot: str, human: s
         "outcome_physical": {k: physical[k] for k in keys},
         "outcome_abstract": {k: abstract[k] for k in keys},
         "agree": all(physical[k] == abstract[k] for k in keys),
-        "primitives": [{"actor": p["actor"], "kind": p["kind"], "success": p["success"]} for p in physical["primitives"]],
+        "primitives": [
+            {"actor": p["actor"], "kind": p["kind"], "success": p["success"]} for p in physical["primitives"]
+        ],
         "actions": [{"actor": s["actor"], "status": s["status"], "effect": s["effect"], "intended": s["intended"]}
                     for s in physical["statuses"]],
         "stopped_early": physical["stopped_early"],
