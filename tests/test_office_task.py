@@ -173,3 +173,16 @@ def test_an_output_path_that_cannot_be_written_is_refused_before_any_work(tmp_pa
     assert cli.main(["run", "office-supplies", flag, str(tmp_path)]) == 2
     assert "it is a directory" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]
+
+
+def test_results_and_recording_ids_record_the_options_as_run(task, tmp_path):
+    from rerun.chunk import RrdReader
+
+    ids = []
+    for theta in (0.2, 0.8):
+        rrd = tmp_path / f"t{theta}.rrd"
+        episode = task.run_episode(rrd=rrd, theta=theta, robot="aware", human="best-response")["config"]["episode"]
+        assert (episode["theta"], episode["robot"], episode["human"]) == (theta, "aware", "best-response")
+        (recording,) = RrdReader(str(rrd)).recordings()
+        ids.append(recording.recording_id)
+    assert ids[0] != ids[1]  # two episodes that differ only in θ do not merge in the viewer

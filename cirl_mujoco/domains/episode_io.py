@@ -29,13 +29,14 @@ def recording_id(task_name: str, config: dict, seed: int) -> str:
     return f"{task_name}-{hashlib.sha256(key.encode()).hexdigest()[:16]}"
 
 
-def start_recording(rrd, model, task, blueprint=None):
-    """An `EpisodeRecording` of `model` at `rrd`, or None when no .rrd was asked for."""
+def start_recording(rrd, model, task, blueprint=None, config=None):
+    """An `EpisodeRecording` of `model` at `rrd`, or None when no .rrd was asked for. `config` is the
+    configuration as run (the spec with the episode's options); default: the task's."""
     if not rrd:
         return None
     from cirl_mujoco.viz.rerun import EpisodeRecording
 
-    rid = recording_id(task.name, task.config, task.seed)
+    rid = recording_id(task.name, task.config if config is None else config, task.seed)
     return EpisodeRecording(rrd, model, recording_id=rid, blueprint=blueprint)
 
 

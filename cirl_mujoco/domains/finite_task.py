@@ -11,6 +11,7 @@ is written, and the results carry every figure physics produced.
 
 from __future__ import annotations
 
+import copy
 import time
 from functools import cached_property
 
@@ -113,6 +114,10 @@ class FiniteGameTask:
         robot_name, human_name = robot or ep["robot"], human or ep["human"]
         beta = ep["beta"] if beta is None and human_name == "boltzmann" else beta
         robot_agent, human_agent = agents if agents is not None else self.agents(robot_name, human_name, beta)
+        as_run = copy.deepcopy(self.config)
+        as_run["episode"].update({self.theta_option: self.theta_label(k), "robot": robot_name, "human": human_name})
+        if beta is not None:
+            as_run["episode"]["beta"] = float(beta)
         info = self.info(self.seed)
         human_info = HumanInfo(**vars(info), theta_index=k)
         wall0 = time.perf_counter()
@@ -129,7 +134,7 @@ class FiniteGameTask:
             if recorder.enabled:
                 recorder.record()
             world = self.make_world(scene, k, self.seed, recorder, observer)
-            recording = start_recording(rrd, scene.model, self, self.blueprint())
+            recording = start_recording(rrd, scene.model, self, self.blueprint(), as_run)
         else:
             world = AbstractWorld(self.game, k, self.seed)
         with abandoned_on_failure(recording):
@@ -147,7 +152,7 @@ class FiniteGameTask:
         result = self._result(trace, world, k, robot_name, human_name, beta, physics)
         result["wall_seconds"] = time.perf_counter() - wall0
         result["logging_seconds"] = recording.seconds if recording else 0.0
-        return finish(result, self.config, json_path)
+        return finish(result, as_run, json_path)
 
     def _result(self, trace, world, k: int, robot: str, human: str, beta, physics: bool) -> dict:
         game = self.game

@@ -164,13 +164,14 @@ class GoalReachingTask:
         where = self.name
         check_num_features(config["num_features"], config["grid"]["width"] * config["grid"]["height"], where)
         human = human or config["episode"]["human"]
+        config = merge_config(config, {"episode": {"human": human}}, f"{self.name} (--human)")
         require(human in HUMANS, where, "human", f"must be one of {', '.join(HUMANS)}, got '{human}'")
         factory = None
         if rrd:
             from cirl_mujoco.viz.rerun import goal_reaching_blueprint
 
             def factory(model):
-                return start_recording(rrd, model, self, goal_reaching_blueprint())
+                return start_recording(rrd, model, self, goal_reaching_blueprint(), config)
 
         result = goal_reaching_episode.run_physical_episode(config, self.seed, human, eta, factory)
         return finish({"task": self.name, "seed": self.seed, **result}, config, json_path)
