@@ -183,9 +183,9 @@ def main(argv=None) -> int:
         print(json.dumps(worker(json.loads(args.worker))))
         return 0
 
-    from cirl_mujoco.bench.office_general import compare, format_table
     from cirl_mujoco.domains.chef_world import default_config
     from cirl_mujoco.domains.chef_world_game import random_recipes
+    from cirl_mujoco.experiments.office_general import compare, format_table
     from cirl_mujoco.results import package_versions, write_json
 
     limits = {"generalized": 60.0, "naive": 600.0 if args.full else 120.0, "pomdp-py": 120.0}

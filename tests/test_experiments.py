@@ -11,11 +11,11 @@ import pandas as pd
 import pytest
 from volatile import comparable
 
-from cirl_mujoco.bench import factorial_stats
-from cirl_mujoco.bench.results_store import ResultsStore
-from cirl_mujoco.bench.runner import load_executor_factory
 from cirl_mujoco.cli import main
 from cirl_mujoco.errors import UserError
+from cirl_mujoco.experiments import factorial_stats
+from cirl_mujoco.experiments.navigation_units import load_executor_factory
+from cirl_mujoco.experiments.results_store import ResultsStore
 
 SMALL = ["--set", "instructive.validation_samples=3", "--set", "instructive.eta_grid=[0.0, 1.0, 10.0]"]
 

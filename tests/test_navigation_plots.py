@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from cirl_mujoco.bench import navigation_plots
+from cirl_mujoco.experiments import navigation_plots
 
 
 @pytest.fixture

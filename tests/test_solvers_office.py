@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from cirl_mujoco.bench.office_general import compare, format_table
 from cirl_mujoco.core import solve
 from cirl_mujoco.domains.office_game import office_supply_game
+from cirl_mujoco.experiments.office_general import compare, format_table
 
 
 @pytest.mark.parametrize("resolution", [3, 5])

@@ -1,7 +1,10 @@
-"""`cirl-mujoco experiment NAME`: the paper's navigation experiments (figure0, Experiments 1 and 2).
+"""`cirl-mujoco experiment NAME`: the paper's navigation experiments (figure0, Experiments 1 and 2)
+and the fidelity experiment (physics against the abstraction, on office supplies or ChefWorld).
 
-Options that change the task (σ, λ, grid, search, η grid, ...) go through `--set KEY=VALUE` into the
-goal-reaching spec's overrides, so they are validated and recorded exactly like a spec file's keys.
+Options that change the task (σ, λ, grid, search, η grid, a scene's friction, ...) go through
+`--set KEY=VALUE` into the task spec's overrides, so they are validated and recorded exactly like a
+spec file's keys. Every experiment is resumable (rerun on the same --out) and runs its units in this
+process, in --workers local processes, or as Ray tasks (--executor ray [--address CLUSTER]).
 """
 
 from __future__ import annotations
@@ -18,8 +21,8 @@ DEFAULT_FEATURES = {"figure0": [3], "instructive-vs-expert": [3, 10], "lambda-sw
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("experiment", help="run a navigation experiment of the paper (resumable)")
-    p.add_argument("name", help="figure0, instructive-vs-expert or lambda-sweep")
+    p = subparsers.add_parser("experiment", help="run an experiment: the paper's, or fidelity (resumable)")
+    p.add_argument("name", help="figure0, instructive-vs-expert, lambda-sweep or fidelity")
     p.add_argument("--samples", type=int, help="θ_GT samples per condition (default 500; lambda-sweep 100)")
     p.add_argument("--features", type=int, nargs="+", help="RBF feature counts (default 3 10; others 3)")
     p.add_argument("--eta", type=float, help="fix the instructive human's η instead of cross-validating it")
@@ -33,8 +36,15 @@ def register(subparsers) -> None:
         metavar="KEY=VALUE",
         help="override a goal-reaching spec key, e.g. --set sigma=1.5 --set rationality=0.5",
     )
-    p.add_argument("--task", default="goal-reaching", help="the goal-reaching task spec to use")
-    p.add_argument("--workers", type=int, default=1, help="local worker processes")
+    p.add_argument("--task", help="the task spec (default goal-reaching; fidelity: office-supplies)")
+    p.add_argument("--episodes", type=int, help=f"fidelity: seeded episodes (default {DEFAULT_EPISODES})")
+    p.add_argument("--level", help="fidelity: randomization level none, nominal or hard (default: the spec's)")
+    p.add_argument("--robot", help="fidelity: the robot (default: the spec's)")
+    p.add_argument("--human", help="fidelity: the human model (default: the spec's)")
+    p.add_argument("--beta", type=float, help="fidelity: the boltzmann human's β")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (local) or CPUs (a local Ray runtime)")
+    p.add_argument("--executor", default="local", help="where units run: local or ray")
+    p.add_argument("--address", help="with --executor ray: an existing Ray cluster's address")
     p.add_argument(
         "--physics", action="store_true", help="run every trial's demonstration and deployment in MuJoCo"
     )
@@ -66,16 +76,23 @@ def parse_overrides(items: list[str]) -> dict:
 
 
 def run(args) -> int:
-    from cirl_mujoco.bench import navigation_experiments as experiments
+    from cirl_mujoco.experiments import navigation_experiments as experiments
+    from cirl_mujoco.experiments.runner import check_executor
 
-    if args.name not in experiments.EXPERIMENTS:
-        raise UnknownNameError(
-            f"unknown experiment '{args.name}' (known: {', '.join(experiments.EXPERIMENTS)})"
-        )
+    known = (*experiments.EXPERIMENTS, "fidelity")
+    if args.name not in known:
+        raise UnknownNameError(f"unknown experiment '{args.name}' (known: {', '.join(known)})")
+    check_executor(args.executor, args.address, args.workers)
+    if args.name == "fidelity":
+        return _fidelity(args)
+    for option in ("episodes", "level", "robot", "human", "beta"):
+        if getattr(args, option) is not None:
+            raise UserError(f"--{option} applies to the fidelity experiment only")
+    args.task = args.task or "goal-reaching"
     samples = DEFAULT_SAMPLES[args.name] if args.samples is None else args.samples
     features = DEFAULT_FEATURES[args.name] if args.features is None else args.features
     _check(args, samples, features)
-    executor = _physics_executor() if args.physics else None
+    executor = _physics_executor() if args.physics else None  # the PathExecutor that plays trials in MuJoCo
     from cirl_mujoco.domains import registry
     from cirl_mujoco.domains.goal_reaching import KIND, check_num_features
 
@@ -90,11 +107,57 @@ def run(args) -> int:
     )
     out = Path(args.out) if args.out else experiments.default_out(config)
     check_output_path(out, directory=True)
-    result = experiments.run(config, out, workers=args.workers, executor=executor)
+    result = experiments.run(config, out, args.workers, executor, args.executor, args.address)
     if args.json:
         write_json(args.json, result)
     print(experiments.summary(result))
     print(f"results: {out}/{args.name}.json, {out}/{args.name}.png (rows: {out}/trials.jsonl)")
+    return 0
+
+
+DEFAULT_EPISODES = 100
+MAX_EPISODES = 100_000
+
+
+def _fidelity(args) -> int:
+    from cirl_mujoco.domains import registry
+    from cirl_mujoco.experiments import fidelity
+
+    for option in ("samples", "features", "eta", "lambdas"):
+        if getattr(args, option) is not None:
+            raise UserError(f"--{option} applies to the navigation experiments only, not fidelity")
+    if args.physics:
+        raise UserError("fidelity always plays in physics (and on the abstraction): it takes no --physics")
+    episodes = DEFAULT_EPISODES if args.episodes is None else args.episodes
+    if not 1 <= episodes <= MAX_EPISODES:
+        raise UserError(f"--episodes must be in [1, {MAX_EPISODES:,}], got {episodes}")
+    if args.seed < 0:
+        raise UserError(f"--seed must be ≥ 0, got {args.seed}")
+    overrides = parse_overrides(args.set)
+    if args.level is not None:
+        overrides.setdefault("scene", {}).setdefault("randomization", {})["level"] = args.level
+    task = registry.load(args.task or "office-supplies", seed=args.seed, overrides=overrides)
+    if not getattr(task, "outcome_keys", ()):
+        raise UserError(f"fidelity needs a finite-game task (office-supplies, chef-world), '{task.name}' is not one")
+    episode = task.config["episode"]
+    robot, human = args.robot or episode["robot"], args.human or episode["human"]
+    task.agents(robot, human, args.beta)  # an unknown name or option is one line, before any work
+    config = {
+        "task": task.name,
+        "level": task.config["scene"]["randomization"]["level"],
+        "overrides": overrides,
+        "robot": robot,
+        "human": human,
+        "beta": args.beta,
+        "seed": args.seed,
+    }
+    out = Path(args.out) if args.out else fidelity.default_out(config)
+    check_output_path(out, directory=True)
+    result = fidelity.run(config, episodes, out, args.workers, args.executor, args.address)
+    if args.json:
+        write_json(args.json, result)
+    print(fidelity.format_summary(result))
+    print(f"results: {out}/fidelity.json, {out}/fidelity.png (rows: {out}/trials.jsonl)")
     return 0
 
 
@@ -138,8 +201,8 @@ def _check(args, samples: int, features: list[int]) -> None:
 
 def _physics_executor() -> str:
     """The physics executor factory's name, once it is known to import (else a one-line error)."""
-    from cirl_mujoco.bench.runner import load_executor_factory
     from cirl_mujoco.domains.goal_reaching import PHYSICS_EXECUTOR
+    from cirl_mujoco.experiments.navigation_units import load_executor_factory
 
     load_executor_factory(PHYSICS_EXECUTOR)
     return PHYSICS_EXECUTOR

@@ -27,7 +27,7 @@ def run(args) -> int:
     config = {"game": {"theta_resolution": args.resolution}}
     check_sizes("office-supplies", config, "--resolution")
     target = args.json or (args.outputs.claim(f"{args.out}/reproduce-office-supplies.json") if args.out else None)
-    from cirl_mujoco.bench.office_analysis import analyse, format_table
+    from cirl_mujoco.experiments.office_analysis import analyse, format_table
 
     result = analyse(args.resolution)
     print(format_table(result))

@@ -17,9 +17,20 @@ each rate with its Wilson 95% interval and n.
 
 from __future__ import annotations
 
+import hashlib
+import json
+import sys
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+
 import numpy as np
 
 from cirl_mujoco.domains import registry
+from cirl_mujoco.errors import Interrupted
+from cirl_mujoco.experiments.results_store import ResultsStore
+from cirl_mujoco.experiments.runner import Runner
+from cirl_mujoco.results import stamp, write_json
 
 KINDS = ("pick", "place", "move")
 _THETA_STREAM = 0x7E7A  # the spawn key of the episode's θ draw, apart from every physics stream
@@ -33,7 +44,7 @@ def wilson(successes: int, n: int, z: float = 1.959963984540054) -> dict:
     p = successes / n
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return {"rate": p, "low": max(0.0, centre - half), "high": min(1.0, centre + half), "n": n}
+    return {"rate": p, "low": max(0.0, min(p, centre - half)), "high": min(1.0, max(p, centre + half)), "n": n}
 
 
 def bootstrap_mean(values, seed: int = 0, draws: int = 2000) -> dict:
@@ -139,8 +150,8 @@ def plot(summary: dict, title: str, path) -> None:
         if figure["n"]:
             labels.append(f"{name.replace('_', ' ')}\n(n={figure['n']})")
             rates.append(figure["rate"])
-            lows.append(figure["rate"] - figure["low"])
-            highs.append(figure["high"] - figure["rate"])
+            lows.append(max(0.0, figure["rate"] - figure["low"]))
+            highs.append(max(0.0, figure["high"] - figure["rate"]))
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4), gridspec_kw={"width_ratios": [3, 1]})
     left.bar(range(len(rates)), rates, yerr=[lows, highs], capsize=4, color="#4c72b0")
     left.set_xticks(range(len(rates)), labels, fontsize=8)
@@ -148,7 +159,8 @@ def plot(summary: dict, title: str, path) -> None:
     left.set_ylabel("rate (error bars: Wilson 95% interval)")
     gap = summary["return_gap"]
     if gap["n"]:
-        right.errorbar([0], [gap["mean"]], yerr=[[gap["mean"] - gap["low"]], [gap["high"] - gap["mean"]]],
+        below, above = max(0.0, gap["mean"] - gap["low"]), max(0.0, gap["high"] - gap["mean"])
+        right.errorbar([0], [gap["mean"]], yerr=[[below], [above]],
                        fmt="o", capsize=6, color="#c44e52")
     right.axhline(0.0, color="grey", lw=0.8)
     right.set_xticks([0], [f"return gap\n(n={gap['n']})"], fontsize=8)
@@ -157,3 +169,77 @@ def plot(summary: dict, title: str, path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+@dataclass(frozen=True)
+class EpisodeUnit:
+    """One fidelity episode, named by its seed."""
+
+    seed: int
+
+    @property
+    def uid(self) -> str:
+        return f"episode/{self.seed}"
+
+    size = 1
+
+
+def execute_unit(task_name: str, overrides: dict, robot: str, human: str, beta, unit: EpisodeUnit) -> list[dict]:
+    return [episode_row(task_name, overrides, unit.seed, robot, human, beta)]
+
+
+def default_out(config: dict) -> Path:
+    """out/fidelity-<task>-<level>-<hash of the config>: the same config resumes."""
+    digest = hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()[:10]
+    return Path("out") / f"fidelity-{config['task']}-{config['level']}-{digest}"
+
+
+def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str = "local", address=None) -> dict:
+    """Run (or resume) `episodes` episodes (seeds config.seed ...) into `out`; returns the result,
+    also written to <out>/fidelity.json with the plot <out>/fidelity.png.
+
+    config: task (a finite-game task's name), level, overrides (spec overrides, the level's
+    included), robot, human, beta, seed. The number of episodes is not part of it, so a rerun with
+    more episodes keeps the ones done."""
+    units = [EpisodeUnit(config["seed"] + i) for i in range(episodes)]
+    run_info = {"experiment": "fidelity", "seed": config["seed"], "config": config}
+    execute = partial(execute_unit, config["task"], config["overrides"], config["robot"], config["human"],
+                      config["beta"])
+    with ResultsStore(out, run_info) as store:
+        if store.done:
+            print(f"resuming {out}: found {store.rows} episodes done", file=sys.stderr)
+        try:
+            with Runner(store, workers, len(units), execute, executor=executor, address=address,
+                        unit_name="episode") as runner:
+                rows = runner.run(units, f"fidelity {config['task']} ({config['level']})")
+        except KeyboardInterrupt:
+            raise Interrupted(f"kept {store.rows} of {len(units)} episodes in {out}; "
+                              "rerun the same command to resume") from None
+        ordered = [row for unit in units for row in rows[unit.uid]]
+        figures = summarize(ordered, config["seed"])
+        result = stamp({"experiment": "fidelity", "task": config["task"], "level": config["level"],
+                        **figures, "rows": f"{out}/trials.jsonl"}, config, config["seed"])
+        write_json(out / "fidelity.json", result)
+        plot(figures, f"fidelity of {config['task']} at level {config['level']}: "
+                      f"{config['robot']} robot, {config['human']} human, n = {len(ordered)} episodes",
+             out / "fidelity.png")
+    return result
+
+
+def format_summary(result: dict) -> str:
+    def rate(name: str) -> str:
+        f = result[name]
+        return "n/a" if not f["n"] else f"{f['rate']:.3f} [{f['low']:.3f}, {f['high']:.3f}] (n={f['n']})"
+
+    gap = result["return_gap"]
+    return "\n".join([
+        f"fidelity of {result['task']} at level {result['level']}, {result['episodes']} episodes "
+        "(95% Wilson intervals):",
+        f"  pick success (Jaco):   {rate('pick_success')}",
+        f"  place success (Jaco):  {rate('place_success')}",
+        f"  outcome agreement:     {rate('outcome_agreement')}",
+        f"  ok but wrong:          {rate('ok_but_wrong')}",
+        f"  return gap (phys − abstract): {gap['mean']:+.4f} [{gap['low']:+.4f}, {gap['high']:+.4f}] "
+        f"(bootstrap 95%); physical mean {gap['physical_mean']:.4f}, abstract {gap['abstract_mean']:.4f}",
+        f"  statuses: {result['statuses']}",
+    ])

@@ -17,16 +17,18 @@ from __future__ import annotations
 import hashlib
 import json
 import sys
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from cirl_mujoco.bench import factorial_stats, navigation_plots
-from cirl_mujoco.bench.results_store import ResultsStore
-from cirl_mujoco.bench.runner import Runner, Unit, chunked
 from cirl_mujoco.domains.navigation_game import NavigationGame
 from cirl_mujoco.errors import Interrupted
+from cirl_mujoco.experiments import factorial_stats, navigation_plots, navigation_units
+from cirl_mujoco.experiments.navigation_units import Unit, chunked
+from cirl_mujoco.experiments.results_store import ResultsStore
+from cirl_mujoco.experiments.runner import Runner
 from cirl_mujoco.results import stamp, write_json
 
 EXPERIMENTS = ("figure0", "instructive-vs-expert", "lambda-sweep")
@@ -69,8 +71,18 @@ def default_out(config: dict) -> Path:
     return Path("out") / f"{config['experiment']}-{digest}"
 
 
-def run(config: dict, out: Path, workers: int = 1, executor: str | None = None) -> dict:
+def run(
+    config: dict,
+    out: Path,
+    workers: int = 1,
+    physics: str | None = None,
+    executor: str = "local",
+    address: str | None = None,
+) -> dict:
     """Run (or resume) the experiment into `out`; returns the result also written to <out>/<name>.json.
+
+    `physics` names the PathExecutor factory that plays the trials in MuJoCo (None: on the
+    abstraction); `executor` and `address` choose where units run (runner.Runner).
 
     The plan is fixed up front: the η cross-validation units and every unit that does not depend on η
     run first (in one stage, keeping every worker busy), then the units played at the chosen η. A
@@ -81,18 +93,20 @@ def run(config: dict, out: Path, workers: int = 1, executor: str | None = None) 
     settings = _settings(config)
     validation = _validation_units(config, settings)
     # Unit sizes do not depend on η's value, so any η plans the second stage's size.
-    planned = units_of(config, {s: 0.0 for s in settings}, executor)
+    planned = units_of(config, {s: 0.0 for s in settings}, physics)
     total = sum(u.size for us in validation.values() for u in us) + sum(u.size for u in planned)
     run_info = {"experiment": name, "seed": config["seed"], "config": config}
     with ResultsStore(out, run_info) as store:
         if store.done:
             print(f"resuming {out}: found {store.rows} of {total} trial rows done", file=sys.stderr)
         try:
-            with Runner(config["task_config"], config["seed"], store, workers, total) as runner:
+            execute = navigation_units.executor(config["task_config"], config["seed"])
+            prepare = partial(navigation_units.prepare, config["task_config"])
+            with Runner(store, workers, total, execute, prepare, executor, address) as runner:
                 first = [u for us in validation.values() for u in us] + [u for u in planned if not u.etas]
                 rows = runner.run(first, "cross-validating η" if validation else "trials")
                 etas = _chosen_etas(config, settings, validation, rows)
-                units = units_of(config, {s: etas[s]["eta"] for s in settings}, executor)
+                units = units_of(config, {s: etas[s]["eta"] for s in settings}, physics)
                 runner.run(units, "trials")
             result = stamp(result_of(config, store, etas, units), config, config["seed"])
             write_json(out / f"{name}.json", result)
