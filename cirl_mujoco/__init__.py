@@ -2,11 +2,15 @@
 
 `load(name, seed=...)` builds a benchmark task from its spec in tasks/; the task carries its
 abstract CIRL game (`.game`) and, built on first use, its physical scene and episode runner.
+`make(name, human=..., physics=..., seed=...)` gives the robot's view of a task as a dm_env
+environment (importing the package also registers every such task with Gymnasium as
+`cirl_mujoco/<Task>-v<N>`).
 """
 
 # Set before any submodule is imported: results.py stamps it into every results JSON.
 __version__ = "0.1.0"
 
 from cirl_mujoco.domains.registry import load  # noqa: E402
+from cirl_mujoco.envs import make  # noqa: E402
 
-__all__ = ["load"]
+__all__ = ["load", "make"]

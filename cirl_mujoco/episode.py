@@ -92,6 +92,65 @@ class EpisodeTrace:
         return float(sum(r * self.discount**t for t, r in enumerate(self.rewards)))
 
 
+class Session:
+    """One episode stepped from outside: the world and the human model inside, R's actions in.
+
+    `start()` gives R's first observation; each `step(a_R)` lets the human model act on the same
+    observation R acted on, has the world execute both, and returns R's next observation, the reward
+    the world paid and whether the episode is over (the horizon, or physics that cannot go on).
+    `run_episode` drives it with a robot object; the environments (cirl_mujoco.envs) hand it to
+    whatever calls their step.
+    """
+
+    def __init__(
+        self, game: CIRLGame, world: World, human: Human | None, theta_index: int, log: EpisodeLog | None = None
+    ):
+        self.game, self.world, self.human, self.log = game, world, human, log
+        self.trace = EpisodeTrace(theta_index=theta_index, discount=game.discount)
+        self.observation: Observation | None = None
+        self.done = False
+        self.sim_time = 0.0
+
+    def start(self) -> Observation:
+        self.observation = Observation(t=0, state=self.world.start(), human_action=None, robot_action=None)
+        return self.observation
+
+    def step(self, robot_action: int, human_action: int | None = None) -> tuple[Observation, float, bool]:
+        """One joint step; `human_action` plays H's action given from outside (the two-agent view)
+        instead of asking the session's human model."""
+        if self.observation is None or self.done:
+            raise RuntimeError("the episode is over (or not started): start a new one first")
+        game, trace, log, observation = self.game, self.trace, self.log, self.observation
+        t = observation.t
+        a_r = int(robot_action)
+        _check_action(a_r, game.num_robot_actions, "robot")
+        a_h = int(self.human.act(observation) if human_action is None else human_action)
+        _check_action(a_h, game.num_human_actions, "human")
+        trace.states.append(observation.state)
+        trace.human_actions.append(a_h)
+        trace.robot_actions.append(a_r)
+        if log:
+            where = "no abstract state" if observation.state is None else game.state_names[observation.state]
+            log.decision(t, self.sim_time, f"t={t} {where}: H plays {game.human_action_names[a_h]}, "
+                                           f"R plays {game.robot_action_names[a_r]}")
+        outcome = self.world.step(a_h, a_r)
+        trace.executions.extend(outcome.executions)
+        if outcome.executions:
+            self.sim_time = outcome.executions[-1].sim_time
+        if log:
+            for execution in outcome.executions:
+                log.executed(execution)
+        trace.observed_human_actions.append(outcome.human_action)
+        trace.exact_states.append(outcome.exact)
+        trace.rewards.append(float(outcome.reward))
+        if outcome.stop:
+            trace.stopped_early = f"after step {t}: {outcome.stop}"
+        self.done = outcome.stop is not None or t + 1 >= game.horizon
+        self.observation = Observation(t=t + 1, state=outcome.state, human_action=outcome.human_action,
+                                       robot_action=a_r)
+        return self.observation, float(outcome.reward), self.done
+
+
 def run_episode(
     game: CIRLGame,
     world: World,
@@ -101,42 +160,17 @@ def run_episode(
     log: EpisodeLog | None = None,
 ) -> EpisodeTrace:
     """Play the game's horizon in `world` with agents already reset for this episode."""
-    trace = EpisodeTrace(theta_index=theta_index, discount=game.discount)
-    state = world.start()
-    observation = Observation(t=0, state=state, human_action=None, robot_action=None)
-    sim_time = 0.0
-    for t in range(game.horizon):
-        a_r = int(robot.act(observation))
-        a_h = int(human.act(observation))
-        _check_action(a_r, game.num_robot_actions, "robot")
-        _check_action(a_h, game.num_human_actions, "human")
+    session = Session(game, world, human, theta_index, log)
+    observation = session.start()
+    while not session.done:
+        a_r = robot.act(observation)
         belief = getattr(robot, "belief", None)
         if belief is not None:
-            trace.beliefs.append(belief.probs.tolist())
+            session.trace.beliefs.append(belief.probs.tolist())
             if log:
-                log.belief("current", t, sim_time, belief)
-        trace.states.append(observation.state)
-        trace.human_actions.append(a_h)
-        trace.robot_actions.append(a_r)
-        if log:
-            where = "no abstract state" if observation.state is None else game.state_names[observation.state]
-            log.decision(t, sim_time, f"t={t} {where}: H plays {game.human_action_names[a_h]}, "
-                                      f"R plays {game.robot_action_names[a_r]}")
-        outcome = world.step(a_h, a_r)
-        trace.executions.extend(outcome.executions)
-        if outcome.executions:
-            sim_time = outcome.executions[-1].sim_time
-        if log:
-            for execution in outcome.executions:
-                log.executed(execution)
-        trace.observed_human_actions.append(outcome.human_action)
-        trace.exact_states.append(outcome.exact)
-        trace.rewards.append(float(outcome.reward))
-        if outcome.stop:
-            trace.stopped_early = f"after step {t}: {outcome.stop}"
-            break
-        observation = Observation(t=t + 1, state=outcome.state, human_action=outcome.human_action, robot_action=a_r)
-    return trace
+                log.belief("current", observation.t, session.sim_time, belief)
+        observation, _, _ = session.step(a_r)
+    return session.trace
 
 
 def _check_action(action: int, count: int, who: str) -> None:

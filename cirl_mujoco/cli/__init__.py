@@ -37,6 +37,8 @@ COMMAND_MODULES = (
     "cirl_mujoco.cli.reproduce_cmd",
     "cirl_mujoco.cli.solve_cmd",
     "cirl_mujoco.cli.experiment_cmd",
+    "cirl_mujoco.cli.evaluate_cmd",
+    "cirl_mujoco.cli.leaderboard_cmd",
 )
 
 

@@ -1,4 +1,6 @@
-"""`cirl-mujoco list`: every task spec in tasks/ with its kind and description.
+"""`cirl-mujoco list`: every task spec in tasks/ with its kind and description, then every robot and
+human model (built-in, and those pip-installed packages register under the `cirl_mujoco.robots` /
+`cirl_mujoco.humans` entry-point groups).
 
 A spec file that cannot be read does not hide the others: every readable task is listed, and each
 broken file is named on stderr (and under "broken" in the JSON), one line each.
@@ -8,12 +10,13 @@ from __future__ import annotations
 
 import sys
 
+from cirl_mujoco.agents.registry import listing
 from cirl_mujoco.domains import registry
 from cirl_mujoco.results import stamp, write_json
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("list", help="list the benchmark tasks")
+    p = subparsers.add_parser("list", help="list the benchmark tasks, robots and human models")
     p.add_argument("--json", metavar="PATH", help="also write the list as JSON")
     p.add_argument("--seed", type=int, default=0, help="accepted for uniformity; listing is seed-free")
     p.add_argument("--out", metavar="DIR", help="accepted for uniformity; listing writes nothing else")
@@ -27,6 +30,13 @@ def run(args) -> int:
         print(f"{row['name']:<{width}}  {row['kind']:<16}  {row['description']}")
     for bad in broken:
         print(f"cirl-mujoco: warning: skipped {bad['file']}: {' '.join(bad['error'].split())}", file=sys.stderr)
+    agents = listing()
+    for kind, title in (("robots", "robots"), ("humans", "human models")):
+        print(f"\n{title} (--{kind[:-1]} NAME, or module:attr):")
+        width = max(len(a["name"]) for a in agents[kind])
+        for agent in agents[kind]:
+            source = "" if agent["source"] == "built-in" else f"  [{agent['source']}]"
+            print(f"  {agent['name']:<{width}}  {agent['description']}{source}")
     if args.json:
-        write_json(args.json, stamp({"tasks": rows, "broken": broken}, None, None))
+        write_json(args.json, stamp({"tasks": rows, "broken": broken, **agents}, None, None))
     return 0

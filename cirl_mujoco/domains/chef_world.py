@@ -30,7 +30,7 @@ def default_config() -> dict:
             "discount": DISCOUNT,
             "first": "human",
         },
-        "episode": {"recipe": 0, "robot": "cirl-exact", "human": "rational", "beta": 5.0, "epsilon": 0.02},
+        "episode": {"recipe": 0, "robot": "cirl-exact", "human": "rational", "beta": 5.0, "epsilon": 0.005},
         "scene": default_kitchen_config(),
     }
 

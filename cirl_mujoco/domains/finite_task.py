@@ -15,11 +15,15 @@ import copy
 import time
 from functools import cached_property
 
+import numpy as np
+
 from cirl_mujoco.agents.protocol import HumanInfo, TaskInfo
 from cirl_mujoco.agents.registry import is_privileged, make_human, make_robot
 from cirl_mujoco.domains.episode_io import abandoned_on_failure, finish, reject_unknown_options, start_recording
 from cirl_mujoco.domains.spec import TaskSpec, require
 from cirl_mujoco.episode import AbstractWorld, run_episode
+
+_PRIOR_STREAM = 0x7E7A  # the spawn key of an episode's θ draw, apart from every physics stream
 
 
 def check_epsilon(epsilon: float, where: str) -> None:
@@ -75,6 +79,25 @@ class FiniteGameTask:
 
     # --- shared ---------------------------------------------------------------------------------
 
+    def new_world(self, seed: int, theta_index: int, physics: bool = True, record: bool = False, observer=None):
+        """A fresh world for one episode: the scene built from `seed` (its layout randomised by it)
+        with its frame recorder (recording when `record`), or the abstract game."""
+        if not physics:
+            return AbstractWorld(self.game, theta_index, seed)
+        from cirl_mujoco.sim.recorder import FrameRecorder
+
+        scene = self.build_scene(seed)
+        recorder = FrameRecorder(scene, every=None if record else 0)
+        if recorder.enabled:
+            recorder.record()
+        return self.make_world(scene, theta_index, seed, recorder, observer)
+
+    def sample_theta(self, seed: int) -> int:
+        """A θ index drawn from the game's prior (P0's marginal over Θ) with `seed`'s own stream."""
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_PRIOR_STREAM,)))
+        prior = self.game.initial.sum(axis=0)
+        return int(rng.choice(prior.size, p=prior / prior.sum()))
+
     def info(self, seed: int) -> TaskInfo:
         return TaskInfo(
             task=self.name,
@@ -124,19 +147,9 @@ class FiniteGameTask:
         robot_agent.reset(human_info if is_privileged(robot_agent) else info)
         human_agent.reset(human_info)
 
-        scene = recording = recorder = None
-        if physics:
-            from cirl_mujoco.sim.recorder import FrameRecorder
-
-            scene = self.build_scene(self.seed)
-            record = bool(rrd) if record is None else record
-            recorder = FrameRecorder(scene, every=None if record else 0)
-            if recorder.enabled:
-                recorder.record()
-            world = self.make_world(scene, k, self.seed, recorder, observer)
-            recording = start_recording(rrd, scene.model, self, self.blueprint(), as_run)
-        else:
-            world = AbstractWorld(self.game, k, self.seed)
+        record = bool(rrd) if record is None else record
+        world = self.new_world(self.seed, k, physics, record, observer)
+        recording = start_recording(rrd, world.scene.model, self, self.blueprint(), as_run) if physics else None
         with abandoned_on_failure(recording):
             log = None
             if recording:
@@ -147,7 +160,8 @@ class FiniteGameTask:
             if recording:
                 from cirl_mujoco.viz.rerun import log_physics
 
-                log_physics(recording, scene, recorder.arrays(), world.results, world.runner.count_log)
+                log_physics(recording, world.scene, world.runner.recorder.arrays(), world.results,
+                            world.runner.count_log)
                 recording.close()
         result = self._result(trace, world, k, robot_name, human_name, beta, physics)
         result["wall_seconds"] = time.perf_counter() - wall0

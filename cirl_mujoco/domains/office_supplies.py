@@ -28,7 +28,7 @@ def default_config() -> dict:
     return {
         "game": {"theta_resolution": 1001},
         # epsilon: R's execution-noise term (agents/protocol.py), measured by `experiment fidelity`.
-        "episode": {"theta": 0.49, "human": "expert", "robot": "irl", "beta": 5.0, "epsilon": 0.02},
+        "episode": {"theta": 0.49, "human": "expert", "robot": "irl", "beta": 5.0, "epsilon": 0.005},
         "scene": default_scene_config(),
     }
 

@@ -1,8 +1,8 @@
 """The fidelity experiment: how far physics is from the abstraction it is planned on, measured.
 
 Each unit is one seeded episode of a finite-game task (office supplies, ChefWorld) at a given
-randomization level: θ is drawn from the episode's seed over the task's range (θ ~ U[0, 1] on the
-office grid, a uniform recipe in ChefWorld), the episode is played in physics and, with the same
+randomization level: θ is drawn from the episode's seed out of the game's prior (uniform on the
+office's θ grid, a uniform recipe in ChefWorld), the episode is played in physics and, with the same
 seed and agents, on the abstract game. Its row records every primitive's outcome, every plan's
 status with the counts it changed (read back) beside the counts it meant to change, both returns
 and both outcomes. From the rows:
@@ -28,13 +28,12 @@ import numpy as np
 
 from cirl_mujoco.domains import registry
 from cirl_mujoco.errors import Interrupted
+from cirl_mujoco.experiments.episodes import agents_for
 from cirl_mujoco.experiments.results_store import ResultsStore
 from cirl_mujoco.experiments.runner import Runner
 from cirl_mujoco.results import stamp, write_json
 
 KINDS = ("pick", "place", "move")
-_THETA_STREAM = 0x7E7A  # the spawn key of the episode's θ draw, apart from every physics stream
-_AGENTS: dict[tuple, tuple] = {}
 
 
 def wilson(successes: int, n: int, z: float = 1.959963984540054) -> dict:
@@ -58,28 +57,11 @@ def bootstrap_mean(values, seed: int = 0, draws: int = 2000) -> dict:
             "high": float(np.quantile(means, 0.975)), "n": int(values.size)}
 
 
-def episode_theta(task, seed: int):
-    """The episode's θ option, drawn from its seed over the task's range."""
-    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_THETA_STREAM,)))
-    if task.theta_option == "theta":
-        return float(task.game.theta_values[rng.integers(task.game.num_theta)])
-    return int(rng.integers(task.game.num_theta))
-
-
-def _agents(task, robot: str, human: str, beta):
-    """One (robot, human) pair per task config and names per process: solves are reused."""
-    key = (task.name, repr(task.config["game"]), robot, human, beta)
-    if key not in _AGENTS:
-        _AGENTS.clear()
-        _AGENTS[key] = task.agents(robot, human, beta)
-    return _AGENTS[key]
-
-
 def episode_row(task_name: str, overrides: dict, seed: int, robot: str, human: str, beta=None) -> dict:
     """One fidelity episode (physics and abstraction, same seed and agents) as a JSON-ready row."""
     task = registry.load(task_name, seed=seed, overrides=overrides)
-    theta = episode_theta(task, seed)
-    agents = _agents(task, robot, human, beta)
+    theta = task.theta_label(task.sample_theta(seed))
+    agents = agents_for(task, robot, human, beta)
     common = {task.theta_option: theta, "robot": robot, "human": human, "beta": beta, "agents": agents}
     physical = task.run_episode(physics=True, record=False, **common)
     abstract = task.run_episode(physics=False, **common)

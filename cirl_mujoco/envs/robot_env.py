@@ -1,0 +1,85 @@
+"""The robot's view of a task as a dm_env.Environment, with the human model inside.
+
+Each reset starts a new episode: its seed is the environment's seed plus the number of episodes
+begun so far (so a fresh environment replays the same episodes), θ is drawn from the game's prior
+with that seed (or fixed by `theta`), the human model is reset with θ, and a fresh world is built
+(the physical scene with its seeded randomization, or the abstract game). A step takes R's abstract
+action; the reward is H's reward as the world paid it, the discount the game's.
+"""
+
+from __future__ import annotations
+
+import dm_env
+import numpy as np
+from dm_env import specs
+
+from cirl_mujoco.agents.protocol import HumanInfo, TaskInfo
+from cirl_mujoco.agents.registry import make_human
+from cirl_mujoco.domains import registry
+from cirl_mujoco.envs.observation import FIELDS, bounds, encode
+from cirl_mujoco.episode import Session
+from cirl_mujoco.errors import UserError
+
+# The task kinds whose game is finite and steps as an environment.
+STEPPABLE_KINDS = ("office-supplies", "chef-world")
+
+
+class RobotEnvironment(dm_env.Environment):
+    def __init__(self, task, human: str | object | None = None, physics: bool = True, seed: int = 0,
+                 beta: float | None = None, theta: int | None = None):
+        if task.spec.kind not in STEPPABLE_KINDS:
+            raise UserError(f"{task.name} has no finite game to step through as an environment yet")
+        self.task, self.physics = task, bool(physics)
+        episode = task.config["episode"]
+        name = episode["human"] if human is None else human
+        if isinstance(name, str):
+            beta = episode["beta"] if beta is None and name == "boltzmann" else beta
+            self.human = make_human(name, beta=beta)
+        else:
+            self.human = name
+        if theta is not None and not 0 <= theta < task.game.num_theta:
+            raise UserError(f"theta index {theta} is outside 0..{task.game.num_theta - 1}")
+        self._seed, self._theta, self._episodes = int(seed), theta, 0
+        self.session: Session | None = None
+        self.robot_info: TaskInfo | None = None
+
+    @property
+    def game(self):
+        return self.task.game
+
+    def reseed(self, seed: int) -> None:
+        """Start the episode sequence again from `seed`."""
+        self._seed, self._episodes = int(seed), 0
+
+    def reset(self) -> dm_env.TimeStep:
+        seed = self._seed + self._episodes
+        self._episodes += 1
+        k = self.task.sample_theta(seed) if self._theta is None else self._theta
+        self.robot_info = self.task.info(seed)
+        self.human.reset(HumanInfo(**vars(self.robot_info), theta_index=k))
+        world = self.task.new_world(seed, k, self.physics)
+        self.session = Session(self.game, world, self.human, k)
+        return dm_env.restart(encode(self.session.start()))
+
+    def step(self, action) -> dm_env.TimeStep:
+        if self.session is None or self.session.done:
+            return self.reset()
+        observation, reward, done = self.session.step(int(action))
+        if done:
+            return dm_env.termination(reward, encode(observation))
+        return dm_env.transition(reward, encode(observation), discount=self.game.discount)
+
+    def observation_spec(self):
+        return {name: specs.BoundedArray((), np.int64, lo, hi, name) for name, (lo, hi) in bounds(self.game).items()
+                if name in FIELDS}
+
+    def action_spec(self):
+        return specs.DiscreteArray(self.game.num_robot_actions, dtype=np.int64, name="robot_action")
+
+
+def make(task: str, human: str | object | None = None, physics: bool = True, seed: int = 0,
+         overrides: dict | None = None, beta: float | None = None, theta: int | None = None) -> RobotEnvironment:
+    """The robot's view of `task` (a spec name, as `cirl-mujoco list` shows) as a dm_env.Environment,
+    with the human model `human` (a registry name or an object; default: the spec's) inside it.
+    `physics=False` steps the abstract game instead of the MuJoCo scene."""
+    return RobotEnvironment(registry.load(task, seed=seed, overrides=overrides), human, physics, seed, beta, theta)

@@ -1,0 +1,86 @@
+"""`evaluate`: the benchmark's protocol for one robot against one human model on one task.
+
+N seeded episodes (seeds S, S+1, ..., each drawing its θ from the game's prior and its scene's
+randomization from its seed) are played by the robot and, on the same seeds, by the two references
+every score is measured between: `random` (scores 0) and `oracle` (knows θ, scores 1). The
+normalized score is (mean return − random's) / (oracle's − random's), with a bootstrap 95% interval
+over the paired episodes. Resumable like every experiment: rows go to the results store as they
+finish; a rerun on the same folder (with more episodes, even) computes only what is missing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+import time
+from pathlib import Path
+
+from cirl_mujoco.errors import Interrupted
+from cirl_mujoco.experiments.episodes import EpisodeUnit, episode_row, summarize
+from cirl_mujoco.experiments.results_store import ResultsStore
+from cirl_mujoco.experiments.runner import Runner
+from cirl_mujoco.results import stamp, write_json
+
+REFERENCES = ("random", "oracle")
+
+
+def units_for(config: dict, robot: str, episodes: int) -> list[EpisodeUnit]:
+    return [
+        EpisodeUnit(config["task"], robot, config["human"], config["seed"] + i, config["physics"], config["beta"],
+                    json.dumps(config["overrides"], sort_keys=True))
+        for i in range(episodes)
+    ]
+
+
+def default_out(config: dict) -> Path:
+    digest = hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()[:10]
+    return Path("out") / f"evaluate-{config['task']}-{config['robot'].replace(':', '_')}-{digest}"
+
+
+def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str = "local", address=None) -> dict:
+    """config: task, robot, human, beta, physics, overrides, seed. Returns the result (also written to
+    <out>/evaluate.json): per-episode rows of the robot and a summary."""
+    robots = list(dict.fromkeys([config["robot"], *REFERENCES]))
+    plan = {robot: units_for(config, robot, episodes) for robot in robots}
+    units = [u for robot in robots for u in plan[robot]]
+    start = time.perf_counter()
+    with ResultsStore(out, {"experiment": "evaluate", "seed": config["seed"], "config": config}) as store:
+        if store.done:
+            print(f"resuming {out}: found {store.rows} of {len(units)} episodes done", file=sys.stderr)
+        try:
+            with Runner(store, workers, len(units), episode_row, executor=executor, address=address,
+                        unit_name="episode") as runner:
+                done = runner.run(units, f"evaluate {config['robot']} on {config['task']}")
+        except KeyboardInterrupt:
+            raise Interrupted(f"kept {store.rows} of {len(units)} episodes in {out}; "
+                              "rerun the same command to resume") from None
+    rows = {name: [strip(done[u.uid][0]) for u in plan[robot]]
+            for name, robot in (("robot", config["robot"]), ("random", "random"), ("oracle", "oracle"))}
+    summary = summarize(rows, config["seed"])
+    summary["wall_seconds"] = time.perf_counter() - start
+    result = stamp({"experiment": "evaluate", **{k: config[k] for k in ("task", "robot", "human")},
+                    "episodes": rows["robot"], "summary": summary}, config, config["seed"])
+    write_json(out / "evaluate.json", result)
+    return result
+
+
+def strip(row: dict) -> dict:
+    """A store row without the store's own bookkeeping."""
+    return {k: v for k, v in row.items() if k not in ("unit", "unit_size")}
+
+
+def format_summary(result: dict) -> str:
+    s = result["summary"]
+
+    def interval(f) -> str:
+        return "n/a" if f["mean"] is None else f"{f['mean']:.4f} [{f['low']:.4f}, {f['high']:.4f}]"
+
+    return "\n".join([
+        f"{result['robot']} robot with the {result['human']} human on {result['task']}, "
+        f"{s['episodes']} episodes (bootstrap 95%):",
+        f"  return            {interval(s['return'])}",
+        f"  normalized score  {interval(s['normalized_score'])}   "
+        f"(random {interval(s['references']['random'])}, oracle {interval(s['references']['oracle'])})",
+        f"  statuses          {s['statuses']}   wall {s['wall_seconds']:.1f} s",
+    ])

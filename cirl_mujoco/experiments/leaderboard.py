@@ -1,0 +1,173 @@
+"""`leaderboard`: every built-in robot against every human model on every task, in one table.
+
+For each task and human model, every robot that applies (an apprenticeship-only agent such as
+`aware` or `best-response` does not apply to ChefWorld; a solver that refuses the game's size does
+not apply either: the table says n/a and why) plays the same N seeded episodes as the `random` and
+`oracle` references, and is scored as in `evaluate`. Everything goes through one results store in
+the output folder, so an interrupted leaderboard resumes; the table is written as Markdown, JSON
+and a PNG of the normalized scores.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from cirl_mujoco.agents.protocol import HumanInfo
+from cirl_mujoco.agents.registry import HUMANS, ROBOTS, is_privileged
+from cirl_mujoco.domains import registry
+from cirl_mujoco.errors import Interrupted, UserError
+from cirl_mujoco.experiments.episodes import EpisodeUnit, agents_for, episode_row, summarize
+from cirl_mujoco.experiments.evaluate import REFERENCES, strip
+from cirl_mujoco.experiments.results_store import ResultsStore
+from cirl_mujoco.experiments.runner import Runner
+from cirl_mujoco.results import stamp, write_json
+
+DEFAULT_TASKS = ("office-supplies", "chef-world")
+
+
+def applicable(task, robot: str, human: str, beta) -> str | None:
+    """None if the pair can play the task, else the one-line reason it cannot. Resetting the agents
+    solves what they need, which the workers then reuse (forked) or redo (Ray)."""
+    try:
+        robot_agent, human_agent = agents_for(task, robot, human, beta)
+        info = task.info(0)
+        human_info = HumanInfo(**vars(info), theta_index=0)
+        robot_agent.reset(human_info if is_privileged(robot_agent) else info)
+        human_agent.reset(human_info)
+    except UserError as err:
+        return " ".join(str(err).split())
+    return None
+
+
+def plan(config: dict) -> tuple[list[dict], list[dict]]:
+    """(entries, skipped): every (task, human, robot) that applies, and those that do not, with why."""
+    entries, skipped = [], []
+    for task_name in config["tasks"]:
+        task = registry.load(task_name, seed=config["seed"])
+        for human in config["humans"]:
+            beta = config["beta"] if human == "boltzmann" else None
+            for robot in config["robots"]:
+                why = applicable(task, robot, human, beta)
+                row = {"task": task.name, "human": human, "beta": beta, "robot": robot}
+                (entries if why is None else skipped).append(row if why is None else {**row, "why": why})
+    return entries, skipped
+
+
+def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str = "local", address=None) -> dict:
+    """config: tasks, humans, robots, beta, physics, seed. Writes leaderboard.{json,md,png} in `out`."""
+    entries, skipped = plan(config)
+    wanted = {(e["task"], e["human"], e["beta"], robot) for e in entries for robot in (e["robot"], *REFERENCES)}
+    units = [
+        EpisodeUnit(task, robot, human, config["seed"] + i, config["physics"], beta)
+        for task, human, beta, robot in sorted(wanted, key=str) for i in range(episodes)
+    ]
+    start = time.perf_counter()
+    with ResultsStore(out, {"experiment": "leaderboard", "seed": config["seed"], "config": config}) as store:
+        if store.done:
+            print(f"resuming {out}: found {store.rows} of {len(units)} episodes done", file=sys.stderr)
+        try:
+            with Runner(store, workers, len(units), episode_row, executor=executor, address=address,
+                        unit_name="episode") as runner:
+                done = runner.run(units, "leaderboard")
+        except KeyboardInterrupt:
+            raise Interrupted(f"kept {store.rows} of {len(units)} episodes in {out}; "
+                              "rerun the same command to resume") from None
+
+    def rows_of(task, human, beta, robot):
+        return [strip(done[EpisodeUnit(task, robot, human, config["seed"] + i, config["physics"], beta).uid][0])
+                for i in range(episodes)]
+
+    table = []
+    for e in entries:
+        key = (e["task"], e["human"], e["beta"])
+        summary = summarize({"robot": rows_of(*key, e["robot"]), "random": rows_of(*key, "random"),
+                             "oracle": rows_of(*key, "oracle")}, config["seed"])
+        table.append({**e, **{k: summary[k] for k in ("return", "normalized_score", "statuses", "episodes")}})
+    result = stamp({"experiment": "leaderboard", "episodes": episodes, "physics": config["physics"],
+                    "entries": table, "not_applicable": skipped, "wall_seconds": time.perf_counter() - start},
+                   config, config["seed"])
+    write_json(out / "leaderboard.json", result)
+    (out / "leaderboard.md").write_text(markdown(result, config))
+    plot(result, out / "leaderboard.png")
+    return result
+
+
+def _cell(figure) -> str:
+    return "n/a" if figure["mean"] is None else f"{figure['mean']:.2f} [{figure['low']:.2f}, {figure['high']:.2f}]"
+
+
+def markdown(result: dict, config: dict) -> str:
+    """One table per task: robots down, human models across, normalized score [95% interval]."""
+    lines = [
+        f"Normalized score (random = 0, oracle = 1; mean and bootstrap 95% interval over {result['episodes']} "
+        f"seeded episodes per cell, {'physics' if result['physics'] else 'abstract game'}).",
+        "",
+    ]
+    by_task: dict[str, list[dict]] = {}
+    for entry in result["entries"]:
+        by_task.setdefault(entry["task"], []).append(entry)
+    for task, entries in by_task.items():
+        humans = list(dict.fromkeys(e["human"] for e in entries))
+        robots = list(dict.fromkeys(e["robot"] for e in entries))
+        cells = {(e["robot"], e["human"]): e for e in entries}
+        lines += [f"### {task}", "", "| robot | " + " | ".join(humans) + " |", "|---|" + "---|" * len(humans)]
+        for robot in robots:
+            row = [_cell(cells[(robot, h)]["normalized_score"]) if (robot, h) in cells else "n/a" for h in humans]
+            lines.append(f"| {robot}{' (knows θ)' if robot == 'oracle' else ''} | " + " | ".join(row) + " |")
+        lines.append("")
+    if result["not_applicable"]:
+        lines.append("Not applicable: " + "; ".join(
+            f"{s['robot']} with {s['human']} on {s['task']} ({s['why']})" for s in result["not_applicable"]))
+    return "\n".join(lines) + "\n"
+
+
+def plot(result: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    tasks = list(dict.fromkeys(e["task"] for e in result["entries"]))
+    fig, axes = plt.subplots(1, len(tasks), figsize=(6 * len(tasks), 4), squeeze=False)
+    for ax, task in zip(axes[0], tasks, strict=True):
+        entries = [e for e in result["entries"] if e["task"] == task]
+        humans = list(dict.fromkeys(e["human"] for e in entries))
+        robots = list(dict.fromkeys(e["robot"] for e in entries))
+        width = 0.8 / len(humans)
+        for j, human in enumerate(humans):
+            xs, ys, errs = [], [], [[], []]
+            for i, robot in enumerate(robots):
+                e = next((e for e in entries if e["robot"] == robot and e["human"] == human), None)
+                if e is None or e["normalized_score"]["mean"] is None:
+                    continue
+                f = e["normalized_score"]
+                xs.append(i + (j - (len(humans) - 1) / 2) * width)
+                ys.append(f["mean"])
+                errs[0].append(max(0.0, f["mean"] - f["low"]))
+                errs[1].append(max(0.0, f["high"] - f["mean"]))
+            ax.bar(xs, ys, width, yerr=np.array(errs), capsize=2, label=human)
+        ax.set_xticks(range(len(robots)), robots, rotation=30, fontsize=8)
+        ax.axhline(0.0, color="grey", lw=0.8)
+        ax.axhline(1.0, color="grey", lw=0.8, ls="--")
+        ax.set_title(task, fontsize=10)
+        ax.set_ylabel(f"normalized score (bootstrap 95%, n={result['episodes']} per bar)")
+        ax.legend(title="human model", fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def default_config(tasks=None, humans=None, robots=None, beta: float = 5.0, physics: bool = True, seed: int = 0):
+    return {
+        "tasks": list(tasks or DEFAULT_TASKS),
+        "humans": list(humans or HUMANS),
+        "robots": list(robots or ROBOTS),
+        "beta": float(beta),
+        "physics": bool(physics),
+        "seed": int(seed),
+    }
+
+

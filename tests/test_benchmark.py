@@ -1,0 +1,94 @@
+"""The benchmark protocol: evaluate's normalized score, the leaderboard, plug-in robots, Ray."""
+
+import json
+
+import numpy as np
+import pytest
+
+from cirl_mujoco import cli
+from cirl_mujoco.experiments.episodes import normalized
+
+
+def _evaluate(tmp_path, name, robot, *extra, task="chef-world-small"):
+    out = tmp_path / name
+    argv = ["evaluate", task, "--robot", robot, "--episodes", "6", "--abstract", "--out", str(out), *extra]
+    assert cli.main(argv) == 0
+    return json.loads((out / "evaluate.json").read_text())
+
+
+def test_the_references_score_exactly_zero_and_one(tmp_path):
+    oracle = _evaluate(tmp_path, "o", "oracle", "--human", "boltzmann", "--beta", "1")
+    random = _evaluate(tmp_path, "r", "random", "--human", "boltzmann", "--beta", "1")
+    assert oracle["summary"]["normalized_score"]["mean"] == 1.0
+    assert random["summary"]["normalized_score"]["mean"] == 0.0
+    # the same seeds, the same reference episodes
+    assert oracle["summary"]["references"] == random["summary"]["references"]
+    assert [e["seed"] for e in oracle["episodes"]] == list(range(6))
+
+
+def test_evaluate_reports_episodes_and_a_summary_and_resumes(tmp_path, capsys):
+    first = _evaluate(tmp_path, "e", "cirl-exact", "--human", "rational")
+    assert {"seed", "return", "theta", "statuses"} <= set(first["episodes"][0])
+    for key in ("return", "normalized_score"):
+        assert set(first["summary"][key]) >= {"mean", "low", "high"}
+    assert first["summary"]["normalized_score"]["mean"] == pytest.approx(1.0)  # the optimum, as the oracle
+    capsys.readouterr()
+    again = _evaluate(tmp_path, "e", "cirl-exact", "--human", "rational")
+    assert "found 18 of 18 episodes done" in capsys.readouterr().err
+    assert again["episodes"] == first["episodes"]
+
+
+def test_normalized_score_is_the_references_ratio():
+    paired = np.array([[2.0, 1.0, 5.0], [4.0, 1.0, 5.0]])
+    assert normalized(paired) == pytest.approx((3.0 - 1.0) / (5.0 - 1.0))
+    assert np.isnan(normalized(np.array([[1.0, 1.0, 1.0]])))
+
+
+def test_a_plug_in_robot_is_scored_like_a_built_in(tmp_path):
+    result = _evaluate(tmp_path, "p", "plugin_agents:FirstActionRobot", "--human", "expert")
+    assert result["robot"] == "plugin_agents:FirstActionRobot"
+    assert result["summary"]["normalized_score"]["mean"] is not None
+
+
+def test_ray_episodes_are_the_local_episodes(tmp_path):
+    local = _evaluate(tmp_path, "l", "irl", "--human", "expert", "--workers", "2", task="office-supplies")
+    ray = _evaluate(tmp_path, "y", "irl", "--human", "expert", "--executor", "ray", "--workers", "2",
+                    task="office-supplies")
+    assert local["episodes"] == ray["episodes"]
+    assert local["summary"]["normalized_score"] == ray["summary"]["normalized_score"]
+
+
+def test_leaderboard_writes_its_table_and_says_what_does_not_apply(tmp_path):
+    out = tmp_path / "lb"
+    argv = ["leaderboard", "--episodes", "3", "--abstract", "--tasks", "chef-world-small", "office-supplies",
+            "--robots", "random", "oracle", "irl", "aware", "--humans", "expert", "best-response", "--out", str(out)]
+    assert cli.main(argv) == 0
+    result = json.loads((out / "leaderboard.json").read_text())
+    table = (out / "leaderboard.md").read_text()
+    assert "### chef-world-small-v1" in table and "### office-supplies-v1" in table
+    assert (out / "leaderboard.png").stat().st_size > 0
+    cells = {(e["task"], e["robot"], e["human"]): e for e in result["entries"]}
+    assert cells[("office-supplies-v1", "oracle", "expert")]["normalized_score"]["mean"] == 1.0
+    assert cells[("office-supplies-v1", "random", "expert")]["normalized_score"]["mean"] == 0.0
+    skipped = {(s["task"], s["robot"], s["human"]) for s in result["not_applicable"]}
+    assert ("chef-world-small-v1", "aware", "expert") in skipped
+    assert ("chef-world-small-v1", "irl", "best-response") in skipped
+    assert "Not applicable" in table
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["evaluate", "chef-world", "--robot", "nope"], "unknown robot 'nope'"),
+        (["evaluate", "chef-world", "--robot", "irl", "--episodes", "0"], "--episodes must be in [1, 100,000]"),
+        (["evaluate", "chef-world", "--robot", "aware"], "aware cannot play chef-world-v1"),
+        (["evaluate", "chef-world", "--robot", "irl", "--executor", "slurm"], "--executor must be one of"),
+        (["leaderboard", "--episodes", "-2"], "--episodes must be in [1, 100,000]"),
+    ],
+)
+def test_bad_benchmark_input_is_one_line(tmp_path, capsys, argv, message):
+    out = tmp_path / "o"
+    assert cli.main(argv + ["--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    assert not out.exists()
