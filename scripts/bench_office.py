@@ -8,7 +8,9 @@ Prints, and with --json writes:
 - raw_steps_per_s: bare mj_step(nstep=...) on the same compiled model from a state captured while
   the Jaco carries a crate in its fingers (contacts on: their number is printed), in the same run;
 - logging_share: median over logged episodes of (wall time inside the Rerun recording) / (that
-  episode's wall time). A logged episode records frames and writes the full .rrd.
+  episode's wall time). A logged episode records frames and writes the full .rrd;
+- resting_sleep_steps_per_s / resting_awake_steps_per_s: raw mj_step on the scene at rest with
+  MuJoCo's island sleeping on (as shipped) and off, in the same run.
 Floors from the issues: episode < 5 s, executor_to_raw ≥ 0.5 with contacts on, logging_share < 0.25.
 """
 
@@ -69,6 +71,12 @@ def main(argv=None) -> int:
     mujoco.mj_forward(scene.model, d)
     contacts = int(d.ncon)
     raw = statistics.median(raw_steps_per_second(scene, steps=2000) for _ in range(3))
+    resting = {}
+    for sleep in (True, False):
+        config = cirl_mujoco.load("office-supplies", seed=0, overrides={"scene": {"physics": {"sleep": sleep}}})
+        at_rest = config.build_scene(0)
+        mujoco.mj_step(at_rest.model, at_rest.data, nstep=500)  # long enough for the items to fall asleep
+        resting[sleep] = statistics.median(raw_steps_per_second(at_rest, steps=3000) for _ in range(3))
     episode = statistics.median(plain)
     executor = statistics.median(step_rates)
     figures = {
@@ -79,6 +87,8 @@ def main(argv=None) -> int:
         "executor_to_raw": executor / raw,
         "logging_share": statistics.median(shares),
         "logged_episode_wall_s": statistics.median(logged),
+        "resting_sleep_steps_per_s": resting[True],
+        "resting_awake_steps_per_s": resting[False],
     }
     print(f"episode wall (median of {args.episodes} seeds, no logging): {episode:.3f} s   [floor < 5 s]")
     print(f"episode wall with Rerun logging:                  {figures['logged_episode_wall_s']:.3f} s")
@@ -86,6 +96,8 @@ def main(argv=None) -> int:
     print(f"raw mj_step steps/s, same model, mid-carry state:  {raw:,.0f}  ({contacts} contacts)")
     print(f"executor / raw:                                    {figures['executor_to_raw']:.3f}   [floor ≥ 0.5]")
     print(f"logging share of a logged episode:                 {figures['logging_share']:.3f}   [floor < 0.25]")
+    print(f"raw mj_step at rest, island sleeping on / off:     {resting[True]:,.0f} / {resting[False]:,.0f}"
+          f"  ({resting[True] / resting[False]:.1f}x)")
     if args.json:
         write_json(args.json, {**figures, "episodes": args.episodes, "versions": package_versions()})
         print(f"wrote {args.json}")
