@@ -267,14 +267,15 @@ def pot_contents(scene: Scene) -> np.ndarray:
     return counts
 
 
-def _slot(scene: Scene, moving) -> tuple[np.ndarray, float]:
+def _slot(scene: Scene, moving, seen) -> tuple[np.ndarray, float]:
     """The pot slot (world x, y) with the fewest item origins within slot_radius (first in the
-    configured order on ties), and the height of the highest item top within it (or the floor)."""
+    configured order on ties), and the height of the highest item top within it (or the floor),
+    judged from the item positions `seen(item)` (the planner's view of them)."""
     cfg = scene.config["plan"]
     pot = scene.containers[kitchen_info(scene).pot]
     d = scene.data
     floor = pot.floor_top(d)
-    in_pot = [scene.item_pos(it) for it in scene.items if it is not moving and pot.holds_point(d, d.xpos[it.body_id])]
+    in_pot = [p for p in (seen(it) for it in scene.items if it is not moving) if pot.holds_point(d, p)]
     best, best_count, best_top = None, None, floor
     for offset in cfg["pot_slots"]:
         xy = pot.to_world(d, offset)[:2]
@@ -287,8 +288,9 @@ def _slot(scene: Scene, moving) -> tuple[np.ndarray, float]:
 
 def add_plan(scene: Scene, actor: str, ingredient: int, hand: HandNoise, perception: Perception) -> Plan:
     """`actor` ("human": the hand proxy, "robot": the Jaco) puts one unit of `ingredient` (index) from
-    its bin into the pot, then goes home; the plan ends with a settle. R's grasp comes from its pose
-    estimates; H's release point carries its placement noise. PlanError when the bin is empty;
+    its bin into the pot, then goes home; the plan ends with a settle. R's grasp, and its choice of
+    pot slot, come from its pose estimates of the items (the pot's own pose it knows); H's release
+    point carries its placement noise. PlanError when the bin is empty;
     ValueError for an unknown actor or index."""
     info = kitchen_info(scene)
     if actor not in ACTORS:
@@ -299,7 +301,8 @@ def add_plan(scene: Scene, actor: str, ingredient: int, hand: HandNoise, percept
     if not units:
         raise PlanError(f"the {info.ingredient_names[ingredient]} bin is empty")
     item, carrier, cfg = units[0], ACTORS[actor], scene.config["plan"]
-    slot, top = _slot(scene, item)
+    seen = (lambda it: perception.pose(it)[0]) if carrier == "arm" else scene.item_pos
+    slot, top = _slot(scene, item, seen)
     rim = scene.containers[info.pot].floor_top(scene.data) + info.rim_height
     bottom = max(rim + cfg["rim_clearance"], top + cfg["stack_gap"])
     if carrier == "arm":

@@ -175,12 +175,13 @@ def _in_stock(scene: Scene, owner: str, kind: str) -> list:
     return [it for it in scene.items if it.owner == owner and it.kind == kind and where[it.name].container is None]
 
 
-def _free_slots(scene: Scene, kind: str, owner: str, count: int) -> list[np.ndarray]:
-    """`count` drop-off points (world x, y) in the kind's tray with no item origin within slot_clearance."""
+def _free_slots(scene: Scene, kind: str, owner: str, count: int, seen: list[np.ndarray]) -> list[np.ndarray]:
+    """`count` drop-off points (world x, y) in the kind's tray with no item origin within slot_clearance,
+    judged from the item positions `seen` (the planner's view of them)."""
     cfg = scene.config["plan"]
     tray = scene.containers[kind]
     offsets = cfg["crate_slots" if owner == "robot" else "token_slots"]
-    occupied = [scene.item_pos(it)[:2] for it in scene.items]
+    occupied = [p[:2] for p in seen]
     points = [tray.to_world(scene.data, off)[:2] for off in offsets]
     free = [p for p in points if all(np.linalg.norm(p - q) > cfg["slot_clearance"] for q in occupied)]
     if len(free) < count:
@@ -198,7 +199,8 @@ def human_plan(scene: Scene, action: tuple[int, int], hand: HandNoise) -> Plan:
         if count < 0 or count > len(stock):
             raise PlanError(f"human cannot make {count} {kind}s: {len(stock)} tokens in stock")
         floor = scene.containers[kind].floor_top(scene.data)
-        for token, slot in zip(stock[:count], _free_slots(scene, kind, "human", count), strict=True):
+        seen = [scene.item_pos(it) for it in scene.items]
+        for token, slot in zip(stock[:count], _free_slots(scene, kind, "human", count, seen), strict=True):
             grasp = scene.item_pos(token) + np.array([0.0, 0.0, token.half_height + cfg["hand_clearance"]])
             release = [slot[0], slot[1], floor + cfg["release_gap"] + 2 * token.half_height + cfg["hand_clearance"]]
             primitives += pick_and_place("hand", token.name, grasp, hand.perturb(release), kind, cfg["hand_transit"])
@@ -219,7 +221,8 @@ def _crates_for(stock: list, units: int) -> list:
 
 def robot_plan(scene: Scene, action: tuple[int, int], perception: Perception) -> Plan:
     """The arm puts crates holding exactly pa paperclips and qa staples into their trays, then goes
-    home. Grasp points and yaws come from R's pose estimates (`perception`), not from the truth."""
+    home. Grasp points and yaws, and which tray slots are free, come from R's pose estimates
+    (`perception`) of the items, not from the truth; the trays' own poses R knows."""
     cfg = scene.config["plan"]
     primitives: list[Primitive] = []
     for kind, units in zip(KINDS, action, strict=True):
@@ -227,7 +230,8 @@ def robot_plan(scene: Scene, action: tuple[int, int], perception: Perception) ->
             raise PlanError(f"robot cannot make {units} {kind}s")
         crates = _crates_for(_in_stock(scene, "robot", kind), units)
         floor = scene.containers[kind].floor_top(scene.data)
-        for crate, slot in zip(crates, _free_slots(scene, kind, "robot", len(crates)), strict=True):
+        seen = [perception.pose(it)[0] for it in scene.items]
+        for crate, slot in zip(crates, _free_slots(scene, kind, "robot", len(crates), seen), strict=True):
             position, yaw = perception.pose(crate)
             tool_yaw = grasp_yaw(yaw, cfg["grasp_yaw"])
             release = [slot[0], slot[1], floor + cfg["release_gap"] + crate.half_height]
