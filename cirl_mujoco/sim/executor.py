@@ -108,7 +108,7 @@ class Release:
 
 @dataclass(frozen=True)
 class Settle:
-    """Hold still until every item is at rest (at least executor.settle_time)."""
+    """Hold still until every item and container is at rest (at least executor.settle_time)."""
 
 
 Step = MoveArm | MoveArmHome | PlaceArm | MoveHand | Grasp | Release | Settle
@@ -256,8 +256,11 @@ class Executor:
         self.phase: str | None = None
         self._cfg = cfg
         self._speeds = {name: float(cfg["arm"][f"{name}_speed"]) for name in SPEEDS}
-        self._item_dofs = np.array(
-            [dof for it in scene.items for dof in range(it.dof_adr, it.dof_adr + 6)], dtype=np.int64
+        # Every free body's dofs (items and containers): settling waits for all of them.
+        free = [j for j in range(scene.model.njnt) if scene.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+        self._free_dofs = np.array(
+            [dof for j in free for dof in range(scene.model.jnt_dofadr[j], scene.model.jnt_dofadr[j] + 6)],
+            dtype=np.int64,
         )
         self._finger_lookup = np.zeros(scene.model.ngeom, dtype=bool)
         self._finger_lookup[list(scene.finger_geoms)] = True
@@ -507,7 +510,7 @@ class Executor:
         d, cfg = self.scene.data, self._cfg["executor"]
         start = d.time
         while True:
-            speeds = d.qvel[self._item_dofs]
+            speeds = d.qvel[self._free_dofs]
             resting = speeds.size == 0 or float(np.max(np.abs(speeds))) < cfg["settle_speed"]
             if d.time - start >= cfg["settle_time"] and resting:
                 return
