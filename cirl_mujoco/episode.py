@@ -1,11 +1,12 @@
 """The one loop that joins agents and worlds: decide -> execute -> observe -> update.
 
-Data goes one way. At each step of a finite CIRL game the robot acts on what it observed, the human
-model (which knows θ) acts on the same observation, the world executes both (in physics, or on the
-abstract game) and reports the abstract state it reached, what it showed of H's action and the
-reward it paid; the next observation is built from that report alone. Nothing here imports mujoco
-or rerun: the world and the logger are passed in, so the same loop runs against physics or against
-`AbstractWorld`.
+Data goes one way. At each step of a game (a finite CIRLGame, or a view with the same stepping
+attributes, `SteppedGame`, such as goal reaching's NavigationView) the robot acts on what it
+observed, the human model (which knows θ) acts on the same observation, the world executes both (in
+physics, or on the abstract game) and reports the abstract state it reached, what it showed of H's
+action and the reward it paid; the next observation is built from that report alone. Nothing here
+imports mujoco or rerun: the world and the logger are passed in, so the same loop runs against
+physics or against an abstract world.
 """
 
 from __future__ import annotations
@@ -19,16 +20,31 @@ from cirl_mujoco.agents.protocol import Human, Observation, Robot
 from cirl_mujoco.core.game import CIRLGame
 
 
+class SteppedGame(Protocol):
+    """What the loop needs of a game: its horizon and discount, how many actions each player has,
+    and names for states and actions (for logs and results). CIRLGame has them; so does every view
+    of a task's episode that steps through a Session."""
+
+    horizon: int
+    discount: float
+    num_human_actions: int
+    num_robot_actions: int
+    state_names: tuple[str, ...]
+    human_action_names: tuple[str, ...]
+    robot_action_names: tuple[str, ...]
+
+
 @dataclass(frozen=True)
 class Execution:
-    """What the world reports after running one plan: who ran it, for which abstract action, how it
+    """What the world reports after running one plan: who ran it, for which abstract action (None
+    for a plan that is no action of the game, such as the arm put at a phase's start cell), how it
     went (executor status, or "ok" on the abstraction), when it ended, how many physics steps it
     took, why it failed (empty when ok), and its effect: how each count the world reads back (tray
     counts, the pot's contents) changed during the plan (non-zero changes only; None where
     nothing is read back, on the abstraction)."""
 
     actor: str
-    action: int
+    action: int | None
     status: str
     sim_time: float
     physics_steps: int
@@ -61,7 +77,8 @@ class World(Protocol):
 
 
 class EpisodeLog(Protocol):
-    def belief(self, label: str, step: int, sim_time: float, belief) -> None: ...
+    """Where the loop reports each decision and execution; a log with a `belief(label, step,
+    sim_time, belief)` method also gets the belief of a robot that exposes one (a finite Θ's)."""
 
     def decision(self, step: int, sim_time: float, text: str) -> None: ...
 
@@ -70,12 +87,12 @@ class EpisodeLog(Protocol):
 
 @dataclass
 class EpisodeTrace:
-    """One episode: per step the state R acted in, both actions, what R saw of H, whether the state
-    read back after the step matched physics exactly, the reward and (for a robot that exposes one)
-    R's belief when it acted; the executions in order; the
-    discounted return; and why it stopped early, if it did."""
+    """One episode: θ as the task names it (an index into a finite Θ, or goal reaching's θ vector);
+    per step the state R acted in, both actions, what R saw of H, whether the state read back after
+    the step matched physics exactly, the reward and (for a robot that exposes one) R's belief when
+    it acted; the executions in order; the discounted return; and why it stopped early, if it did."""
 
-    theta_index: int
+    theta: object
     states: list = field(default_factory=list)
     human_actions: list = field(default_factory=list)
     robot_actions: list = field(default_factory=list)
@@ -91,6 +108,17 @@ class EpisodeTrace:
     def discounted_return(self) -> float:
         return float(sum(r * self.discount**t for t, r in enumerate(self.rewards)))
 
+    def named_steps(self, game: SteppedGame) -> list[dict]:
+        """Each step as results report it: the state R acted in, both actions and what R saw of H's,
+        by the game's names, and whether the state read back after the step was exact."""
+        names_h, names_r = game.human_action_names, game.robot_action_names
+        return [
+            {"t": t, "state": None if s is None else game.state_names[s], "human": names_h[h], "robot": names_r[r],
+             "observed_human": None if o is None else names_h[o], "exact": e}
+            for t, (s, h, r, o, e) in enumerate(zip(self.states, self.human_actions, self.robot_actions,
+                                                    self.observed_human_actions, self.exact_states, strict=False))
+        ]
+
 
 class Session:
     """One episode stepped from outside: the world and the human model inside, R's actions in.
@@ -102,11 +130,9 @@ class Session:
     whatever calls their step.
     """
 
-    def __init__(
-        self, game: CIRLGame, world: World, human: Human | None, theta_index: int, log: EpisodeLog | None = None
-    ):
+    def __init__(self, game: SteppedGame, world: World, human: Human | None, theta, log: EpisodeLog | None = None):
         self.game, self.world, self.human, self.log = game, world, human, log
-        self.trace = EpisodeTrace(theta_index=theta_index, discount=game.discount)
+        self.trace = EpisodeTrace(theta=theta, discount=game.discount)
         self.observation: Observation | None = None
         self.done = False
         self.sim_time = 0.0
@@ -152,22 +178,22 @@ class Session:
 
 
 def run_episode(
-    game: CIRLGame,
+    game: SteppedGame,
     world: World,
     robot: Robot,
     human: Human,
-    theta_index: int,
+    theta,
     log: EpisodeLog | None = None,
 ) -> EpisodeTrace:
     """Play the game's horizon in `world` with agents already reset for this episode."""
-    session = Session(game, world, human, theta_index, log)
+    session = Session(game, world, human, theta, log)
     observation = session.start()
     while not session.done:
         a_r = robot.act(observation)
         belief = getattr(robot, "belief", None)
         if belief is not None:
             session.trace.beliefs.append(belief.probs.tolist())
-            if log:
+            if hasattr(log, "belief"):
                 log.belief("current", observation.t, session.sim_time, belief)
         observation, _, _ = session.step(a_r)
     return session.trace
@@ -179,8 +205,8 @@ def _check_action(action: int, count: int, who: str) -> None:
 
 
 class AbstractWorld:
-    """The game itself as a world: transitions drawn from T with a seeded stream, H's action seen as
-    chosen, rewards from R. What physics is measured against."""
+    """A finite CIRLGame itself as a world: transitions drawn from T with a seeded stream, H's action
+    seen as chosen, rewards from R. What physics is measured against."""
 
     def __init__(self, game: CIRLGame, theta_index: int, seed: int):
         self.game, self.theta = game, theta_index

@@ -2,34 +2,39 @@
 
 A robot is any object with `reset(info)` and `act(observation) -> action`:
 - `info` (TaskInfo) describes the task and its game without θ: the abstract CIRLGame (states,
-  actions, dynamics, the Θ grid and its prior), the execution-noise term ε of the observation
-  model, and a seed for the robot's own randomness;
+  actions, dynamics, the Θ grid and its prior) of a finite-game task, or goal reaching's
+  NavigationView of the episode (grid, phases, RBF centres, λ); the execution-noise term ε of the
+  observation model, and a seed for the robot's own randomness;
 - `observation` (Observation) is what R may know at that step: the step index, the abstract state
   read back from physics, what H did at the previous step as inferred from physics (never what H
   chose), and R's own previous action.
-A human model has the same two methods and also sees θ (`HumanInfo.theta_index`). A robot that is
-given θ as well (the oracle, an upper reference) says so with `privileged = True`; the runner gives
-θ to no other robot.
+A human model has the same two methods and also sees θ (`HumanInfo.theta_index` on a finite game,
+`HumanInfo.theta` on goal reaching's continuous Θ). A robot that is given θ as well (the oracle, an
+upper reference) says so with `privileged = True`; the runner gives θ to no other robot.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
 from cirl_mujoco.core.game import CIRLGame
 
+if TYPE_CHECKING:
+    from cirl_mujoco.domains.navigation_view import NavigationView
+
 
 @dataclass(frozen=True)
 class TaskInfo:
     """What R knows before an episode. `epsilon` is the probability that what physics shows of H's
-    action is not what H chose (the observation model's execution noise: docs/physics.md); `seed`
-    seeds the agent's own randomness."""
+    action is not what H chose (the observation model's execution noise: docs/physics.md; 0 on goal
+    reaching, whose robots model H's noise through the rationality λ instead); `seed` seeds the
+    agent's own randomness."""
 
     task: str
-    game: CIRLGame
+    game: CIRLGame | NavigationView
     epsilon: float
     seed: int
     # The task's order for breaking ties between H's equally good actions (None: lowest index),
@@ -39,9 +44,12 @@ class TaskInfo:
 
 @dataclass(frozen=True)
 class HumanInfo(TaskInfo):
-    """What H knows: everything R knows, and θ (an index into game.theta_values)."""
+    """What H knows: everything R knows, and θ: on a finite game `theta_index`, an index into
+    game.theta_values; on goal reaching `theta`, the θ vector of its continuous Θ = [−1, 1]^k
+    (None on finite games)."""
 
     theta_index: int = 0
+    theta: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)

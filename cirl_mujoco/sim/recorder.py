@@ -36,6 +36,11 @@ class FrameRecorder:
         self._ee = np.empty((capacity, 3))
 
     @property
+    def count(self) -> int:
+        """Frames recorded so far."""
+        return self._n
+
+    @property
     def enabled(self) -> bool:
         return self.every > 0
 

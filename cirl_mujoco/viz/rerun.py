@@ -237,17 +237,14 @@ def entity_paths(path: str | Path) -> set[str]:
     return {str(chunk.entity_path) for chunk in RrdReader(str(path)).stream()}
 
 
-class GameBeliefLog:
-    """The episode loop's log (episode.EpisodeLog) written into an `EpisodeRecording`."""
+class DecisionLog:
+    """The episode loop's log (episode.EpisodeLog) written into an `EpisodeRecording`: each decision
+    and each execution, as text on the decision time line."""
 
-    def __init__(self, recording: EpisodeRecording, game, plot_mean: bool = True):
-        self.recording, self.theta, self.plot_mean = recording, game.theta_values, plot_mean
+    def __init__(self, recording: EpisodeRecording):
+        self.recording = recording
         # The latest decision step: executions belong to it (a joint step may execute two plans).
         self._step = 0
-
-    def belief(self, label, step, sim_time, belief) -> None:
-        mean = belief.mean(self.theta) if self.plot_mean else None
-        self.recording.log_belief(label, step, sim_time, belief.probs, self.theta, mean)
 
     def decision(self, step, sim_time, text) -> None:
         self._step = step
@@ -258,6 +255,18 @@ class GameBeliefLog:
             self._step, execution.sim_time,
             f"{execution.actor} finished: {execution.status} ({execution.physics_steps} physics steps)",
         )
+
+
+class GameBeliefLog(DecisionLog):
+    """A DecisionLog that also plots R's belief over a finite game's Θ when R acts."""
+
+    def __init__(self, recording: EpisodeRecording, game, plot_mean: bool = True):
+        super().__init__(recording)
+        self.theta, self.plot_mean = game.theta_values, plot_mean
+
+    def belief(self, label, step, sim_time, belief) -> None:
+        mean = belief.mean(self.theta) if self.plot_mean else None
+        self.recording.log_belief(label, step, sim_time, belief.probs, self.theta, mean)
 
 
 HAND_COLOR = (230, 150, 60)
