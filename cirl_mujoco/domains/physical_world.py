@@ -1,11 +1,13 @@
 """What every physical world does around one abstract action: plan it, run it, read the counts back.
 
 `PlanRunner` owns a scene's executor and the episode's noise streams (H's placement noise, R's pose
-estimates), runs each plan with the frame recorder, keeps every executor result, logs the read-back
+estimates; none in a scene without a randomization table, the goal-reaching one), runs each plan
+with the frame recorder, keeps every executor result, logs the read-back
 counts after each plan (for the Rerun plots), and turns a plan that cannot be made (an empty bin, a
 full tray) into an Execution with status "refused" instead of an exception: the world could not do
 it, which is a fact about physics, not a bug. After an "unstable" result the physics state cannot
-be trusted; `broken` then says why and the episode must stop.
+be trusted; `broken` then says why and the episode must stop. `physics_figures` is what every
+physical episode reports of its plans.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ class PlanRunner:
         self.scene = scene
         self.executor = Executor(scene, observer=observer)
         self.recorder = recorder
-        ranges = Ranges.of(scene.config["randomization"])
+        ranges = Ranges.of(scene.config["randomization"]) if "randomization" in scene.config else Ranges()
         self.hand = HandNoise(ranges, stream(seed, "hand"))
         self.perception = Perception(scene, ranges, stream(seed, "perception"))
         self.counts = counts
@@ -49,3 +51,27 @@ class PlanRunner:
             self.broken = f"physics became unstable ({result.detail})"
         effect = {name: after[name] - before[name] for name in after if after[name] != before[name]}
         return Execution(actor, action, result.status, float(d.time), result.steps, result.detail, effect)
+
+
+def physics_figures(executions: list[Execution], results: list[ExecutionResult], scene: Scene) -> dict:
+    """An episode's figures from its executions (in order; refused ones ran no plan) and the executor
+    results of the plans that ran: each primitive's outcome with the actor of its plan, the largest
+    deviation of the tool point from its straight segments, the fewest finger geoms on each carried
+    item, simulated seconds, and physics steps per wall second of every plan and of R's."""
+    actors = [e.actor for e in executions if e.status != REFUSED]
+    steps = sum(r.steps for r in results)
+    wall = sum(r.wall_seconds for r in results)
+    robot_steps = sum(r.steps for a, r in zip(actors, results, strict=True) if a == "robot")
+    robot_wall = sum(r.wall_seconds for a, r in zip(actors, results, strict=True) if a == "robot")
+    return {
+        "primitives": [
+            {"actor": actor, "kind": o.kind, "item": o.item, "success": o.success, "detail": o.detail}
+            for actor, r in zip(actors, results, strict=True)
+            for o in r.outcomes
+        ],
+        "max_deviation_m": max((r.max_deviation for r in results), default=0.0),
+        "carry_contacts": {name: c for r in results for name, c in r.carry_contacts.items()},
+        "sim_seconds": float(scene.data.time),
+        "steps_per_second": steps / wall if wall > 0 else 0.0,
+        "robot_steps_per_second": robot_steps / robot_wall if robot_wall > 0 else 0.0,
+    }

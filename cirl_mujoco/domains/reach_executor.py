@@ -6,8 +6,8 @@ abstract path in the reach scene (reach_scene.py): the arm is placed at the path
 (executor.PlaceArm, no simulated time), then every further cell is one `move_plan` through the arm
 controller, whoever "drives" (phase "demonstration": H teleoperates, Plan.actor "human";
 "deployment": R, actor "robot"). After each move the physical end-effector is read back and
-discretised with reach_scene.cell_of; those cells, not the commanded ones, are returned. An end-effector
-off the grid (only possible after a failed move) is reported as the nearest cell.
+discretised with reach_scene.nearest_cell; those cells, not the commanded ones, are returned (an
+end-effector off the grid, only possible after a failed move, is reported as the nearest cell).
 
 Every call starts from a reset scene, so a path's outcome depends on the path and the trial only,
 never on which paths ran before in this process: results do not change with how trials are chunked
@@ -26,11 +26,11 @@ from cirl_mujoco.domains.reach_scene import (
     build_reach_scene,
     cell_centre,
     cell_index,
-    cell_of,
     default_reach_config,
     grid_coords,
     index_cell,
     move_plan,
+    nearest_cell,
     set_rbf,
     start_plan,
 )
@@ -131,12 +131,7 @@ class ReachPathExecutor:
             sim += result.sim_seconds
             position = scene.ee_pos()
             ee.append(position)
-            seen = cell_of(scene, position)
-            if seen is None:  # off the grid after a failed move: the nearest cell
-                info = scene.extra
-                x, y = grid_coords(scene, position)
-                seen = (int(np.clip(round(y), 0, info.rows - 1)), int(np.clip(round(x), 0, info.cols - 1)))
-            realized.append(cell_index(scene, seen))
+            realized.append(cell_index(scene, nearest_cell(scene, position)))
         ee_array = np.array(ee)
         run = PathRun(
             phase=phase,

@@ -15,7 +15,8 @@ Cartesian segment, through the same controller as every other arm motion (H "tel
 plans; only Plan.actor differs). `start_plan(scene, cell)` puts the arm at a cell at once (IK from
 the home pose written into the joints, no simulated time; see executor.PlaceArm): the deployment
 start, or the episode start. What the abstract layer sees is the physical end-effector read back
-with `cell_of` (or `cells_of` over a recorded path), never the commanded cell.
+with `cell_of` (or `cells_of` over a recorded path, or `nearest_cell` where a cell is needed even off
+the grid), never the commanded cell.
 """
 
 from __future__ import annotations
@@ -256,6 +257,14 @@ def cell_of(scene: Scene, position) -> tuple[int, int] | None:
     """The (row, col) under a world position (e.g. scene.ee_pos()), None when it is off the grid."""
     row, col = cells_of(scene, np.asarray(position, dtype=float).reshape(1, -1))[0]
     return None if row < 0 else (int(row), int(col))
+
+
+def nearest_cell(scene: Scene, position) -> tuple[int, int]:
+    """The (row, col) under a world position, or, off the grid (only after a failed move), the
+    grid's nearest cell."""
+    info = _info(scene)
+    x, y = np.floor(grid_coords(scene, position) + 0.5)
+    return int(np.clip(y, 0, info.rows - 1)), int(np.clip(x, 0, info.cols - 1))
 
 
 def _actor(actor: str) -> str:
