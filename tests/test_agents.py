@@ -38,13 +38,13 @@ def test_irl_and_aware_robots_are_acirls_best_responses(office, name, rule_index
     reference = acirl.robot_best_response(office, rule)
     for a_h in range(3):
         expected = reference.action(START, a_h, 1, after_human(a_h))
-        assert _deployment_action(make_robot(name), office, a_h) == expected
+        assert _deployment_action(make_robot(name, family="finite"), office, a_h) == expected
 
 
 def test_execution_noise_keeps_an_impossible_observation_from_crashing(office):
     """(1,1) is something π_E never plays at θ = 0.2 ... but an irl robot seeing it in a world where
     physics garbles actions keeps a belief that still covers every θ."""
-    robot = make_robot("irl")
+    robot = make_robot("irl", family="finite")
     robot.reset(_info(office, epsilon=0.05))
     robot.act(Observation(0, START, None, None))
     robot.act(Observation(1, after_human(1), 1, 0))
@@ -73,7 +73,7 @@ def test_cirl_exact_with_a_rational_human_earns_the_solver_value():
 
 def test_random_robot_is_seeded_and_covers_its_actions(office):
     def actions(seed):
-        robot = make_robot("random")
+        robot = make_robot("random", family="finite")
         robot.reset(_info(office, seed=seed))
         return [robot.act(Observation(t, START, None, None)) for t in range(60)]
 
@@ -83,8 +83,8 @@ def test_random_robot_is_seeded_and_covers_its_actions(office):
 
 def test_the_oracle_alone_is_told_theta():
     task = cirl_mujoco.load("office-supplies", seed=0)
-    robot = make_robot("plugin_agents:FirstActionRobot", tag="x")
-    human = make_human("expert")
+    robot = make_robot("plugin_agents:FirstActionRobot", family="finite", tag="x")
+    human = make_human("expert", family="finite")
     result = task.run_episode(theta=0.8, agents=(robot, human), physics=False)
     assert robot.tag == "x" and result["steps"][1]["robot"] == "0,90"
     (info,) = robot.infos
@@ -98,11 +98,16 @@ def test_names_resolve_and_bad_names_are_one_line():
     rows = listing()
     assert {r["name"] for r in rows["humans"]} >= {"expert", "best-response", "rational", "boltzmann"}
     with pytest.raises(UnknownNameError, match="unknown robot 'nope'"):
-        make_robot("nope")
+        make_robot("nope", family="finite")
     with pytest.raises(UnknownNameError, match="cannot import robot"):
-        make_robot("no_such_module_here:Robot")
+        make_robot("no_such_module_here:Robot", family="finite")
     with pytest.raises(UnknownNameError, match="has no attribute Nope"):
-        make_robot("plugin_agents:Nope")
+        make_robot("plugin_agents:Nope", family="finite")
+    with pytest.raises(UserError, match="'instructive' does not apply to finite CIRL games"):
+        make_human("instructive", family="finite")
+    with pytest.raises(UserError, match="'aware' does not apply to the navigation game"):
+        make_robot("aware", family="navigation")
+    assert {r["name"]: r["families"] for r in rows["humans"]}["instructive"] == ["navigation"]
     with pytest.raises(UserError, match="takes no option --beta"):
-        make_human("expert", beta=2.0)
-    assert make_human("boltzmann", beta=2.0).solved.beta == 2.0
+        make_human("expert", family="finite", beta=2.0)
+    assert make_human("boltzmann", family="finite", beta=2.0).solved.beta == 2.0

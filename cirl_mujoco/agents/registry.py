@@ -1,13 +1,17 @@
 """Robots and human models by name: the built-in ones, `module:attr` names, and installed plug-ins.
 
-A name resolves, in this order, to
-- a built-in agent (ROBOTS / HUMANS below);
+Names resolve per game family, because what an agent computes depends on the game: "finite" (a
+finite CIRLGame: office supplies, ChefWorld; agents/finite.py) and "navigation" (goal reaching's
+NavigationView; agents/navigation.py). A task asks for its own family (`task.family`). A name
+resolves, in this order, to
+- a built-in agent of that family (FACTORIES below); a built-in of another family only is a one-line
+  UserError saying where it applies (the leaderboard turns it into "n/a");
 - an agent a pip-installed package registers under the entry-point group `cirl_mujoco.robots` or
-  `cirl_mujoco.humans` (the entry point's name is the agent's name);
+  `cirl_mujoco.humans` (the entry point's name is the agent's name), for every family;
 - `module:attr`, an importable factory: a class or function called with the options, returning an
-  object with `reset(info)` and `act(observation)` (agents/protocol.py).
-Options (e.g. Boltzmann β) are keyword arguments of the factory; a factory that does not take one
-is told so in one line.
+  object with `reset(info)` and `act(observation)` (agents/protocol.py), for every family.
+Options (e.g. Boltzmann β, the instructive human's η) are keyword arguments of the factory; a
+factory that does not take one is told so in one line.
 """
 
 from __future__ import annotations
@@ -20,25 +24,51 @@ from cirl_mujoco.agents import finite
 from cirl_mujoco.errors import UnknownNameError, UserError
 
 ROBOT_GROUP, HUMAN_GROUP = "cirl_mujoco.robots", "cirl_mujoco.humans"
+FAMILIES = {
+    "finite": "finite CIRL games (office supplies, ChefWorld)",
+    "navigation": "the navigation game (goal reaching)",
+}
 
-ROBOTS = {
-    "random": finite.RandomRobot,
-    "oracle": finite.OracleRobot,
-    "irl": finite.irl_robot,
-    "aware": finite.aware_robot,
-    "cirl-exact": lambda: finite.PolicyRobot("generalized"),
-    "point-based": lambda: finite.PolicyRobot("point-based"),
+FACTORIES = {
+    "robot": {
+        "finite": {
+            "random": finite.RandomRobot,
+            "oracle": finite.OracleRobot,
+            "irl": finite.irl_robot,
+            "aware": finite.aware_robot,
+            "cirl-exact": lambda: finite.PolicyRobot("generalized"),
+            "point-based": lambda: finite.PolicyRobot("point-based"),
+        },
+        "navigation": {  # "module:attr", imported on first use (torch, which `import cirl_mujoco` spares)
+            "random": finite.RandomRobot,  # uniform over info.game's robot actions: any game's
+            "oracle": "cirl_mujoco.agents.navigation:OracleRobot",
+            "irl": "cirl_mujoco.agents.navigation:IRLRobot",
+        },
+    },
+    "human model": {
+        "finite": {
+            "expert": finite.expert_human,
+            "best-response": finite.best_response_human,
+            "rational": lambda: finite.PolicyHuman("rational"),
+            "boltzmann": lambda beta=5.0: finite.PolicyHuman("boltzmann", beta),
+        },
+        "navigation": {
+            "expert": "cirl_mujoco.agents.navigation:expert_human",
+            "instructive": "cirl_mujoco.agents.navigation:instructive_human",
+        },
+    },
 }
-HUMANS = {
-    "expert": finite.expert_human,
-    "best-response": finite.best_response_human,
-    "rational": lambda: finite.PolicyHuman("rational"),
-    "boltzmann": lambda beta=5.0: finite.PolicyHuman("boltzmann", beta),
-}
+
+
+def _names(kind: str) -> tuple[str, ...]:
+    return tuple(dict.fromkeys(name for table in FACTORIES[kind].values() for name in table))
+
+
+ROBOTS, HUMANS = _names("robot"), _names("human model")  # every built-in name, in listing order
 DESCRIPTIONS = {
     "random": "uniform over R's actions (the lower reference)",
     "oracle": "knows θ: the full-information team optimum (the upper reference, privileged)",
-    "irl": "classic IRL: assumes an expert human, acts on its posterior",
+    "irl": "classic IRL: assumes an expert human (finite: acts on its posterior; navigation: MaxEnt IRL)",
     "aware": "best response to the human's best response br(br(π_E)) (apprenticeship games)",
     "cirl-exact": "the generalized Bellman update's optimal CIRL policy",
     "point-based": "the point-based CIRL solver's policy",
@@ -46,6 +76,7 @@ DESCRIPTIONS = {
     "best-response": "br(br(π_E)): best response to the irl robot (apprenticeship games)",
     "rational": "the CIRL coordination optimum's human policy",
     "boltzmann": "Boltzmann-rational human with rationality β (--beta)",
+    "instructive": "instructive demonstration: reward minus η·‖φ_θ − φ(τ)‖² (--eta; default cross-validated)",
 }
 
 
@@ -53,24 +84,36 @@ def _entry_points(group: str) -> dict:
     return {ep.name: ep for ep in metadata.entry_points(group=group)}
 
 
-def _resolve(name: str, builtins: dict, group: str, kind: str):
-    if name in builtins:
-        return builtins[name]
+def _resolve(name: str, family: str, kind: str, group: str):
+    if family not in FAMILIES:
+        raise ValueError(f"unknown game family {family!r} (known: {', '.join(FAMILIES)})")
+    builtins = FACTORIES[kind]
+    if name in builtins[family]:
+        factory = builtins[family][name]
+        return _imported(factory, kind) if isinstance(factory, str) else factory
+    elsewhere = [FAMILIES[f] for f, table in builtins.items() if name in table]
+    if elsewhere:
+        raise UserError(f"{kind} '{name}' does not apply to {FAMILIES[family]}; it plays {' and '.join(elsewhere)}")
     installed = _entry_points(group)
     if name in installed:
         return installed[name].load()
-    module_name, sep, attr = name.partition(":")
-    if sep:
-        try:
-            module = importlib.import_module(module_name)
-        except ImportError as err:
-            raise UnknownNameError(f"cannot import {kind} '{name}': {err}") from None
-        try:
-            return getattr(module, attr)
-        except AttributeError:
-            raise UnknownNameError(f"{kind} '{name}': module {module_name} has no attribute {attr}") from None
-    known = sorted(builtins) + sorted(installed)
+    if ":" in name:
+        return _imported(name, kind)
+    known = sorted(builtins[family]) + sorted(installed)
     raise UnknownNameError(f"unknown {kind} '{name}' (known: {', '.join(known)}; or module:attr)")
+
+
+def _imported(name: str, kind: str):
+    """The attribute `attr` of module `module` for a name "module:attr"."""
+    module_name, _, attr = name.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as err:
+        raise UnknownNameError(f"cannot import {kind} '{name}': {err}") from None
+    try:
+        return getattr(module, attr)
+    except AttributeError:
+        raise UnknownNameError(f"{kind} '{name}': module {module_name} has no attribute {attr}") from None
 
 
 def _build(factory, name: str, kind: str, options: dict):
@@ -91,14 +134,14 @@ def _build(factory, name: str, kind: str, options: dict):
     return agent
 
 
-def make_robot(name: str, **options):
-    """A fresh robot object for `name` (see the module docstring)."""
-    return _build(_resolve(name, ROBOTS, ROBOT_GROUP, "robot"), name, "robot", options)
+def make_robot(name: str, *, family: str, **options):
+    """A fresh robot object for `name` in games of `family` (see the module docstring)."""
+    return _build(_resolve(name, family, "robot", ROBOT_GROUP), name, "robot", options)
 
 
-def make_human(name: str, **options):
-    """A fresh human-model object for `name`."""
-    return _build(_resolve(name, HUMANS, HUMAN_GROUP, "human model"), name, "human model", options)
+def make_human(name: str, *, family: str, **options):
+    """A fresh human-model object for `name` in games of `family`."""
+    return _build(_resolve(name, family, "human model", HUMAN_GROUP), name, "human model", options)
 
 
 def is_privileged(robot) -> bool:
@@ -107,12 +150,19 @@ def is_privileged(robot) -> bool:
 
 
 def listing() -> dict[str, list[dict]]:
-    """Every robot and human model `list` shows: built-ins with a description, then plug-ins."""
+    """Every robot and human model `list` shows: built-ins with a description and the game families
+    they play, then plug-ins (which play every family)."""
     rows = {}
-    for kind, builtins, group in (("robots", ROBOTS, ROBOT_GROUP), ("humans", HUMANS, HUMAN_GROUP)):
-        rows[kind] = [{"name": n, "description": DESCRIPTIONS[n], "source": "built-in"} for n in builtins]
-        rows[kind] += [
-            {"name": n, "description": ep.value, "source": ep.dist.name if ep.dist else "entry point"}
+    for key, kind, group in (("robots", "robot", ROBOT_GROUP), ("humans", "human model", HUMAN_GROUP)):
+        tables = FACTORIES[kind]
+        rows[key] = [
+            {"name": n, "description": DESCRIPTIONS[n], "source": "built-in",
+             "families": [f for f, table in tables.items() if n in table]}
+            for n in _names(kind)
+        ]
+        rows[key] += [
+            {"name": n, "description": ep.value, "source": ep.dist.name if ep.dist else "entry point",
+             "families": list(FAMILIES)}
             for n, ep in sorted(_entry_points(group).items())
         ]
     return rows

@@ -1,6 +1,6 @@
 """`cirl-mujoco list`: every task spec in tasks/ with its kind and description, then every robot and
 human model (built-in, and those pip-installed packages register under the `cirl_mujoco.robots` /
-`cirl_mujoco.humans` entry-point groups).
+`cirl_mujoco.humans` entry-point groups) with the game families it plays (agents/registry.py).
 
 A spec file that cannot be read does not hide the others: every readable task is listed, and each
 broken file is named on stderr (and under "broken" in the JSON), one line each.
@@ -36,7 +36,8 @@ def run(args) -> int:
         width = max(len(a["name"]) for a in agents[kind])
         for agent in agents[kind]:
             source = "" if agent["source"] == "built-in" else f"  [{agent['source']}]"
-            print(f"  {agent['name']:<{width}}  {agent['description']}{source}")
+            print(f"  {agent['name']:<{width}}  {agent['description']}  (games: {', '.join(agent['families'])})"
+                  f"{source}")
     if args.json:
         write_json(args.json, stamp({"tasks": rows, "broken": broken, **agents}, None, None))
     return 0

@@ -33,6 +33,7 @@ def check_epsilon(epsilon: float, where: str) -> None:
 class FiniteGameTask:
     """`cirl_mujoco.load(name, seed=S)` for a finite-game task: .game, .build_scene(), .run_episode()."""
 
+    family = "finite"  # the agent registry's game family (agents/registry.py)
     tie_preference: tuple[int, ...] | None = None
     # Whether Θ has coordinates whose belief mean is worth plotting (office θ: yes; recipes: no).
     plot_belief_mean = True
@@ -98,6 +99,10 @@ class FiniteGameTask:
         prior = self.game.initial.sum(axis=0)
         return int(rng.choice(prior.size, p=prior / prior.sum()))
 
+    def episode_options(self, seed: int) -> dict:
+        """The run_episode options of the benchmark's episode `seed`: its θ drawn from the prior."""
+        return {self.theta_option: self.theta_label(self.sample_theta(seed))}
+
     def info(self, seed: int) -> TaskInfo:
         return TaskInfo(
             task=self.name,
@@ -107,9 +112,18 @@ class FiniteGameTask:
             human_tie_preference=self.tie_preference,
         )
 
+    @staticmethod
+    def human_info(info: TaskInfo, theta_index: int) -> HumanInfo:
+        """What H knows of the episode `info` describes: that, and θ."""
+        return HumanInfo(**vars(info), theta_index=int(theta_index))
+
+    def beta_for(self, human: str, beta: float | None) -> float | None:
+        """The Boltzmann β a human model plays with: the one given, else the spec's for boltzmann."""
+        return self.config["episode"]["beta"] if beta is None and human == "boltzmann" else beta
+
     def agents(self, robot: str, human: str, beta: float | None):
         """Fresh robot and human objects by registry name (see agents/registry.py)."""
-        return make_robot(robot), make_human(human, beta=beta)
+        return make_robot(robot, family=self.family), make_human(human, family=self.family, beta=beta)
 
     def run_episode(
         self,
@@ -135,14 +149,14 @@ class FiniteGameTask:
         ep = self.config["episode"]
         k = self.theta_index(theta_value)
         robot_name, human_name = robot or ep["robot"], human or ep["human"]
-        beta = ep["beta"] if beta is None and human_name == "boltzmann" else beta
+        beta = self.beta_for(human_name, beta)
         robot_agent, human_agent = agents if agents is not None else self.agents(robot_name, human_name, beta)
         as_run = copy.deepcopy(self.config)
         as_run["episode"].update({self.theta_option: self.theta_label(k), "robot": robot_name, "human": human_name})
         if beta is not None:
             as_run["episode"]["beta"] = float(beta)
         info = self.info(self.seed)
-        human_info = HumanInfo(**vars(info), theta_index=k)
+        human_info = self.human_info(info, k)
         wall0 = time.perf_counter()
         robot_agent.reset(human_info if is_privileged(robot_agent) else info)
         human_agent.reset(human_info)
@@ -182,20 +196,7 @@ class FiniteGameTask:
             "physics": physics,
             "return": trace.discounted_return,
             "rewards": trace.rewards,
-            "steps": [
-                {
-                    "t": t,
-                    "state": None if s is None else game.state_names[s],
-                    "human": names_h[h],
-                    "robot": names_r[r],
-                    "observed_human": None if o is None else names_h[o],
-                    "exact": e,
-                }
-                for t, (s, h, r, o, e) in enumerate(
-                    zip(trace.states, trace.human_actions, trace.robot_actions, trace.observed_human_actions,
-                        trace.exact_states, strict=False)
-                )
-            ],
+            "steps": trace.named_steps(game),
             "beliefs": trace.beliefs,
             "statuses": [
                 {"actor": e.actor, "action": (names_h if e.actor == "human" else names_r)[e.action],
@@ -207,24 +208,11 @@ class FiniteGameTask:
             **self.outcome(world, trace, k),
         }
         if physics:
-            results = world.results
-            actors = [e.actor for e in trace.executions if e.status != "refused"]
-            steps = sum(r.steps for r in results)
-            executor_wall = sum(r.wall_seconds for r in results)
-            robot_steps = sum(r.steps for a, r in zip(actors, results, strict=True) if a == "robot")
-            robot_wall = sum(r.wall_seconds for a, r in zip(actors, results, strict=True) if a == "robot")
+            from cirl_mujoco.domains.physical_world import physics_figures
+
             result.update(
-                primitives=[
-                    {"actor": plan_actor, "kind": o.kind, "item": o.item, "success": o.success, "detail": o.detail}
-                    for plan_actor, r in zip(actors, results, strict=True)
-                    for o in r.outcomes
-                ],
-                max_deviation_m=max((r.max_deviation for r in results), default=0.0),
-                carry_contacts={name: c for r in results for name, c in r.carry_contacts.items()},
+                physics_figures(trace.executions, world.results, world.scene),
                 randomization={"level": self.config["scene"]["randomization"]["level"],
                                "draws": world.scene.extra.draws},
-                sim_seconds=float(world.scene.data.time),
-                steps_per_second=steps / executor_wall if executor_wall > 0 else 0.0,
-                robot_steps_per_second=robot_steps / robot_wall if robot_wall > 0 else 0.0,
             )
         return result

@@ -34,7 +34,7 @@ class RobotEnvironment(dm_env.Environment):
         name = episode["human"] if human is None else human
         if isinstance(name, str):
             beta = episode["beta"] if beta is None and name == "boltzmann" else beta
-            self.human = make_human(name, beta=beta)
+            self.human = make_human(name, family=task.family, beta=beta)
         else:
             self.human = name
         if theta is not None and not 0 <= theta < task.game.num_theta:
