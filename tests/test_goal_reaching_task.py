@@ -1,10 +1,11 @@
-"""The physical goal-reaching episode: what physics realized, both regrets, the .rrd, bad input."""
+"""The physical goal-reaching episode through the episode loop: what physics realized, both regrets,
+the .rrd, determinism, bad input, the η cache."""
 
 import json
 
 import numpy as np
 import pytest
-from volatile import comparable
+from volatile import EPISODE_WALL_CLOCK, comparable
 
 import cirl_mujoco
 from cirl_mujoco import cli
@@ -20,18 +21,26 @@ def task():
 def test_physical_episode(task, tmp_path, human, eta):
     rrd, out = tmp_path / "g.rrd", tmp_path / "g.json"
     r = task.run_episode(rrd=rrd, json_path=out, human=human, features=3, eta=eta)
-    assert [s["status"] for s in r["statuses"]] == ["ok"] * 18  # 9 demonstration + 9 deployment cells
-    # With every move ok, physics realized exactly the planned cells.
-    assert r["demonstration"]["realized"] == r["demonstration"]["planned"]
+    # 2 placements (the middle cell, R's deployment start) + 8 teleoperated + 8 deployment moves
+    assert [s["status"] for s in r["statuses"]] == ["ok"] * 18
+    assert [s["action"] for s in r["statuses"]].count("place") == 2 and r["stopped_early"] is None
+    # With every move ok, physics realized exactly the planned cells, and R fitted on them.
+    assert r["demonstration"]["realized"] == r["demonstration"]["planned"] == r["demonstration"]["observed"]
     assert r["deployment"]["realized"] == r["deployment"]["planned"]
     assert r["deployment"]["realized"][0] == r["deployment"]["start"]
+    # Learning steps pay nothing; the return is what the deployment moves were paid.
+    assert r["rewards"][:8] == [0.0] * 8 and r["return"] == pytest.approx(sum(r["rewards"][8:]))
     # The physical regret scores the arm's actual positions, which sit within a few mm of cell centres.
     assert r["regret"]["abstract"] >= -1e-9
     assert r["regret"]["physical"] == pytest.approx(r["regret"]["abstract"], abs=0.05)
-    assert np.all(np.abs(r["theta_hat"]) <= 1.0)
-    assert json.loads(out.read_text())["theta_hat"] == r["theta_hat"]
-    expected = {"/paths/demonstration/physical", "/paths/deployment/abstract", "/reward/true", "/reward/inferred",
-                "/rbf/centres", "/irl/theta_hat/0", "/scene/bodies/jaco_arm"}
+    assert r["max_deviation_m"] < 0.05 and r["sim_seconds"] > 0 and r["primitives"]
+    assert np.all(np.abs(r["theta_hat"]) <= 1.0) and r["irl_iterations"] >= 1
+    written = json.loads(out.read_text())
+    assert written["theta_hat"] == r["theta_hat"]
+    assert written["config"]["episode"] == {"human": human, "robot": "irl", **({"eta": eta} if eta else {})}
+    expected = {"/paths/demonstration/physical", "/paths/deployment/physical", "/paths/deployment/abstract",
+                "/reward/true", "/reward/inferred", "/rbf/centres", "/irl/theta_hat/0", "/scene/bodies/jaco_arm",
+                "/decisions"}
     assert expected <= entity_paths(rrd)
 
 
@@ -43,19 +52,23 @@ def test_same_seed_same_episode(tmp_path):
                          "--json", str(path)]) == 0
         runs.append(json.loads(path.read_text()))
     assert runs[0]["command"] != runs[1]["command"]  # the --json paths differ; nothing else may
-    assert comparable(runs[0]) == comparable(runs[1])
+    assert comparable(runs[0], EPISODE_WALL_CLOCK) == comparable(runs[1], EPISODE_WALL_CLOCK)
 
 
 @pytest.mark.parametrize(
     "extra, message",
     [
         (["--features", "0"], "'num_features' must be in [1, 100]"),
-        (["--human", "teacher"], "'human' must be one of expert, instructive"),
+        (["--human", "teacher"], "unknown human model 'teacher' (known: expert, instructive"),
+        (["--human", "boltzmann"], "human model 'boltzmann' does not apply to the navigation game"),
+        (["--robot", "cirl-exact"], "robot 'cirl-exact' does not apply to the navigation game (goal reaching)"),
+        (["--robot", "nope"], "unknown robot 'nope' (known: irl, oracle, random"),
+        (["--beta", "2"], "human model 'expert' takes no option --beta"),
         (["--human", "instructive", "--eta", "-1"], "η must be ≥ 0"),
         (["--human", "instructive", "--eta", "nan"], "η must be ≥ 0 and finite"),
         (["--seed", "-1"], "seed must be an integer ≥ 0"),
         (["--theta", "0.3"], "does not take --theta"),
-        (["--human", "expert", "--eta", "1"], "--eta is the instructive human's"),
+        (["--human", "expert", "--eta", "1"], "human model 'expert' takes no option --eta"),
     ],
 )
 def test_bad_input(tmp_path, capsys, extra, message):
@@ -79,7 +92,7 @@ def test_the_cross_validated_eta_is_cached_and_says_so(tmp_path, monkeypatch):
     seed is another key."""
     monkeypatch.setenv("CIRL_MUJOCO_CACHE_DIR", str(tmp_path / "cache"))
     small = {"instructive": {"validation_samples": 2, "eta_grid": [0.0, 1.0, 10.0]}}
-    from cirl_mujoco.domains import goal_reaching_episode as episode
+    from cirl_mujoco.domains import instructive_eta as episode
 
     task = cirl_mujoco.load("goal-reaching", seed=1, overrides=small)
     first = episode.cross_validated_eta(task.game, 2, task.config, 1)

@@ -1,19 +1,35 @@
 """The goal-reaching task kind: the paper's navigation game with RBF rewards (tasks/goal-reaching-*.toml).
 
 The spec fixes the abstract game (grid, horizon split, σ, R's rationality λ), the instructive human's
-search and η cross-validation grid, and the IRL fit's tolerance; experiments and episodes draw their
-trials (centres and θ_GT) from a seed. The physical scene (the Jaco over a table divided into the
-grid's cells) joins through `PHYSICS_EXECUTOR`, the factory of a `navigation_game.PathExecutor`.
+search and η cross-validation grid, the IRL fit's tolerance and the episode's default robot and
+human model. An episode's trial (RBF centres, θ_GT, R's deployment start) is drawn from its seed.
+The task plays the same protocol as the finite-game tasks (issue 8): `info(seed)` is what R knows
+(a NavigationView of the episode, navigation_view.py), `sample_theta(seed)` the episode's θ,
+`new_world` its world (goal_reaching_world.py; physically, the Jaco over the reach scene), `agents`
+the robot and human model by registry name (game family "navigation"), and `run_episode` plays it
+through episode.Session and reports issue 3's figures (goal_reaching_episode.py). The batched
+navigation experiments join physics through `PHYSICS_EXECUTOR` instead, the factory of a
+`navigation_game.PathExecutor`.
 """
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+import time
 from dataclasses import dataclass
 from functools import cached_property
 
-from cirl_mujoco.domains.episode_io import finish, reject_unknown_options, start_recording
-from cirl_mujoco.domains.navigation_game import HUMANS, NavigationGame, Trial
+import numpy as np
+
+from cirl_mujoco.agents.protocol import HumanInfo, TaskInfo
+from cirl_mujoco.agents.registry import is_privileged, make_human, make_robot
+from cirl_mujoco.domains.episode_io import abandoned_on_failure, finish, reject_unknown_options, start_recording
+from cirl_mujoco.domains.navigation_game import NavigationGame, Trial
+from cirl_mujoco.domains.navigation_view import NavigationView
 from cirl_mujoco.domains.spec import TaskSpec, merge_config, require
+from cirl_mujoco.episode import run_episode
+from cirl_mujoco.errors import SpecError
 
 KIND = "goal-reaching"
 SEARCHES = ("exact", "beam")
@@ -41,7 +57,7 @@ def default_config() -> dict:
             "validation_samples": 100,
         },
         "irl": {"tol": 1e-7, "max_iters": 100},
-        "episode": {"human": "expert"},
+        "episode": {"human": "expert", "robot": "irl"},
         "scene": scene_defaults(),
     }
 
@@ -109,8 +125,6 @@ def validate(config: dict, where: str) -> None:
         "instructive.validation_samples",
         f"must be ≥ 2, got {inst['validation_samples']}",
     )
-    human = config["episode"]["human"]
-    require(human in HUMANS, where, "episode.human", f"must be one of {', '.join(HUMANS)}, got '{human}'")
     require(config["irl"]["tol"] > 0, where, "irl.tol", f"must be > 0, got {config['irl']['tol']}")
     require(
         config["irl"]["max_iters"] >= 1,
@@ -131,10 +145,14 @@ def build(spec: TaskSpec, seed: int) -> GoalReachingTask:
 
 @dataclass
 class GoalReachingTask:
-    """`cirl_mujoco.load("goal-reaching", seed=S)`: the abstract navigation game and the seed's trial."""
+    """`cirl_mujoco.load("goal-reaching", seed=S)`: the abstract navigation game and the seed's trial,
+    and one-episode runs with any robot and human model (see the module docstring)."""
 
     spec: TaskSpec
     seed: int
+
+    family = "navigation"  # the agent registry's game family (agents/registry.py)
+    theta_option = "theta"  # how results name θ (the trial's θ vector; no option sets it)
 
     @property
     def name(self) -> str:
@@ -148,33 +166,135 @@ class GoalReachingTask:
     def game(self) -> NavigationGame:
         return NavigationGame.from_config(self.config)
 
+    def trial_of(self, seed: int) -> Trial:
+        """Episode `seed`'s centres, θ_GT and R's deployment start, with the spec's number of features."""
+        return self.game.sample_trial(self.config["num_features"], "run", 0, seed)
+
     @cached_property
     def trial(self) -> Trial:
-        """The episode's centres and θ_GT, drawn from the seed with the spec's number of features."""
-        return self.game.sample_trial(self.config["num_features"], "run", 0, self.seed)
+        return self.trial_of(self.seed)
 
-    def run_episode(self, rrd=None, json_path=None, human=None, features=None, eta=None, **other) -> dict:
-        """One physical episode (see goal_reaching_episode); writes the .rrd and JSON if asked."""
+    def view(self, seed: int) -> NavigationView:
+        return NavigationView(self.game, self.trial_of(seed).centres, self.config)
+
+    def sample_theta(self, seed: int) -> np.ndarray:
+        """Episode `seed`'s θ_GT, drawn with its trial from the seed (θ ~ U([−1, 1]^k))."""
+        return self.trial_of(seed).theta
+
+    def episode_options(self, seed: int) -> dict:
+        """The run_episode options of the benchmark's episode `seed`: none, the seed draws the trial."""
+        del seed
+        return {}
+
+    def info(self, seed: int) -> TaskInfo:
+        """What R knows of episode `seed`: its view (ε = 0: R models H's noise by λ; agents/protocol)."""
+        return TaskInfo(task=self.name, game=self.view(seed), epsilon=0.0, seed=int(seed))
+
+    @staticmethod
+    def human_info(info: TaskInfo, theta) -> HumanInfo:
+        """What H knows of the episode `info` describes: that, and θ."""
+        return HumanInfo(**vars(info), theta=tuple(float(t) for t in theta))
+
+    @staticmethod
+    def beta_for(human: str, beta: float | None) -> float | None:
+        """The β a human model is given: only ever the one asked for (no built-in here takes one)."""
+        del human
+        return beta
+
+    def agents(self, robot: str, human: str, beta: float | None = None, eta: float | None = None):
+        """Fresh robot and human objects by registry name (see agents/registry.py)."""
+        return (make_robot(robot, family=self.family),
+                make_human(human, family=self.family, beta=beta, eta=eta))
+
+    def new_world(self, seed: int, theta, physics: bool = True, record: bool = False, observer=None):
+        """A fresh world for episode `seed` with θ: the reach scene (markers showing the trial's
+        centres and θ, frames recorded when `record`) with the Jaco as its arm, or the abstraction."""
+        from cirl_mujoco.domains.goal_reaching_world import CellArm, GoalReachingWorld
+
+        view, trial = self.view(seed), self.trial_of(seed)
+        if not physics:
+            return GoalReachingWorld(view, theta, trial.deploy_start, CellArm(view))
+        from cirl_mujoco.domains.reach_arm import ReachArm
+        from cirl_mujoco.domains.reach_executor import reach_config_for
+        from cirl_mujoco.domains.reach_scene import build_reach_scene, set_rbf
+        from cirl_mujoco.sim.recorder import FrameRecorder
+
+        try:
+            scene = build_reach_scene(reach_config_for(self.config, view.num_features))
+        except ValueError as err:  # the spec's grid or scene table does not make a buildable scene
+            raise SpecError(f"goal-reaching scene: {err}") from None
+        set_rbf(scene, trial.centres, theta)
+        recorder = FrameRecorder(scene, every=None if record else 0)
+        if recorder.enabled:
+            recorder.record()
+        return GoalReachingWorld(view, theta, trial.deploy_start, ReachArm(scene, seed, recorder, observer))
+
+    def with_features(self, features: int) -> GoalReachingTask:
+        """This task with `features` RBF features (the --features option)."""
+        config = merge_config(self.config, {"num_features": int(features)}, f"{self.name} (--features)")
+        check_num_features(config["num_features"], config["grid"]["width"] * config["grid"]["height"], self.name)
+        return GoalReachingTask(dataclasses.replace(self.spec, config=config), self.seed)
+
+    def run_episode(self, rrd=None, json_path=None, robot=None, human=None, features=None, eta=None, beta=None,
+                    physics: bool = True, record=None, observer=None, agents=None, **other) -> dict:
+        """One episode with this task's seed; returns the results dict (and writes the .rrd / JSON).
+
+        robot / human are registry names (default: the spec's), or `agents` gives ready objects
+        (robot, human) to reuse across episodes; `features` sets k, `eta` the instructive human's η
+        (default: cross-validated); `physics=False` plays the abstraction; `record` forces frame
+        recording on or off (default: on when an .rrd is asked for); `observer(executor)` is called
+        after every control update (tests)."""
+        reject_unknown_options(self.name, other)
+        if features is not None:
+            return self.with_features(features).run_episode(
+                rrd, json_path, robot, human, None, eta, beta, physics, record, observer, agents)
         from cirl_mujoco.domains import goal_reaching_episode
 
-        reject_unknown_options(self.name, other)
-        config = self.config
-        if features is not None:
-            config = merge_config(config, {"num_features": int(features)}, f"{self.name} (--features)")
-        where = self.name
-        check_num_features(config["num_features"], config["grid"]["width"] * config["grid"]["height"], where)
-        human = human or config["episode"]["human"]
-        config = merge_config(config, {"episode": {"human": human}}, f"{self.name} (--human)")
-        require(human in HUMANS, where, "human", f"must be one of {', '.join(HUMANS)}, got '{human}'")
-        factory = None
-        if rrd:
+        ep = self.config["episode"]
+        robot_name, human_name = robot or ep["robot"], human or ep["human"]
+        robot_agent, human_agent = agents if agents is not None else self.agents(robot_name, human_name, beta, eta)
+        info, trial = self.info(self.seed), self.trial
+        human_info = self.human_info(info, trial.theta)
+        wall0 = time.perf_counter()
+        robot_agent.reset(human_info if is_privileged(robot_agent) else info)
+        human_agent.reset(human_info)
+        as_run = copy.deepcopy(self.config)
+        as_run["episode"].update({"robot": robot_name, "human": human_name})
+        eta_info = getattr(human_agent, "eta_info", None)
+        if eta_info and eta_info["eta"] is not None:
+            as_run["episode"]["eta"] = float(eta_info["eta"])
+        if beta is not None:
+            as_run["episode"]["beta"] = float(beta)
+
+        record = bool(rrd) if record is None else record
+        world = self.new_world(self.seed, trial.theta, physics, record, observer)
+        recording = None
+        if physics and rrd:
             from cirl_mujoco.viz.rerun import goal_reaching_blueprint
 
-            def factory(model):
-                return start_recording(rrd, model, self, goal_reaching_blueprint(), config)
+            recording = start_recording(rrd, world.arm.scene.model, self, goal_reaching_blueprint(), as_run)
+        with abandoned_on_failure(recording):
+            log = None
+            if recording:
+                from cirl_mujoco.viz.rerun import DecisionLog
 
-        result = goal_reaching_episode.run_physical_episode(config, self.seed, human, eta, factory)
-        return finish({"task": self.name, "seed": self.seed, **result}, config, json_path)
+                log = DecisionLog(recording)
+            trace = run_episode(info.game, world, robot_agent, human_agent, trial.theta, log)
+            result = {
+                "task": self.name, "seed": self.seed, "robot": robot_name, "human": human_name,
+                **goal_reaching_episode.episode_result(info.game, trial, world, trace, robot_agent, human_agent,
+                                                       physics),
+            }
+            if physics:
+                from cirl_mujoco.domains.physical_world import physics_figures
+
+                result.update(physics_figures(trace.executions, world.arm.results, world.arm.scene))
+            if recording:
+                goal_reaching_episode.log_episode(recording, info.game, trial, world, result, robot_agent)
+                recording.close()
+        result["wall_seconds"] = time.perf_counter() - wall0
+        result["logging_seconds"] = recording.seconds if recording else 0.0
+        return finish(result, as_run, json_path)
 
     @staticmethod
     def format_result(result: dict) -> str:

@@ -1,244 +1,150 @@
-"""One physical goal-reaching episode (issue 3): teleoperated demonstration, IRL, deployment, in MuJoCo.
+"""What one goal-reaching episode reports, and its Rerun log: issue 3's figures of an issue 8 episode.
 
-H's demonstration (expert or instructive, chosen on the abstract game) is executed by the arm's
-controller as teleoperation; R observes the end-effector's physical path read back and discretised
-to cells, fits θ̂ by MaxEnt IRL on those cells, then drives the arm from its random start along the
-path optimal for θ̂. Regret is reported twice: abstractly (cells) and physically (the true RBF reward
-of the end-effector's actual positions). η for the instructive human is cross-validated on the
-abstract game's validation trials, as in the experiments, unless given; the result is cached
-(`cache_dir()`), keyed by everything it depends on, so a second run with the same settings skips it.
+An episode is played through episode.Session in a GoalReachingWorld, by any robot and human model.
+`episode_result` turns it into what `run goal-reaching` reports: the demonstration (planned: the
+cells H's chosen moves make on the abstract grid from the middle; realized: the cells read back;
+observed: what the robot fitted on, for a robot that says), the deployment likewise from R's start,
+the return (H's reward as the world paid it: Σ over R's moves of θᵀφ(x), x where the move left the
+pinch site; learning steps pay 0), regret as the optimal value from R's start minus what R earned,
+abstractly (true reward of the cells read back) and physically (the return in physics), and, for a
+robot that exposes a θ estimate `theta_hat`, the regret expected over a uniform deployment start,
+the KL between the MaxEnt deployment distributions and the ℓ2 between the reward maps
+(core/metrics.py). `log_episode` writes the physical episode's .rrd: the scene over time, each
+phase's physical and abstract path, the true and inferred reward maps, the RBF markers and θ̂ per
+IRL iteration.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
-import os
-import sys
-import time
-from pathlib import Path
-
 import numpy as np
 import torch
-from tqdm import tqdm
 
-from cirl_mujoco.core.features import rbf_features
-from cirl_mujoco.core.irl import fit_maxent_irl, path_feature_counts
 from cirl_mujoco.core.metrics import deployment_kl, regret_by_start, reward_l2
-from cirl_mujoco.core.solvers.mdp import rollout, value_iteration
-from cirl_mujoco.domains.episode_io import abandoned_on_failure
-from cirl_mujoco.domains.navigation_game import HUMANS, NavigationGame, Trial
-from cirl_mujoco.errors import SpecError, UserError
-from cirl_mujoco.results import write_json
+from cirl_mujoco.core.solvers.mdp import value_iteration
+from cirl_mujoco.domains.goal_reaching_world import DEMONSTRATION, DEPLOYMENT, GoalReachingWorld
+from cirl_mujoco.domains.navigation_game import Trial
+from cirl_mujoco.domains.navigation_view import NavigationView
+from cirl_mujoco.episode import EpisodeTrace
 
 DEMO_COLOR, DEPLOY_COLOR = (230, 150, 60), (60, 140, 230)
 
 
-# Validation trials per progress step of the η cross-validation (a row's bits do not depend on how
-# the trials are batched, so this only sets how often the bar moves).
-CV_CHUNK = 10
-# The settings the cross-validation depends on (besides k and the seed): not the scene, not the episode.
-_CV_KEYS = ("grid", "horizon", "learning_steps", "sigma", "rationality", "instructive", "irl")
-
-
-def cache_dir() -> Path:
-    """Where cross-validated η are kept: $CIRL_MUJOCO_CACHE_DIR, else $XDG_CACHE_HOME/cirl-mujoco,
-    else ~/.cache/cirl-mujoco."""
-    if os.environ.get("CIRL_MUJOCO_CACHE_DIR"):
-        return Path(os.environ["CIRL_MUJOCO_CACHE_DIR"])
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "cirl-mujoco"
-
-
-def _code_digest() -> str:
-    """A hash of the source the cross-validation runs (the game-theory core and the navigation game),
-    so a cached η is never reused by code that would compute a different one."""
-    package = Path(__file__).resolve().parent.parent
-    digest = hashlib.sha256()
-    for path in sorted([*package.glob("core/**/*.py"), package / "domains" / "navigation_game.py"]):
-        digest.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes())
-    return digest.hexdigest()
-
-
-def _cv_key(num_features: int, config: dict, seed: int) -> str:
-    key = {
-        "config": {k: config[k] for k in _CV_KEYS},
-        "num_features": num_features,
-        "seed": seed,
-        "code": _code_digest(),
-        "torch": torch.__version__,
-    }
-    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
-
-
-def cross_validated_eta(game: NavigationGame, num_features: int, config: dict, seed: int) -> dict:
-    """{"eta", "curve", "cached", "cache"}: η of least mean regret on the validation stream (ties: the
-    smallest η) with its curve, read from the cache when this exact cross-validation ran before."""
-    path = cache_dir() / "eta" / f"{_cv_key(num_features, config, seed)}.json"
-    if path.exists():
-        return {**json.loads(path.read_text()), "cached": True, "cache": str(path)}
-    inst = config["instructive"]
-    grid = inst["eta_grid"]
-    trials = [game.sample_trial(num_features, "validation", i, seed) for i in range(inst["validation_samples"])]
-    rows = []
-    with tqdm(total=len(trials) * len(grid), desc="cross-validating η", unit="row", dynamic_ncols=True) as bar:
-        for i in range(0, len(trials), CV_CHUNK):
-            chunk = trials[i : i + CV_CHUNK]
-            rows += game.play(chunk, "instructive", etas=grid)
-            bar.update(len(chunk) * len(grid))
-    curve = [
-        {"eta": float(eta), "regret_mean": float(np.mean([r["regret"] for r in rows if r["eta"] == float(eta)]))}
-        for eta in grid
-    ]
-    found = {"eta": min(curve, key=lambda c: c["regret_mean"])["eta"], "curve": curve}
-    try:
-        write_json(path, found)
-    except UserError as err:  # the run does not need the cache, but the user should know it is off
-        print(f"cirl-mujoco: warning: η not cached: {err}", file=sys.stderr)
-        return {**found, "cached": False, "cache": None}
-    return {**found, "cached": False, "cache": str(path)}
-
-
-def run_physical_episode(config: dict, seed: int, human: str, eta: float | None, recording_factory=None) -> dict:
-    """The episode's results dict; `recording_factory(model)` opens an EpisodeRecording if logging."""
-    from cirl_mujoco.domains.reach_executor import ReachPathExecutor
-    from cirl_mujoco.sim.recorder import FrameRecorder
-
-    if human not in HUMANS:
-        raise SpecError(f"unknown human model '{human}' for goal-reaching (known: {', '.join(HUMANS)})")
-    if eta is not None and human != "instructive":
-        raise SpecError(f"--eta is the instructive human's; the {human} human has none")
-    if eta is not None and not 0 <= eta < float("inf"):
-        raise SpecError(f"η must be ≥ 0 and finite, got {eta}")
-    wall0 = time.perf_counter()
-    game = NavigationGame.from_config(config)
-    k = config["num_features"]
-    trial: Trial = game.sample_trial(k, "run", 0, seed)
-    eta_info = {"eta": None, "source": "not used (expert)"}
-    if human == "instructive":
-        if eta is None:
-            eta_info = {"source": "cross-validation", **cross_validated_eta(game, k, config, seed)}
-            eta = eta_info["eta"]
-        else:
-            eta_info = {"eta": float(eta), "source": "given"}
-    features, theta = game.batch([trial])
-    planned_demo = game.demonstrations(features, theta, human, (eta or 0.0,))[0, 0]
-
-    executor = ReachPathExecutor(config)
-    try:
-        scene = executor.executor_for(k).scene
-    except ValueError as err:  # the spec's grid or scene table does not make a buildable scene
-        raise SpecError(f"goal-reaching scene: {err}") from None
-    recordings = []
-
-    def run_phase(phase: str, path: torch.Tensor):
-        executor.recorder = FrameRecorder(scene)
-        realized = executor(trial, phase, path.cpu().numpy())
-        recordings.append((executor.last, executor.recorder.arrays()))
-        return torch.as_tensor(realized)
-
-    realized_demo = run_phase("demonstration", planned_demo)
-    mdp, lam = game.mdp, game.rationality
-    fit = fit_maxent_irl(
-        mdp, features, path_feature_counts(features, realized_demo[None]), realized_demo[:1],
-        game.learning_steps, lam, tol=game.irl_tol, max_iters=game.irl_max_iters, record_history=True,
-    )
-    true_reward = torch.einsum("bsk,bk->bs", features, theta)
-    est_reward = torch.einsum("bsk,bk->bs", features, fit.theta)
-    steps = game.deployment_steps
-    start = torch.as_tensor([trial.deploy_start])
-    planned_deploy = rollout(mdp, value_iteration(mdp, est_reward, steps).policy, start)[0]
-    realized_deploy = run_phase("deployment", planned_deploy)
-
+def episode_result(view: NavigationView, trial: Trial, world: GoalReachingWorld, trace: EpisodeTrace, robot,
+                   human, physics: bool) -> dict:
+    """The episode's figures (see the module docstring); None where the episode stopped before its
+    end (regret) or the robot has no θ estimate (θ̂, KL, ℓ2, expected regret)."""
+    mdp, steps, learning = view.mdp, view.deployment_steps, view.learning_steps
+    true_reward = view.rewards(torch.as_tensor(trial.theta[None]))
+    realized = world.cells(DEPLOYMENT)
+    finished = trace.stopped_early is None
     best = float(value_iteration(mdp, true_reward, steps).value[0][0, trial.deploy_start])
-    by_start = regret_by_start(mdp, true_reward, est_reward, steps)[0]
-    deploy_run, _ = recordings[1]
-    physical_reward = rbf_features(deploy_run.grid_xy[1:], trial.centres, game.sigma) @ trial.theta
-    abstract_earned = float(true_reward[0, realized_deploy[1:]].sum())
-    result = {
-        "human": human,
-        "num_features": k,
-        "eta": eta_info,
+    theta_hat = getattr(robot, "theta_hat", None)
+    history = getattr(robot, "theta_hat_history", None)
+    measures = {"expected_over_starts": None, "kl": None, "l2": None}
+    if theta_hat is not None:
+        estimated = view.rewards(torch.as_tensor(np.asarray(theta_hat, dtype=np.float64)[None]))
+        measures = {
+            "expected_over_starts": float(regret_by_start(mdp, true_reward, estimated, steps)[0].mean()),
+            "kl": float(deployment_kl(mdp, true_reward, estimated, steps, view.rationality)[0]),
+            "l2": float(reward_l2(true_reward, estimated)[0]),
+        }
+    names = view.robot_action_names
+    return {
+        "physics": physics,
+        "num_features": view.num_features,
+        "eta": getattr(human, "eta_info", None),
         "centres": trial.centres.tolist(),
         "theta": trial.theta.tolist(),
-        "theta_hat": fit.theta[0].tolist(),
-        "irl_iterations": int(fit.iterations[0]),
-        "demonstration": {"planned": planned_demo.tolist(), "realized": realized_demo.tolist()},
+        "theta_hat": None if theta_hat is None else np.asarray(theta_hat).tolist(),
+        "irl_iterations": None if history is None else len(history) - 1,
+        "demonstration": {
+            "planned": view.path_of(view.start, trace.human_actions[:learning]),
+            "realized": world.cells(DEMONSTRATION),
+            "observed": getattr(robot, "demonstration", None),
+        },
         "deployment": {
             "start": trial.deploy_start,
-            "planned": planned_deploy.tolist(),
-            "realized": realized_deploy.tolist(),
+            "planned": view.path_of(trial.deploy_start, trace.robot_actions[learning:]),
+            "realized": realized,
         },
+        "return": trace.discounted_return,
+        "rewards": trace.rewards,
         "regret": {
-            "abstract": best - abstract_earned,
-            "physical": best - float(physical_reward.sum()),
-            "expected_over_starts": float(by_start.mean()),
+            "abstract": best - float(true_reward[0, realized[1:]].sum()) if finished else None,
+            "physical": best - trace.discounted_return if finished and physics else None,
+            "expected_over_starts": measures["expected_over_starts"],
         },
-        "kl": float(deployment_kl(mdp, true_reward, est_reward, steps, lam)[0]),
-        "l2": float(reward_l2(true_reward, est_reward)[0]),
+        "kl": measures["kl"],
+        "l2": measures["l2"],
+        "steps": trace.named_steps(view),
         "statuses": [
-            {"actor": "human" if run.phase == "demonstration" else "robot", "phase": run.phase,
-             "cell": int(cell), "status": status}
-            for run, _ in recordings
-            for cell, status in zip(run.planned, run.statuses, strict=True)
+            {"actor": m.actor, "phase": m.phase, "action": "place" if m.action is None else names[m.action],
+             "cell": m.target, "reached": m.cell, "status": m.execution.status, "detail": m.execution.detail}
+            for m in world.moves
         ],
-        "sim_seconds": float(sum(run.sim_seconds for run, _ in recordings)),
+        "stopped_early": trace.stopped_early,
     }
-    if recording_factory is not None:
-        recording = recording_factory(scene.model)
-        with abandoned_on_failure(recording):
-            _log(recording, game, scene, trial, recordings, fit, true_reward, est_reward, planned_demo, planned_deploy)
-            recording.close()
-        result["logging_seconds"] = recording.seconds
-    result["wall_seconds"] = time.perf_counter() - wall0
-    return result
 
 
-def _log(recording, game, scene, trial, recordings, fit, true_reward, est_reward, planned_demo, planned_deploy):
-    """Everything issue 3 asks the .rrd to show, the physical phases one after the other in sim time."""
+def log_episode(recording, view: NavigationView, trial: Trial, world: GoalReachingWorld, result: dict, robot) -> None:
+    """Everything issue 3 asks the .rrd to show, after a physical episode (world.arm a ReachArm)."""
     from cirl_mujoco.domains.reach_scene import cell_centre, index_cell
 
-    def centres_of(path):
-        return np.array([cell_centre(scene, index_cell(scene, int(i))) for i in path])
-
-    offset = 0.0
-    for (run, frames), name, color in zip(recordings, ("demonstration", "deployment"), (DEMO_COLOR, DEPLOY_COLOR),
-                                          strict=True):
-        times = frames["time"] + offset
-        recording.log_frames(times, frames["xpos"], frames["xquat"])
-        recording.log_path(f"{name}/physical", times, frames["ee"], color)
-        recording.log_decision(0 if name == "demonstration" else 1, float(offset),
-                               f"{name}: {run.statuses.count('ok')}/{len(run.statuses)} moves ok;"
-                               f" cells {run.realized.tolist()}")
-        offset = float(times[-1]) if len(times) else offset
-    recording.log_static_path("demonstration/abstract", centres_of(planned_demo), DEMO_COLOR)
-    recording.log_static_path("deployment/abstract", centres_of(planned_deploy), DEPLOY_COLOR)
-    shape = (game.height, game.width)
-    true_map, est_map = true_reward[0].reshape(shape).numpy(), est_reward[0].reshape(shape).numpy()
-    bound = max(np.abs(true_map).max(), np.abs(est_map).max(), 1e-9)
-    recording.log_image("reward/true", true_map, -bound, bound)
-    recording.log_image("reward/inferred", est_map, -bound, bound)
+    arm = world.arm
+    scene, frames = arm.scene, arm.runner.recorder.arrays()
+    times = frames["time"]
+    recording.log_frames(times, frames["xpos"], frames["xquat"])
+    split = arm.placements[1] if len(arm.placements) > 1 else len(times)  # where the deployment starts
+    for name, window, color in ((DEMONSTRATION, slice(0, split), DEMO_COLOR),
+                                (DEPLOYMENT, slice(split, None), DEPLOY_COLOR)):
+        recording.log_path(f"{name}/physical", times[window], frames["ee"][window], color)
+        cells = np.array([cell_centre(scene, index_cell(scene, int(i))) for i in result[name]["planned"]])
+        recording.log_static_path(f"{name}/abstract", cells, color)
+        moves = [m for m in world.moves if m.phase == name]
+        if moves:
+            ok = sum(m.execution.status == "ok" for m in moves)
+            step = view.learning_steps - 1 if name == DEMONSTRATION else view.horizon - 1
+            recording.log_decision(step, moves[-1].execution.sim_time,
+                                   f"{name}: {ok}/{len(moves)} plans ok; cells {result[name]['realized']}")
+    maps = {"true": view.navigation.reward_map(trial.centres, trial.theta)}
+    if result["theta_hat"] is not None:
+        maps["inferred"] = view.navigation.reward_map(trial.centres, np.asarray(result["theta_hat"]))
+    bound = max(max(np.abs(m).max() for m in maps.values()), 1e-9)
+    for name, values in maps.items():
+        recording.log_image(f"reward/{name}", values, -bound, bound)
     positions = np.array([cell_centre(scene, (int(round(y)), int(round(x)))) for x, y in trial.centres])
     colors = [(40, 170, 60) if t > 0 else (200, 50, 50) if t < 0 else (140, 140, 140) for t in trial.theta]
     radii = [0.004 + 0.01 * abs(t) for t in trial.theta]
     labels = [f"θ{i}={t:+.2f}" for i, t in enumerate(trial.theta)]
     recording.log_markers("rbf/centres", positions, colors, radii, labels)
-    recording.log_series("irl/theta_hat", "irl_iteration", fit.history[:, 0].numpy())
+    history = getattr(robot, "theta_hat_history", None)
+    if history is not None:
+        recording.log_series("irl/theta_hat", "irl_iteration", np.asarray(history))
 
 
 def format_result(result: dict) -> str:
-    r = result["regret"]
-    eta = result["eta"]["eta"]
+    r, eta = result["regret"], result["eta"]
+
+    def figure(value) -> str:
+        return "n/a" if value is None else f"{value:.4f}"
+
     ok = sum(s["status"] == "ok" for s in result["statuses"])
-    return "\n".join([
-        f"{result['human']} human, {result['num_features']} RBF features"
-        + (f", η = {eta} ({result['eta']['source']}{', cached' if result['eta'].get('cached') else ''})"
-           if eta is not None else ""),
-        f"θ_GT = {np.round(result['theta'], 3).tolist()}  θ̂ = {np.round(result['theta_hat'], 3).tolist()}"
-        f"  ({result['irl_iterations']} IRL iterations)",
+    lines = [
+        f"{result['robot']} robot, {result['human']} human, {result['num_features']} RBF features"
+        + (f", η = {eta['eta']} ({eta['source']}{', cached' if eta.get('cached') else ''})"
+           if eta and eta["eta"] is not None else ""),
+        f"θ_GT = {np.round(result['theta'], 3).tolist()}"
+        + ("" if result["theta_hat"] is None else f"  θ̂ = {np.round(result['theta_hat'], 3).tolist()}"
+           f"  ({result['irl_iterations']} IRL iterations)"),
         f"demonstration cells: {result['demonstration']['realized']}",
-        f"deployment cells:    {result['deployment']['realized']}",
-        f"regret: abstract {r['abstract']:.4f}, physical {r['physical']:.4f}, "
-        f"expected over starts {r['expected_over_starts']:.4f};  KL {result['kl']:.4f}  ℓ2 {result['l2']:.4f}",
-        f"statuses: {ok}/{len(result['statuses'])} moves ok;  sim {result['sim_seconds']:.2f} s in "
-        f"{result['wall_seconds']:.2f} s wall",
-    ])
+        f"deployment cells:    {result['deployment']['realized']}  -> return {result['return']:.4f}",
+        f"regret: abstract {figure(r['abstract'])}, physical {figure(r['physical'])}, "
+        f"expected over starts {figure(r['expected_over_starts'])};  KL {figure(result['kl'])}  "
+        f"ℓ2 {figure(result['l2'])}",
+        f"statuses: {ok}/{len(result['statuses'])} plans ok",
+    ]
+    if result["physics"]:
+        lines[-1] += f";  sim {result['sim_seconds']:.2f} s in {result['wall_seconds']:.2f} s wall"
+    if result["stopped_early"]:
+        lines.append(f"stopped early: {result['stopped_early']}")
+    return "\n".join(lines)
