@@ -1,11 +1,13 @@
-"""Every finite-game task as an environment: dm_env (robot's view, human inside), Gymnasium, PettingZoo."""
+"""Every task as an environment: dm_env (robot's view, human inside), Gymnasium, PettingZoo."""
 
 import gymnasium
+import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test
 
 import cirl_mujoco
+import cirl_mujoco.errors
 from cirl_mujoco.domains.office_game import HUMAN_ACTIONS, ROBOT_ACTIONS
 from cirl_mujoco.envs.gym_env import gym_id
 from cirl_mujoco.envs.two_agent import TwoAgentEnv
@@ -13,8 +15,9 @@ from cirl_mujoco.envs.two_agent import TwoAgentEnv
 TASKS = sorted(e.removeprefix("cirl_mujoco/") for e in gymnasium.registry if e.startswith("cirl_mujoco/"))
 
 
-def test_every_finite_task_is_registered():
-    assert {"OfficeSupplies-v1", "ChefWorld-v1", "ChefWorldSmall-v1", "ChefWorldLarge-v1"} <= set(TASKS)
+def test_every_task_is_registered():
+    assert {"OfficeSupplies-v1", "ChefWorld-v1", "ChefWorldSmall-v1", "ChefWorldLarge-v1", "GoalReaching-v1"} <= set(
+        TASKS)
     assert gym_id("chef-world-small-v1") == "cirl_mujoco/ChefWorldSmall-v1"
 
 
@@ -55,16 +58,50 @@ def test_gymnasium_check_env_passes_on_the_abstraction(task):
     check_env(gymnasium.make(f"cirl_mujoco/{task}", physics=False).unwrapped, skip_render_check=True)
 
 
-def test_gymnasium_check_env_passes_in_physics():
-    env = gymnasium.make("cirl_mujoco/OfficeSupplies-v1")
+@pytest.mark.parametrize("task", ["OfficeSupplies-v1", "GoalReaching-v1"])
+def test_gymnasium_check_env_passes_in_physics(task):
+    env = gymnasium.make(f"cirl_mujoco/{task}")
     check_env(env.unwrapped, skip_render_check=True)
     obs, info = env.reset(seed=2)
     assert env.observation_space.contains(obs) and env.unwrapped.task_info.epsilon >= 0
 
 
-@pytest.mark.parametrize("task", ["office-supplies", "chef-world", "chef-world-small"])
+@pytest.mark.parametrize("task", ["office-supplies", "chef-world", "chef-world-small", "goal-reaching"])
 def test_pettingzoo_parallel_api_passes_on_the_abstraction(task):
     parallel_api_test(TwoAgentEnv(task, physics=False), num_cycles=30)
+
+
+def test_goal_reaching_in_physics_shows_r_the_cells_and_h_s_moves_but_not_theta():
+    env = cirl_mujoco.make("goal-reaching", human="expert", seed=6)
+    trial = env.task.trial_of(6)
+    L, horizon = env.task.game.learning_steps, env.task.game.learning_steps + env.task.game.deployment_steps
+    ts = env.reset()
+    assert set(ts.observation) == {"t", "state", "human_action", "robot_action", "centres"}  # no θ for R
+    assert np.array_equal(ts.observation["centres"], trial.centres) and int(ts.observation["state"]) == 55
+    plan = env.human.plan
+    for t in range(horizon):
+        ts = env.step(0)  # N: ignored while H demonstrates
+        for key, spec in env.observation_spec().items():
+            spec.validate(ts.observation[key])
+        if t < L - 1:
+            assert int(ts.observation["state"]) == plan[t + 1] and ts.reward == 0.0
+        elif t == L - 1:
+            assert int(ts.observation["state"]) == trial.deploy_start and ts.reward == 0.0  # R's start
+            assert int(ts.observation["human_action"]) == env.game.move_between(plan[-2], plan[-1])
+        else:
+            assert int(ts.observation["human_action"]) == -1 and int(ts.observation["robot_action"]) == 0
+    assert ts.last() and int(ts.observation["t"]) == horizon
+    with pytest.raises(cirl_mujoco.errors.UserError, match="theta cannot be fixed"):
+        cirl_mujoco.make("goal-reaching", theta=3)
+
+
+def test_goal_reaching_two_agent_view_in_physics_gives_theta_to_the_human_only():
+    env = TwoAgentEnv("goal-reaching", physics=True, seed=2)
+    parallel_api_test(env, num_cycles=3)
+    observations, _ = env.reset(seed=5)
+    assert np.array_equal(observations["human"]["theta"], env.task.sample_theta(5))
+    assert "theta" not in observations["robot"]
+    assert env.observation_space("human").contains(observations["human"])
 
 
 def test_pettingzoo_parallel_api_passes_in_physics_and_only_the_human_sees_theta():

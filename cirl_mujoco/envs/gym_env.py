@@ -11,7 +11,7 @@ from __future__ import annotations
 import gymnasium
 from gymnasium import spaces
 
-from cirl_mujoco.envs.observation import bounds
+from cirl_mujoco.envs.observation import ROBOT, observation_space
 from cirl_mujoco.envs.robot_env import make
 
 NAMESPACE = "cirl_mujoco"
@@ -19,17 +19,16 @@ NAMESPACE = "cirl_mujoco"
 
 class CIRLGymEnv(gymnasium.Env):
     """A Gymnasium Env over envs.robot_env.RobotEnvironment: observations are dicts of integers (the
-    step, the state read back, H's last action as physics showed it, R's last action; -1 for none),
-    actions R's abstract actions. `reset(seed=S)` restarts the episode sequence at seed S."""
+    step, the state read back, H's last action as physics showed it, R's last action; -1 for none;
+    in goal reaching also the RBF centres, a Box), actions R's abstract actions. `reset(seed=S)`
+    restarts the episode sequence at seed S."""
 
     metadata = {"render_modes": []}
 
     def __init__(self, task: str, human=None, physics: bool = True, beta=None, overrides=None):
         self._env = make(task, human=human, physics=physics, seed=0, overrides=overrides, beta=beta)
         game = self._env.game
-        self.observation_space = spaces.Dict(
-            {name: spaces.Discrete(hi - lo + 1, start=lo) for name, (lo, hi) in bounds(game).items()}
-        )
+        self.observation_space = observation_space(game, ROBOT)
         self.action_space = spaces.Discrete(game.num_robot_actions)
 
     @property
@@ -59,12 +58,11 @@ def gym_id(spec_name: str) -> str:
 
 
 def register_all() -> None:
-    """Register every finite-game task spec (the ones that step as environments)."""
+    """Register every task spec."""
     from cirl_mujoco.domains.registry import describe_all
-    from cirl_mujoco.envs.robot_env import STEPPABLE_KINDS
 
     rows, _ = describe_all()
     for row in rows:
-        if row["kind"] in STEPPABLE_KINDS and gym_id(row["name"]) not in gymnasium.registry:
+        if gym_id(row["name"]) not in gymnasium.registry:
             gymnasium.register(id=gym_id(row["name"]), entry_point=CIRLGymEnv, kwargs={"task": row["name"]})
 

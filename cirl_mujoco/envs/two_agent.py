@@ -1,28 +1,24 @@
-"""The two-agent view of a finite-game task as a PettingZoo ParallelEnv: agents "human" and "robot".
+"""The two-agent view of a task as a PettingZoo ParallelEnv: agents "human" and "robot".
 
 Both act every step, as in a CIRL game; the world (physics, or the abstract game) executes the
-joint action. Each agent sees what CIRL lets it see: the robot the step, the state read back from
-physics, H's last action as physics showed it and its own last action; the human the same and θ
-(`theta`, an index into game.theta_values). Both are paid H's reward as the world paid it. An
-episode's seed is the environment's seed plus the episodes begun (reset(seed=S) restarts at S), and
-θ is drawn from the game's prior with it.
+joint action (in goal reaching, H's move while H demonstrates, R's after). Each agent sees what CIRL
+lets it see: the robot the step, the state read back from physics, H's last action as physics
+showed it and its own last action (and in goal reaching the episode's RBF centres); the human the
+same and θ (`theta`: an index into a finite game's theta_values, or goal reaching's θ vector). Both
+are paid H's reward as the world paid it. An episode's seed is the environment's seed plus the
+episodes begun (reset(seed=S) restarts at S), and θ is drawn with it (envs/robot_env.py).
 """
 
 from __future__ import annotations
 
 import functools
 
-import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from cirl_mujoco.domains import registry
-from cirl_mujoco.envs.observation import bounds, encode
-from cirl_mujoco.envs.robot_env import STEPPABLE_KINDS
+from cirl_mujoco.envs.observation import HUMAN, ROBOT, encode, observation_space
 from cirl_mujoco.episode import Session
-from cirl_mujoco.errors import UserError
-
-HUMAN, ROBOT = "human", "robot"
 
 
 class TwoAgentEnv(ParallelEnv):
@@ -30,25 +26,18 @@ class TwoAgentEnv(ParallelEnv):
 
     def __init__(self, task: str, physics: bool = True, seed: int = 0, overrides: dict | None = None):
         self.task = registry.load(task, seed=seed, overrides=overrides)
-        if self.task.spec.kind not in STEPPABLE_KINDS:
-            raise UserError(f"{self.task.name} has no finite game to step through as an environment yet")
         self.physics = bool(physics)
         self.possible_agents = [HUMAN, ROBOT]
         self.agents: list[str] = []
         self._seed, self._episodes = int(seed), 0
         self._session: Session | None = None
-        self._theta = 0
-
-    @property
-    def game(self):
-        return self.task.game
+        self._theta = None
+        # The game as the agents see it before any episode (every episode's has the same spaces).
+        self.game = self.task.info(self._seed).game
 
     @functools.cache  # noqa: B019 - one space object per agent, as PettingZoo asks
     def observation_space(self, agent: str) -> spaces.Dict:
-        fields = {name: spaces.Discrete(hi - lo + 1, start=lo) for name, (lo, hi) in bounds(self.game).items()}
-        if agent == HUMAN:
-            fields["theta"] = spaces.Discrete(self.game.num_theta)
-        return spaces.Dict(fields)
+        return observation_space(self.game, agent)
 
     @functools.cache  # noqa: B019
     def action_space(self, agent: str) -> spaces.Discrete:
@@ -60,6 +49,7 @@ class TwoAgentEnv(ParallelEnv):
         episode_seed = self._seed + self._episodes
         self._episodes += 1
         self._theta = self.task.sample_theta(episode_seed)
+        self.game = self.task.info(episode_seed).game
         world = self.task.new_world(episode_seed, self._theta, self.physics)
         self._session = Session(self.game, world, None, self._theta)
         self.agents = list(self.possible_agents)
@@ -81,5 +71,4 @@ class TwoAgentEnv(ParallelEnv):
         )
 
     def _observations(self, observation) -> dict:
-        shared = encode(observation)
-        return {HUMAN: {**shared, "theta": np.int64(self._theta)}, ROBOT: dict(shared)}
+        return {HUMAN: encode(observation, self.game, self._theta), ROBOT: encode(observation, self.game)}
