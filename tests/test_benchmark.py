@@ -26,6 +26,26 @@ def test_the_references_score_exactly_zero_and_one(tmp_path):
     assert [e["seed"] for e in oracle["episodes"]] == list(range(6))
 
 
+@pytest.mark.parametrize("where", [["--abstract"], []])
+def test_goal_reaching_is_scored_between_its_references(tmp_path, where):
+    def evaluate(robot):
+        out = tmp_path / f"{robot}{len(where)}"
+        argv = ["evaluate", "goal-reaching", "--robot", robot, "--human", "expert", "--episodes", "4", *where,
+                "--out", str(out)]
+        assert cli.main(argv) == 0
+        return json.loads((out / "evaluate.json").read_text())
+
+    results = {robot: evaluate(robot) for robot in ("oracle", "random", "irl")}
+    assert results["oracle"]["summary"]["normalized_score"]["mean"] == 1.0
+    assert results["random"]["summary"]["normalized_score"]["mean"] == 0.0
+    irl = results["irl"]
+    assert irl["summary"]["references"] == results["oracle"]["summary"]["references"]
+    assert {e["seed"] for e in irl["episodes"]} == set(range(4)) and len(irl["episodes"][0]["theta"]) == 3
+    assert irl["summary"]["statuses"] == {"ok": 4 * 18}
+    if where:  # on the abstraction no robot beats the one that knows θ
+        assert irl["summary"]["normalized_score"]["mean"] <= 1.0 + 1e-12
+
+
 def test_evaluate_reports_episodes_and_a_summary_and_resumes(tmp_path, capsys):
     first = _evaluate(tmp_path, "e", "cirl-exact", "--human", "rational")
     assert {"seed", "return", "theta", "statuses"} <= set(first["episodes"][0])
@@ -76,12 +96,32 @@ def test_leaderboard_writes_its_table_and_says_what_does_not_apply(tmp_path):
     assert "Not applicable" in table
 
 
+def test_leaderboard_scores_goal_reaching_and_says_which_agents_do_not_play_it(tmp_path):
+    out = tmp_path / "lb"
+    argv = ["leaderboard", "--episodes", "2", "--abstract", "--tasks", "goal-reaching", "chef-world-small",
+            "--robots", "random", "oracle", "irl", "cirl-exact", "--humans", "expert", "best-response", "--out",
+            str(out)]
+    assert cli.main(argv) == 0
+    result = json.loads((out / "leaderboard.json").read_text())
+    cells = {(e["task"], e["robot"], e["human"]): e for e in result["entries"]}
+    assert {k for k in cells if k[0] == "goal-reaching-v1"} == {
+        ("goal-reaching-v1", robot, "expert") for robot in ("random", "oracle", "irl")}
+    assert cells[("goal-reaching-v1", "oracle", "expert")]["normalized_score"]["mean"] == 1.0
+    why = {(s["task"], s["robot"], s["human"]): s["why"] for s in result["not_applicable"]}
+    assert "does not apply to the navigation game" in why[("goal-reaching-v1", "cirl-exact", "expert")]
+    assert "does not apply to the navigation game" in why[("goal-reaching-v1", "irl", "best-response")]
+    assert "### goal-reaching-v1" in (out / "leaderboard.md").read_text()
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [
         (["evaluate", "chef-world", "--robot", "nope"], "unknown robot 'nope'"),
         (["evaluate", "chef-world", "--robot", "irl", "--episodes", "0"], "--episodes must be in [1, 100,000]"),
         (["evaluate", "chef-world", "--robot", "aware"], "aware cannot play chef-world-v1"),
+        (["evaluate", "goal-reaching", "--robot", "cirl-exact"],
+         "cirl-exact cannot play goal-reaching-v1 with the expert human: robot 'cirl-exact' does not apply"),
+        (["evaluate", "goal-reaching", "--robot", "irl", "--human", "boltzmann"], "'boltzmann' does not apply"),
         (["evaluate", "chef-world", "--robot", "irl", "--executor", "slurm"], "--executor must be one of"),
         (["leaderboard", "--episodes", "-2"], "--episodes must be in [1, 100,000]"),
     ],

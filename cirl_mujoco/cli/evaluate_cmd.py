@@ -56,10 +56,8 @@ def run(args) -> int:
     check_runs(args, args.episodes)
     overrides = parse_overrides(args.set)
     task = registry.load(args.task, seed=args.seed, overrides=overrides)
-    if not hasattr(task, "sample_theta"):
-        raise UserError(f"{task.name} cannot be evaluated yet: its robot plug-ins are not available")
     human = args.human or task.config["episode"]["human"]
-    beta = (task.config["episode"]["beta"] if args.beta is None else args.beta) if human == "boltzmann" else args.beta
+    beta = task.beta_for(human, args.beta)
     for robot in (args.robot, *evaluate.REFERENCES):
         why = applicable(task, robot, human, beta)
         if why is not None:

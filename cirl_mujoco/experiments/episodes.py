@@ -3,9 +3,10 @@ leaderboard are made of.
 
 An `EpisodeUnit` names everything its row depends on: the task spec and its overrides, the robot
 and the human model (registry names), β, physics or abstraction, and the seed, from which θ is drawn
-out of the game's prior and the scene's randomization follows. Its row holds the return (H's reward
-as the world paid it), θ, the statuses of the plans and the primitives' outcomes; nothing that
-depends on the machine's speed, so rows are the same bits whichever worker or Ray node ran them.
+(out of a finite game's prior, or with goal reaching's trial) and the scene's randomization follows.
+Its row holds the return (H's reward as the world paid it), θ, the statuses of the plans and the
+primitives' outcomes; nothing that depends on the machine's speed, so rows are the same bits
+whichever worker or Ray node ran them.
 """
 
 from __future__ import annotations
@@ -50,10 +51,9 @@ class EpisodeUnit:
 
 def episode_row(unit: EpisodeUnit) -> list[dict]:
     task = registry.load(unit.task, seed=unit.seed, overrides=json.loads(unit.overrides))
-    k = task.sample_theta(unit.seed)
     agents = agents_for(task, unit.robot, unit.human, unit.beta)
     result = task.run_episode(
-        **{task.theta_option: task.theta_label(k)}, robot=unit.robot, human=unit.human, beta=unit.beta,
+        **task.episode_options(unit.seed), robot=unit.robot, human=unit.human, beta=unit.beta,
         physics=unit.physics, record=False, agents=agents,
     )
     statuses: dict[str, int] = {}

@@ -1,8 +1,9 @@
 """`leaderboard`: every built-in robot against every human model on every task, in one table.
 
 For each task and human model, every robot that applies (an apprenticeship-only agent such as
-`aware` or `best-response` does not apply to ChefWorld; a solver that refuses the game's size does
-not apply either: the table says n/a and why) plays the same N seeded episodes as the `random` and
+`aware` or `best-response` does not apply to ChefWorld; an agent of another game family, such as
+`cirl-exact` or `instructive` across finite games and goal reaching, does not apply; nor does a
+solver that refuses the game's size: the table says n/a and why) plays the same N seeded episodes as the `random` and
 `oracle` references, and is scored as in `evaluate`. Everything goes through one results store in
 the output folder, so an interrupted leaderboard resumes; the table is written as Markdown, JSON
 and a PNG of the normalized scores.
@@ -14,7 +15,6 @@ import sys
 import time
 from pathlib import Path
 
-from cirl_mujoco.agents.protocol import HumanInfo
 from cirl_mujoco.agents.registry import HUMANS, ROBOTS, is_privileged
 from cirl_mujoco.domains import registry
 from cirl_mujoco.errors import Interrupted, UserError
@@ -24,7 +24,7 @@ from cirl_mujoco.experiments.results_store import ResultsStore
 from cirl_mujoco.experiments.runner import Runner
 from cirl_mujoco.results import stamp, write_json
 
-DEFAULT_TASKS = ("office-supplies", "chef-world")
+DEFAULT_TASKS = ("office-supplies", "chef-world", "goal-reaching")
 
 
 def applicable(task, robot: str, human: str, beta) -> str | None:
@@ -33,7 +33,7 @@ def applicable(task, robot: str, human: str, beta) -> str | None:
     try:
         robot_agent, human_agent = agents_for(task, robot, human, beta)
         info = task.info(0)
-        human_info = HumanInfo(**vars(info), theta_index=0)
+        human_info = task.human_info(info, task.sample_theta(0))
         robot_agent.reset(human_info if is_privileged(robot_agent) else info)
         human_agent.reset(human_info)
     except UserError as err:
