@@ -261,7 +261,8 @@ def test_ctrl_c_in_an_experiment_keeps_the_rows_and_says_how_to_resume(tmp_path)
 
 def test_ctrl_c_in_run_writes_nothing(tmp_path):
     out = tmp_path / "o"
-    env = {**os.environ, "CIRL_MUJOCO_CACHE_DIR": str(tmp_path / "cache")}
+    # The bar on a pipe only when forced: it is what tells the test the cross-validation has begun.
+    env = {**os.environ, "CIRL_MUJOCO_CACHE_DIR": str(tmp_path / "cache"), "CIRL_MUJOCO_PROGRESS": "1"}
     proc = _cli("run", "goal-reaching", "--human", "instructive", "--out", str(out), stdout=subprocess.PIPE,
                 stderr=subprocess.PIPE, env=env, start_new_session=True)
     stderr = []

@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from tqdm import tqdm
 
 from cirl_mujoco.domains.navigation_game import NavigationGame
 from cirl_mujoco.errors import UserError
+from cirl_mujoco.progress import progress
 from cirl_mujoco.results import write_json
 
 # Validation trials per progress step of the η cross-validation (a row's bits do not depend on how
@@ -69,7 +69,7 @@ def cross_validated_eta(game: NavigationGame, num_features: int, config: dict, s
     grid = inst["eta_grid"]
     trials = [game.sample_trial(num_features, "validation", i, seed) for i in range(inst["validation_samples"])]
     rows = []
-    with tqdm(total=len(trials) * len(grid), desc="cross-validating η", unit="row", dynamic_ncols=True) as bar:
+    with progress(total=len(trials) * len(grid), desc="cross-validating η", unit="row") as bar:
         for i in range(0, len(trials), CV_CHUNK):
             chunk = trials[i : i + CV_CHUNK]
             rows += game.play(chunk, "instructive", etas=grid)

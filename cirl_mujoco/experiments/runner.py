@@ -32,10 +32,10 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 
 import torch
-from tqdm import tqdm
 
 from cirl_mujoco.errors import UserError
 from cirl_mujoco.experiments.results_store import ResultsStore
+from cirl_mujoco.progress import progress
 
 EXECUTORS = ("local", "ray")
 
@@ -114,7 +114,7 @@ class Runner:
         check_executor(executor, address, workers)
         self.store, self.workers, self.execute, self.prepare = store, workers, execute, prepare
         self.executor, self.address = executor, address
-        self._bar = tqdm(total=total, initial=store.rows, unit=unit_name, dynamic_ncols=True)
+        self._bar = progress(total=total, initial=store.rows, unit=unit_name)
         self._pool: ProcessPoolExecutor | None = None
         self._before: set = set()  # child processes that are not the pool's
         self._workers: list = []
