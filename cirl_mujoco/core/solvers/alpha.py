@@ -1,57 +1,57 @@
-"""α-vector sets over Θ and their exact pruning.
+"""α-vector sets over Θ, each vector the return of one committed joint plan (docs/theory.md §3).
 
 In a CIRL game the world state is observed by both players, so the coordinator's belief is a
 distribution over Θ alone, held per state. A value function at one (t, s) is then the upper envelope
 of a finite set of vectors α ∈ R^|Θ|: V_t(s, b) = max_α b·α. Each vector is the per-θ return of one
-joint plan, and carries what the policy needs to act on it: the robot's first action and the human's
-first-action distribution for every θ.
+joint plan, and carries the plan itself one step deep: the robot's first action, the human's
+first-action distribution for every θ, and, for every observation o = (a_H, s') the plan allows, the
+index of the vector at (t + 1, s') it continues with (`follow`). A policy that follows those indices
+earns exactly the vector, whatever the human model; that is what makes `.value` the return of
+`.policy` (the policy is in result.py).
 
-Pruning keeps exactly the vectors that are strictly best (by more than `tol`) at some belief: exact
-duplicates and pointwise-dominated vectors go first (cheap, exact comparisons), then Lark's filter
-decides the rest. It starts from the vectors that are the clear winner at the simplex corners and at
-a fixed sample of interior beliefs (no LP needed to keep those), drops a candidate that a mixture of
-two kept vectors covers (closed form), and only then asks one small LP for a witness belief. The LPs
-dominate the cost (scipy's HiGHS wrapper takes about a millisecond per call), hence the filters.
+The continuation columns of a plan whose robot action is a_R at state s are the pairs (a_H, s') with
+T(s' | s, a_H, a_R) > 0, a_H-major, s' ascending (`Observations`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
-
-from cirl_mujoco.errors import UserError
-
-DEFAULT_TOL = 1e-10
-_LP_OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
-_DOMINANCE_BUDGET = 4_000_000  # booleans per block of the pairwise comparison
 
 
 @dataclass(frozen=True)
 class AlphaSet:
-    """The α-vectors kept at one (t, s), with each vector's first joint action.
+    """The α-vectors kept at one (t, s), with each vector's first joint action and continuations.
 
     vectors  [N, K]       α(θ): return of the vector's plan when the human's parameter is θ
     robot    [N]          the plan's robot action now
     human    [N, K, A_H]  the plan's human action distribution now, per θ (one-hot when rational)
+    follow   [N, M]       continuation index per observation column (see Observations); -1 unused
+    best     [P] or None  the support solver's index of the best vector at each of its belief points
     """
 
     vectors: np.ndarray
     robot: np.ndarray
     human: np.ndarray
+    follow: np.ndarray
+    best: np.ndarray | None = None
 
     def __len__(self) -> int:
         return self.vectors.shape[0]
 
     def take(self, index: np.ndarray) -> AlphaSet:
-        return AlphaSet(self.vectors[index], self.robot[index], self.human[index])
+        return AlphaSet(self.vectors[index], self.robot[index], self.human[index], self.follow[index])
 
     @staticmethod
     def concat(sets: list[AlphaSet]) -> AlphaSet:
+        width = max(a.follow.shape[1] for a in sets)
         return AlphaSet(
             np.concatenate([a.vectors for a in sets]),
             np.concatenate([a.robot for a in sets]),
             np.concatenate([a.human for a in sets]),
+            np.concatenate([_pad(a.follow, width) for a in sets]),
         )
 
     @staticmethod
@@ -61,119 +61,80 @@ class AlphaSet:
             np.zeros((1, num_theta)),
             np.zeros(1, dtype=np.int64),
             np.full((1, num_theta, num_human_actions), 1.0 / num_human_actions),
+            np.zeros((1, 0), dtype=np.int64),
         )
 
 
-def _seed_beliefs(k: int) -> np.ndarray:
-    """Corners, centre and a fixed Dirichlet sample: cheap witnesses for the common survivors."""
-    rng = np.random.default_rng(0)
-    return np.vstack([np.eye(k), np.full((1, k), 1.0 / k), rng.dirichlet(np.ones(k), size=64 * k)])
+def _pad(follow: np.ndarray, width: int) -> np.ndarray:
+    return np.pad(follow, ((0, 0), (0, width - follow.shape[1])), constant_values=-1)
 
 
-class Pruner:
-    """Removes α-vectors that are nowhere strictly best; counts the LPs it had to solve."""
+class Observations:
+    """The continuation columns of a plan: for (s, a_R), each a_H's successors and its first column."""
 
-    def __init__(self, tol: float = DEFAULT_TOL):
-        if not tol >= 0:
-            raise UserError(f"tol: the pruning tolerance must be ≥ 0, got {tol}")
-        self.tol = float(tol)
-        self.lp_calls = 0
-        self._seeds: dict[int, np.ndarray] = {}
+    def __init__(self, transition: np.ndarray):
+        self.transition = transition
+        self._cache: dict[tuple[int, int], tuple[list[np.ndarray], np.ndarray]] = {}
 
-    def prune(self, vectors: np.ndarray) -> np.ndarray:
-        """Indices (ascending) of the vectors that make up the upper envelope of `vectors`."""
-        n, k = vectors.shape
-        if n <= 1:
-            return np.arange(n)
-        _, first = np.unique(vectors, axis=0, return_index=True)
-        index = np.sort(first)
-        index = index[~_pointwise_dominated(vectors[index])]
-        if index.size <= 1:
-            return index
-        if k == 1:
-            return index[[int(np.argmax(vectors[index, 0]))]]
-        return np.sort(self._lark(vectors, index))
+    def successors(self, s: int, a_r: int) -> tuple[list[np.ndarray], np.ndarray]:
+        """(successors[a_H], offsets[a_H]): the states T allows after (s, a_H, a_R), and where the
+        columns of a_H start (offsets has one more entry: the column count)."""
+        key = (s, a_r)
+        if key not in self._cache:
+            succ = [np.flatnonzero(self.transition[s, a_h, a_r]) for a_h in range(self.transition.shape[1])]
+            offsets = np.cumsum([0] + [len(x) for x in succ])
+            self._cache[key] = (succ, offsets)
+        return self._cache[key]
 
-    def _lark(self, vectors: np.ndarray, index: np.ndarray) -> np.ndarray:
-        candidates = vectors[index]
-        k = candidates.shape[1]
-        if k not in self._seeds:
-            self._seeds[k] = _seed_beliefs(k)
-        values = self._seeds[k] @ candidates.T
-        rows = np.arange(values.shape[0])
-        best = values.argmax(axis=1)
-        top = values[rows, best]
-        values[rows, best] = -np.inf
-        clear = top - values.max(axis=1) > self.tol
-        kept = set(best[clear].tolist()) or {int(best[0])}
-        open_ = [i for i in range(len(index)) if i not in kept]
-        while open_:
-            c = open_.pop()
-            basis = candidates[sorted(kept)]
-            if _mixture_dominated(candidates[c] - self.tol, basis):
-                continue
-            gap, belief = self._witness(candidates[c], basis)
-            if gap <= self.tol:
-                continue
-            true_gap = belief @ candidates[c] - np.max(basis @ belief)
-            if true_gap > self.tol:
-                pool = open_ + [c]
-                best = pool[int(np.argmax(candidates[pool] @ belief))]
-                kept.add(best)
-                if best != c:
-                    open_.remove(best)
-                    open_.append(c)
-            else:
-                kept.add(c)
-        return index[sorted(kept)]
-
-    def _witness(self, c: np.ndarray, basis: np.ndarray) -> tuple[float, np.ndarray]:
-        """max over beliefs b of min_k b·(c − k): how far c rises above `basis`, and where."""
-        from scipy.optimize import linprog  # on first use: it costs most of `import cirl_mujoco.core`
-
-        self.lp_calls += 1
-        k = c.size
-        a_ub = np.hstack([basis - c, np.ones((basis.shape[0], 1))])
-        res = linprog(
-            np.r_[np.zeros(k), -1.0],
-            A_ub=a_ub,
-            b_ub=np.zeros(basis.shape[0]),
-            A_eq=np.r_[np.ones(k), 0.0][None, :],
-            b_eq=[1.0],
-            bounds=[(0.0, 1.0)] * k + [(None, None)],
-            method="highs-ds",
-            options=_LP_OPTIONS,
-        )
-        if res.status != 0:
-            raise RuntimeError(f"α-vector pruning LP failed: {res.message}")
-        belief = np.clip(res.x[:k], 0.0, None)
-        return -float(res.fun), belief / belief.sum()
+    def width(self, s: int) -> int:
+        """The most continuation columns any robot action needs at s."""
+        return max(int(self.successors(s, a_r)[1][-1]) for a_r in range(self.transition.shape[2]))
 
 
-def _mixture_dominated(c: np.ndarray, basis: np.ndarray) -> bool:
-    """Whether λ·u + (1 − λ)·v ≥ c for some pair u, v of `basis` and λ in [0, 1].
+def cross_sum(
+    base: np.ndarray, follow: np.ndarray, terms: list[tuple[int, np.ndarray]], prune
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every sum base_i + Σ_j term_j[c_j] with its continuation choices: follow[:, column_j] = c_j.
 
-    A closed-form LP-free test (per pair, each component bounds λ from one side) that settles most
-    dominated candidates before the LP, which would find the same mixture.
+    base [n, K] with follow [n, M]; terms: (column, vectors [n_j, K]) to add one after another.
+    `prune(vectors) -> kept indices` runs after each addition (exact de-duplication when None).
     """
-    diff = basis[:, None, :] - basis[None, :, :]  # u − v, [n, n, K]
-    need = c[None, None, :] - basis[None, :, :]  # λ·(u − v) ≥ c − v
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = need / diff
-    low = np.where(diff > 0, ratio, -np.inf).max(axis=2, initial=0.0)
-    high = np.where(diff < 0, ratio, np.inf).min(axis=2, initial=1.0)
-    flat_ok = np.all((diff != 0) | (need <= 0), axis=2)
-    return bool(np.any(flat_ok & (low <= high)))
+    for column, term in terms:
+        n, m = base.shape[0], term.shape[0]
+        base = (base[:, None, :] + term[None, :, :]).reshape(n * m, -1)
+        follow = np.repeat(follow, m, axis=0)
+        follow[:, column] = np.tile(np.arange(m), n)
+        keep = distinct(base) if prune is None else prune(base)
+        base, follow = base[keep], follow[keep]
+    return base, follow
 
 
-def _pointwise_dominated(vectors: np.ndarray) -> np.ndarray:
-    """dominated[i]: some other (distinct) row is ≥ row i in every component."""
-    n, k = vectors.shape
-    rows = max(1, _DOMINANCE_BUDGET // (n * k))
-    dominated = np.zeros(n, dtype=bool)
-    for start in range(0, n, rows):
-        block = vectors[start : start + rows]
-        geq = np.all(vectors[None, :, :] >= block[:, None, :], axis=2)
-        geq[np.arange(block.shape[0]), np.arange(start, start + block.shape[0])] = False
-        dominated[start : start + block.shape[0]] = geq.any(axis=1)
-    return dominated
+def distinct(vectors: np.ndarray, inverse: bool = False):
+    """Indices (ascending) of the first occurrence of each distinct row: exact, no tolerance; with
+    `inverse`, also each row's position among them.
+
+    Rows are grouped by an exact integer hash of their bits, then compared in full, which is several
+    times faster than np.unique(axis=0) on large sets. Two rows that collide in the hash may leave a
+    copy of a third unmerged; a surplus copy of a vector changes no value, so that is harmless.
+    """
+    n = vectors.shape[0]
+    bits = np.ascontiguousarray(vectors + 0.0).view(np.uint64)  # + 0.0 turns -0.0 into 0.0
+    key = (bits * _multipliers(bits.shape[1])).sum(axis=1)  # wraps around modulo 2^64, exactly
+    order = np.argsort(key, kind="stable")
+    rows, keys = vectors[order], key[order]
+    new = np.ones(n, dtype=bool)
+    new[1:] = (keys[1:] != keys[:-1]) | np.any(rows[1:] != rows[:-1], axis=1)
+    first = order[new]
+    if not inverse:
+        return np.sort(first)
+    rank = np.empty(first.size, dtype=np.int64)
+    rank[np.argsort(first)] = np.arange(first.size)
+    position = np.empty(n, dtype=np.int64)
+    position[order] = rank[np.cumsum(new) - 1]
+    return np.sort(first), position
+
+
+@cache
+def _multipliers(k: int) -> np.ndarray:
+    """Fixed odd 64-bit multipliers, one per column, for the row hash."""
+    return np.random.default_rng(k).integers(1, 2**63, size=k, dtype=np.uint64) | np.uint64(1)

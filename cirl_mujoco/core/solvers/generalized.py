@@ -1,117 +1,210 @@
-"""The generalized Bellman update of Malik et al. 2018 (PAPERS.md §3), exact, in α-vector form.
+"""The generalized Bellman update of Malik et al. 2018 for a rational human (docs/theory.md §3), exact.
 
 The human observes θ, so its action need not be part of the coordinator's choice: for a robot action
 a_R and an assignment of next-step vectors to the observations o = (a_H, s'),
 
     Q(s, a_H, θ) = R(s, a_H, a_R; θ) + γ Σ_s' T(s' | s, a_H, a_R) · α_{(a_H, s')}(s', θ)
 
-is the human's action value under that joint plan, and the new vector combines the Q's per θ:
-  rational   α(θ) = max_{a_H} Q(s, a_H, θ)
-  Boltzmann  α(θ) = Σ_{a_H} π_H(a_H | s, θ) · Q(s, a_H, θ),  π_H(· | s, θ) ∝ exp(β · Q(s, ·, θ)),
-so the backup enumerates |A_R| robot actions instead of |A_R|·|A_H|^|Θ| coordinator actions.
+is the human's action value under that joint plan, and the new vector is α(θ) = max_{a_H} Q(s, a_H, θ):
+the backup enumerates |A_R| robot actions instead of |A_R|·|A_H|^|Θ| coordinator actions.
 
-Rational: the assignment for one a_H only enters through the vector Q(s, a_H, ·), and
-b·max(x, y) is monotone and convex in x, so pruning is exact at every stage: the successor cross-sums
-per a_H, then the running per-θ maximum over a_H (incremental pruning), then the union over a_R.
+Two exact ways to keep the sets small, chosen by `solve` (beliefs="reachable" or "all"):
 
-Boltzmann: the softmax-weighted mean is not monotone in Q (a plan can gain by making a poor human
-action look worse, so the human takes it less often), so no partial pruning is exact. The backup
-enumerates every assignment of kept next-step vectors and prunes only the finished set; the value is
-therefore the best plan whose continuations are each strictly best at some belief. The enumeration
-grows as the product of the kept set sizes, and `max_plans` bounds it with a clear error.
+`SupportBackup` keeps, at every (t, s), the best plan at every belief play can reach: P0(s0, ·)
+restricted to a subset U of its support (supports.py). At the restriction w_U the best assignment
+splits U into the sets S_a of θ that take each a_H, and for a fixed split each observation's best
+continuation is simply the best vector at w_{S_a} at the successor, already tabled there; so
+
+    best(U) = max over splits (S_a) of U of Σ_a h_a(S_a),
+    h_a(S) = w_S·R(s, a, a_R) + γ Σ_s' T(s' | s, a, a_R) · best_{s'}(S),
+
+a max-plus convolution over subsets, O(3^m) per human action, with no LP and no tolerance. A human
+action no θ can prefer (its best Q below another action's worst, per θ) is left out of the split.
+
+`envelope_backup` keeps every vector strictly best somewhere on the simplex (LP pruning), which is
+exact at every belief; it is for games with too many reachable beliefs to list (the office game's
+|Θ| = 101). b·max(x, y) is monotone and convex in x, so pruning there is exact at every stage: the
+successor cross-sums per a_H, then the running per-θ maximum over a_H, then the union over a_R.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from cirl_mujoco.core.game import CIRLGame
-from cirl_mujoco.core.solvers.alpha import AlphaSet, Pruner
-from cirl_mujoco.errors import UserError
-
-DEFAULT_MAX_PLANS = 250_000
-_PLAN_CHUNK = 4096
+from cirl_mujoco.core.solvers.alpha import AlphaSet, Observations, cross_sum, distinct
+from cirl_mujoco.core.solvers.supports import SupportPoints, convolve, unpack
 
 
-def successor_sum(
-    reward: np.ndarray,
-    transition_row: np.ndarray,
-    discount: float,
-    after: dict[int, AlphaSet],
-    pruner: Pruner | None,
-    mask: np.ndarray | None = None,
-) -> np.ndarray:
-    """{r + γ Σ_s' T(s') α_s' : α_s' ∈ Γ(s')}: the cross-sum over successors, pruned if `pruner`.
+class SupportBackup:
+    """Γ_t(s) as the best plan at every support point, by convolution over subsets of Θ."""
 
-    `mask` (0/1 over θ) restricts the successor terms to some θ, as the naive reduction needs.
-    A single successor needs no pruning: a positive scaling plus a constant keeps the envelope.
-    """
-    vectors = reward[None, :]
-    if discount == 0.0:
-        return vectors
-    successors = np.flatnonzero(transition_row)
-    for i, s_next in enumerate(successors):
-        term = (discount * transition_row[s_next]) * after[int(s_next)].vectors
-        if mask is not None:
-            term = term * mask
-            if pruner is not None:
-                term = term[pruner.prune(term)]
-        vectors = (vectors[:, None, :] + term[None, :, :]).reshape(-1, reward.size)
-        if i > 0 and pruner is not None:
-            vectors = vectors[pruner.prune(vectors)]
-        elif pruner is None:
-            vectors = np.unique(vectors, axis=0)
-    return vectors
+    def __init__(self, game: CIRLGame, points: SupportPoints):
+        self.game, self.points = game, points
+        self.obs = Observations(game.transition)
 
+    def __call__(self, s: int, after: dict[int, AlphaSet]) -> AlphaSet:
+        game, k = self.game, self.game.num_theta
+        width = self.obs.width(s)
+        rows = []
+        for r, weights in enumerate(self.points.weights):
+            splits = [self._split(s, a_r, after, r, weights) for a_r in range(game.num_robot_actions)]
+            winner = np.argmax([table for table, _ in splits], axis=0)  # first robot action on ties
+            vectors, actions = np.zeros((winner.size, k)), np.zeros((winner.size, k), dtype=np.int64)
+            follow = np.full((winner.size, width), -1, dtype=np.int64)
+            for a_r, (_, plan) in enumerate(splits):
+                us = np.flatnonzero(winner[1:] == a_r) + 1  # U = ∅ (row 0) holds no belief
+                if us.size:
+                    vectors[us], actions[us], follow[us, : plan.width] = self._rebuild(s, a_r, after, r, plan, us)
+            rows.append((vectors[1:], winner[1:], actions[1:], follow[1:]))
+        vectors, robot, actions, follow = (np.concatenate(part) for part in zip(*rows, strict=True))
+        pick, position = distinct(vectors, inverse=True)
+        best_at = np.zeros(self.points.offsets[-1], dtype=np.int64)
+        for r in range(len(rows)):
+            lo, hi = self.points.offsets[r], self.points.offsets[r + 1]
+            best_at[lo + 1 : hi] = position[lo - r : hi - r - 1]
+        return AlphaSet(vectors[pick], robot[pick], np.eye(game.num_human_actions)[actions[pick]], follow[pick],
+                        best_at)
 
-def rational_backup(game: CIRLGame, s: int, after: dict[int, AlphaSet], pruner: Pruner) -> AlphaSet:
-    """Γ_t(s) for a rational human: per-θ max over a_H, pruned incrementally."""
-    n_h, n_r, k = game.num_human_actions, game.num_robot_actions, game.num_theta
-    T, R, gamma = game.transition, game.reward, game.discount
-    parts = []
-    for a_r in range(n_r):
-        vectors = actions = None
-        for a_h in range(n_h):
-            g = successor_sum(R[s, a_h, a_r], T[s, a_h, a_r], gamma, after, pruner)
-            if vectors is None:
-                vectors, actions = g, np.full(g.shape, a_h)
+    def _split(self, s, a_r, after, r, weights) -> tuple[np.ndarray, _Split]:
+        """For robot action a_R and root r: the best split's value at every subset U, and how to rebuild it."""
+        game = self.game
+        T, R, gamma = game.transition, game.reward, game.discount
+        succ, offsets = self.obs.successors(s, a_r)
+        size = weights.shape[0]
+        stages, lo, hi, fixed = [], [], [], {}
+        for a_h in range(game.num_human_actions):
+            nexts = [(T[s, a_h, a_r, n], after[int(n)]) for n in succ[a_h]]
+            if all(len(a) == 1 for _, a in nexts):  # no continuation to choose: additive over θ
+                fixed[a_h] = R[s, a_h, a_r] + gamma * sum(p * a.vectors[0] for p, a in nexts)
                 continue
-            better = g[None, :, :] > vectors[:, None, :]
-            actions = np.where(better, a_h, actions[:, None, :]).reshape(-1, k)
-            vectors = np.maximum(vectors[:, None, :], g[None, :, :]).reshape(-1, k)
-            keep = pruner.prune(vectors)
-            vectors, actions = vectors[keep], actions[keep]
-        human = np.eye(n_h)[actions]
-        parts.append(AlphaSet(vectors, np.full(vectors.shape[0], a_r), human))
-    union = AlphaSet.concat(parts)
-    return union.take(pruner.prune(union.vectors))
+            stages.append(a_h)
+            lo.append(R[s, a_h, a_r] + gamma * sum(p * a.vectors.min(axis=0) for p, a in nexts))
+            hi.append(R[s, a_h, a_r] + gamma * sum(p * a.vectors.max(axis=0) for p, a in nexts))
+        tables = []
+        for a_h in stages:
+            gain = weights @ R[s, a_h, a_r]
+            for n in succ[a_h]:
+                gain = gain + gamma * T[s, a_h, a_r, n] * _values(after[int(n)], self.points, r, weights)
+            tables.append(gain)
+        if fixed:
+            forced = np.max(list(fixed.values()), axis=0)
+            lo.append(forced)
+            hi.append(forced)
+            tables.append(weights @ forced)
+        allowed = _undominated(np.array(lo), np.array(hi))
+        masks = [self.points.bits(r, allowed[j]) for j in range(len(tables))]
+        table = np.where((np.arange(size) & ~masks[0]) == 0, tables[0], -np.inf)
+        splits = []
+        for gain, mask in zip(tables[1:], masks[1:], strict=True):
+            table, split = convolve(gain, table, mask)
+            splits.append(split)
+        return table, _Split(stages, fixed, splits, int(offsets[-1]))
+
+    def _rebuild(self, s, a_r, after, r, plan: _Split, us: np.ndarray):
+        """The vectors, human actions and continuations of the best split's plan at the subsets `us`.
+
+        The human of type θ plays its best action under the plan's continuations (for θ in U that is
+        the action the split gave it, or one as good); an action no θ of U takes continues with the
+        best vector at U.
+        """
+        game = self.game
+        T, R, gamma = game.transition, game.reward, game.discount
+        succ, offsets = self.obs.successors(s, a_r)
+        parts = unpack(plan.splits, us)
+        q = np.empty((game.num_human_actions, us.size, game.num_theta))
+        follow = np.zeros((us.size, plan.width), dtype=np.int64)
+        for a_h in range(game.num_human_actions):
+            if a_h in plan.fixed:
+                q[a_h] = plan.fixed[a_h]
+                continue
+            part = parts[plan.stages.index(a_h)]
+            where = np.where(part == 0, us, part)
+            q[a_h] = R[s, a_h, a_r]
+            for i, n in enumerate(succ[a_h]):
+                pick = _best(after[int(n)], self.points, r, self.points.weights[r].shape[0])[where]
+                q[a_h] += gamma * T[s, a_h, a_r, n] * after[int(n)].vectors[pick]
+                follow[:, offsets[a_h] + i] = pick
+        vectors, actions = q[0], np.zeros((us.size, game.num_theta), dtype=np.int64)
+        for a_h in range(1, game.num_human_actions):  # per-θ max and first argmax (numpy's argmax over a
+            better = q[a_h] > vectors  # leading axis is several times slower than this)
+            vectors[better], actions[better] = q[a_h][better], a_h
+        return vectors, actions, follow
 
 
-def boltzmann_backup(
-    game: CIRLGame, s: int, after: dict[int, AlphaSet], pruner: Pruner, beta: float, max_plans: int
-) -> AlphaSet:
-    """Γ_t(s) for a Boltzmann human: every plan's softmax-weighted Q, pruned once finished."""
-    n_h, n_r = game.num_human_actions, game.num_robot_actions
+@dataclass(frozen=True)
+class _Split:
+    """What rebuilds a robot action's best plans: the chooser actions (one DP stage each, in order),
+    the fixed actions' Q (one last stage together), the stages' splits, and the continuation columns."""
+
+    stages: list[int]
+    fixed: dict[int, np.ndarray]
+    splits: list[np.ndarray]
+    width: int
+
+
+def _best(alphas: AlphaSet, points: SupportPoints, r: int, size: int) -> np.ndarray:
+    """The index of the best vector at every subset of root r (all 0 for a single vector)."""
+    if alphas.best is None:
+        return np.zeros(size, dtype=np.int64)
+    return alphas.best[points.offsets[r] : points.offsets[r + 1]]
+
+
+def _values(alphas: AlphaSet, points: SupportPoints, r: int, weights: np.ndarray) -> np.ndarray:
+    """best_s'(U) = w_U · (the best vector at U), for every subset U of root r."""
+    return np.einsum("uk,uk->u", weights, alphas.vectors[_best(alphas, points, r, weights.shape[0])])
+
+
+def _undominated(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """allowed[j, θ]: stage j may hold θ. It may not when another allowed stage's worst Q for θ is at
+    least stage j's best (moving θ there never lowers the split's value); of two stages that are the
+    same constant for θ, the first keeps it. At least one stage stays allowed for every θ."""
+    allowed = np.ones(lo.shape, dtype=bool)
+    for j in range(lo.shape[0]):
+        for b in range(lo.shape[0]):
+            if b != j:
+                tie = (lo[j] >= hi[b]) & (j < b)
+                allowed[j] &= ~(allowed[b] & (lo[b] >= hi[j]) & ~tie)
+    return allowed
+
+
+def envelope_backup(game: CIRLGame, s: int, after: dict[int, AlphaSet], pruner, obs: Observations) -> AlphaSet:
+    """Γ_t(s) for a rational human: per-θ max over a_H, pruned to the upper envelope incrementally."""
+    n_h, k = game.num_human_actions, game.num_theta
     T, R, gamma = game.transition, game.reward, game.discount
+    width = obs.width(s)
     parts = []
-    for a_r in range(n_r):
-        per_action = [successor_sum(R[s, a_h, a_r], T[s, a_h, a_r], gamma, after, None) for a_h in range(n_h)]
-        sizes = [g.shape[0] for g in per_action]
-        total = int(np.prod(sizes, dtype=object))
-        if total > max_plans:
-            raise UserError(
-                f"Boltzmann exact backup at state {game.state_names[s]} needs {total} plans "
-                f"(max_plans={max_plans}); try a shorter horizon, a smaller game, or raise max_plans"
-            )
-        for start in range(0, total, _PLAN_CHUNK):
-            choice = np.unravel_index(np.arange(start, min(total, start + _PLAN_CHUNK)), sizes)
-            q = np.stack([per_action[a][choice[a]] for a in range(n_h)], axis=1)  # [n, A_H, K]
-            logits = beta * q
-            weights = np.exp(logits - logits.max(axis=1, keepdims=True))
-            policy = weights / weights.sum(axis=1, keepdims=True)
-            vectors = (policy * q).sum(axis=1)
+    for a_r in range(game.num_robot_actions):
+        succ, offsets = obs.successors(s, a_r)
+        vectors = follow = actions = None
+        for a_h in range(n_h):
+            g, f = _successor_sum(R[s, a_h, a_r], T[s, a_h, a_r], gamma, after, succ[a_h], offsets[a_h], width,
+                                  pruner.prune)
+            if vectors is None:
+                vectors, follow, actions = g, f, np.full(g.shape, a_h)
+                continue
+            n, m = vectors.shape[0], g.shape[0]
+            actions = np.where(g[None, :, :] > vectors[:, None, :], a_h, actions[:, None, :]).reshape(-1, k)
+            vectors = np.maximum(vectors[:, None, :], g[None, :, :]).reshape(-1, k)
+            follow = np.maximum(follow[:, None, :], f[None, :, :]).reshape(n * m, width)
             keep = pruner.prune(vectors)
-            human = np.transpose(policy[keep], (0, 2, 1))
-            parts.append(AlphaSet(vectors[keep], np.full(keep.size, a_r), human))
+            vectors, follow, actions = vectors[keep], follow[keep], actions[keep]
+        parts.append(AlphaSet(vectors, np.full(vectors.shape[0], a_r), np.eye(n_h)[actions], follow))
     union = AlphaSet.concat(parts)
     return union.take(pruner.prune(union.vectors))
+
+
+def _successor_sum(reward, row, gamma, after, successors, first_column, width, prune):
+    """{r + γ Σ_s' T(s') α_s' : α_s' ∈ Γ(s')} with each vector's continuation per s'. The first
+    successor needs no pruning: a positive scaling plus a constant keeps an envelope."""
+    follow = np.full((1, width), -1, dtype=np.int64)
+    if successors.size == 0:
+        return reward[None, :], follow
+    n0 = int(successors[0])
+    base = reward[None, :] + gamma * row[n0] * after[n0].vectors
+    follow = np.repeat(follow, base.shape[0], axis=0)
+    follow[:, first_column] = np.arange(base.shape[0])
+    terms = [(first_column + i, gamma * row[int(n)] * after[int(n)].vectors) for i, n in enumerate(successors)]
+    return cross_sum(base, follow, terms[1:], prune)

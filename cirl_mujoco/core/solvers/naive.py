@@ -1,12 +1,13 @@
-"""The coordination POMDP of Theorem 1 (PAPERS.md §2), solved by exact incremental pruning.
+"""The coordination POMDP of Theorem 1 (docs/theory.md §2), solved by exact incremental pruning.
 
 The coordinator's action is a pair (δ_H, a_R) with δ_H : Θ → A_H a decision rule, so there are
 |A_R|·|A_H|^|Θ| of them; it observes o = (a_H, s'). For one (δ_H, a_R) the backup is the ordinary
 POMDP one: the new vector is R(s, δ_H(θ), a_R; θ) plus the cross-sum over observations of the
 projected next-step sets, where observation (a_H, s') only carries weight for the θ with
 δ_H(θ) = a_H. This is the reference the generalized update is checked against, and the baseline it is
-timed against: it shares the α-vector representation and the pruning, and differs only in
-enumerating decision rules. It refuses games whose action count exceeds `max_actions`.
+timed against: it enumerates decision rules and builds every vector by cross-sums, where the
+generalized update splits Θ inside the backup. It refuses games whose action count exceeds
+`max_actions`.
 """
 
 from __future__ import annotations
@@ -16,8 +17,7 @@ import itertools
 import numpy as np
 
 from cirl_mujoco.core.game import CIRLGame
-from cirl_mujoco.core.solvers.alpha import AlphaSet, Pruner
-from cirl_mujoco.core.solvers.generalized import successor_sum
+from cirl_mujoco.core.solvers.alpha import AlphaSet, Observations, cross_sum
 from cirl_mujoco.errors import UserError
 
 DEFAULT_MAX_ACTIONS = 100_000
@@ -38,24 +38,35 @@ def check_size(game: CIRLGame, max_actions: int) -> None:
         )
 
 
-def naive_backup(game: CIRLGame, s: int, after: dict[int, AlphaSet], pruner: Pruner) -> AlphaSet:
-    """Γ_t(s) of the coordination POMDP, enumerating every decision rule δ_H."""
-    n_h, n_r, k = game.num_human_actions, game.num_robot_actions, game.num_theta
+def naive_backup(game: CIRLGame, s: int, after: dict[int, AlphaSet], pruner, obs: Observations) -> AlphaSet:
+    """Γ_t(s) of the coordination POMDP, enumerating every decision rule δ_H.
+
+    An action no θ takes under δ_H still needs a continuation for the plan to be complete; it earns
+    nothing, so the first vector serves.
+    """
+    n_h, k = game.num_human_actions, game.num_theta
     T, R, gamma = game.transition, game.reward, game.discount
     thetas = np.arange(k)
+    width = obs.width(s)
     parts = []
-    for a_r in range(n_r):
+    for a_r in range(game.num_robot_actions):
+        succ, offsets = obs.successors(s, a_r)
         rule_sets = []
         for rule in itertools.product(range(n_h), repeat=k):
             rule = np.array(rule)
-            vectors = R[s, rule, a_r, thetas][None, :]
-            for a_h in np.unique(rule):
+            follow = np.full((1, width), -1, dtype=np.int64)
+            terms = []
+            for a_h in range(n_h):
                 mask = (rule == a_h).astype(np.float64)
-                g = successor_sum(np.zeros(k), T[s, a_h, a_r], gamma, after, pruner, mask=mask)
-                vectors = (vectors[:, None, :] + g[None, :, :]).reshape(-1, k)
-                vectors = vectors[pruner.prune(vectors)]
+                columns = offsets[a_h] + np.arange(succ[a_h].size)
+                if not mask.any():
+                    follow[:, columns] = 0
+                    continue
+                terms += [(c, gamma * T[s, a_h, a_r, n] * after[int(n)].vectors * mask)
+                          for c, n in zip(columns, succ[a_h], strict=True)]
+            vectors, follow = cross_sum(R[s, rule, a_r, thetas][None, :], follow, terms, pruner.prune)
             human = np.broadcast_to(np.eye(n_h)[rule], (vectors.shape[0], k, n_h))
-            rule_sets.append(AlphaSet(vectors, np.full(vectors.shape[0], a_r), human))
+            rule_sets.append(AlphaSet(vectors, np.full(vectors.shape[0], a_r), human, follow))
         union = AlphaSet.concat(rule_sets)
         parts.append(union.take(pruner.prune(union.vectors)))
     union = AlphaSet.concat(parts)

@@ -1,8 +1,10 @@
-"""Point-based value iteration (PBVI-style) with the generalized update, for a rational human.
+"""Point-based value iteration (PBVI-style) with the generalized update (docs/theory.md §3).
 
-Instead of the whole upper envelope, each (t, s) keeps one α-vector per belief point: the best plan
-at that belief. Every kept vector is the exact return of a real joint plan, so the value under P0 is
-a lower bound on the exact value, and equals it once the points hit every region of the envelope.
+Instead of the best plan at every reachable belief, each (t, s) keeps one α-vector per belief point:
+the best plan at that belief. Every kept vector is the exact return of a real joint plan, which the
+policy follows, so the value under P0 is a lower bound on the exact value, and equals it once the
+points include the best plan's belief at every step (for a rational human, every restriction of the
+start beliefs does: the support solver's points). A Boltzmann human's point backup is boltzmann.py's.
 
 The point backup is exact. For a robot action and a fixed split of Θ into the sets S_a of θ that
 take human action a, the best continuation for each observation (a, s') is chosen independently, by
@@ -16,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from cirl_mujoco.core.game import CIRLGame
-from cirl_mujoco.core.solvers.alpha import AlphaSet
+from cirl_mujoco.core.solvers.alpha import AlphaSet, Observations, distinct
 from cirl_mujoco.errors import UserError
 
 DEFAULT_POINTS = 64
@@ -39,15 +41,11 @@ def belief_points(game: CIRLGame, points: int | np.ndarray, seed: int) -> np.nda
             raise UserError(f"points: need at least 1 belief point, got {points}")
         starts = game.initial[game.initial.sum(axis=1) > 0]
         starts = starts / starts.sum(axis=1, keepdims=True)
-        fixed = _unique_rows(np.vstack([np.eye(k), np.full((1, k), 1.0 / k), starts]))
+        fixed = np.vstack([np.eye(k), np.full((1, k), 1.0 / k), starts])
+        fixed = fixed[distinct(fixed)]
         extra = max(0, int(points) - fixed.shape[0])
         fixed = np.vstack([fixed, np.random.default_rng(seed).dirichlet(np.ones(k), size=extra)])
-    return _unique_rows(fixed)
-
-
-def _unique_rows(rows: np.ndarray) -> np.ndarray:
-    _, first = np.unique(rows, axis=0, return_index=True)
-    return rows[np.sort(first)]
+    return fixed[distinct(fixed)]
 
 
 class PointBackup:
@@ -65,6 +63,7 @@ class PointBackup:
         self.inside = (subsets[None, :] & ~subsets[:, None]) == 0  # inside[U, S]: S ⊆ U
         self.rest = subsets[:, None] ^ subsets[None, :]  # U \ S where S ⊆ U
         self.full = 2**k - 1
+        self.obs = Observations(game.transition)
 
     def __call__(self, s: int, after: dict[int, AlphaSet]) -> AlphaSet:
         game = self.game
@@ -80,13 +79,14 @@ class PointBackup:
             plans.append(plan)
         vectors = np.zeros((n_p, game.num_theta))
         actions = np.zeros((n_p, game.num_theta), dtype=np.int64)
+        follow = np.full((n_p, self.obs.width(s)), -1, dtype=np.int64)
         for a_r in range(n_r):
             chosen = np.flatnonzero(best_robot == a_r)
             if chosen.size:
-                vectors[chosen], actions[chosen] = self._plan_vectors(s, a_r, after, plans[a_r], chosen)
-        _, first = np.unique(vectors, axis=0, return_index=True)
-        keep = np.sort(first)
-        return AlphaSet(vectors[keep], best_robot[keep], np.eye(n_h)[actions[keep]])
+                vectors[chosen], actions[chosen], columns = self._plan_vectors(s, a_r, after, plans[a_r], chosen)
+                follow[chosen, : columns.shape[1]] = columns
+        keep = distinct(vectors)
+        return AlphaSet(vectors[keep], best_robot[keep], np.eye(n_h)[actions[keep]], follow[keep])
 
     def _robot_action(self, s: int, a_r: int, after: dict[int, AlphaSet]):
         """Best partition value at every point, and what is needed to rebuild the plan.
@@ -98,8 +98,9 @@ class PointBackup:
         game = self.game
         T, R, gamma = game.transition, game.reward, game.discount
         gains, chooser, choices, forced = [], [], {}, None
+        succ, _ = self.obs.successors(s, a_r)
         for a_h in range(game.num_human_actions):
-            successors = np.flatnonzero(T[s, a_h, a_r]) if gamma > 0 else np.array([], dtype=np.int64)
+            successors = succ[a_h]
             if all(len(after[int(n)]) == 1 for n in successors):
                 q = R[s, a_h, a_r] + gamma * sum(
                     T[s, a_h, a_r, n] * after[int(n)].vectors[0] for n in successors
@@ -126,9 +127,11 @@ class PointBackup:
         return table[:, self.full], (splits, chooser, choices)
 
     def _plan_vectors(self, s, a_r, after, plan, chosen):
-        """The per-θ return of the best plan at each chosen point (human takes its best a_H per θ)."""
+        """The per-θ return of the best plan at each chosen point (human takes its best a_H per θ),
+        its actions and its continuations (the first vector where a successor keeps only one)."""
         game = self.game
         T, R, gamma = game.transition, game.reward, game.discount
+        succ, offsets = self.obs.successors(s, a_r)
         splits, chooser, choices = plan
         remaining = np.full(chosen.size, self.full)
         subsets = [None] * (len(splits) + 1)
@@ -138,10 +141,11 @@ class PointBackup:
         subsets[0] = remaining
         weight_by = {a_h: np.where(subsets[j] == 0, self.full, subsets[j]) for j, a_h in enumerate(chooser)}
         q = np.empty((chosen.size, game.num_human_actions, game.num_theta))
+        follow = np.zeros((chosen.size, offsets[-1]), dtype=np.int64)
         for a_h in range(game.num_human_actions):
             q[:, a_h] = R[s, a_h, a_r]
-            successors = np.flatnonzero(T[s, a_h, a_r]) if gamma > 0 else ()
-            for s_next in successors:
+            for i, s_next in enumerate(succ[a_h]):
                 pick = choices[(a_h, int(s_next))][chosen, weight_by[a_h]] if a_h in weight_by else 0
                 q[:, a_h] += gamma * T[s, a_h, a_r, s_next] * after[int(s_next)].vectors[pick]
-        return q.max(axis=1), q.argmax(axis=1)
+                follow[:, offsets[a_h] + i] = pick
+        return q.max(axis=1), q.argmax(axis=1), follow

@@ -1,11 +1,14 @@
 """`solve`: one entry point for the coordination-POMDP solvers of a finite CIRL game.
 
   naive        Theorem 1's reduction with decision rules enumerated (the reference; refuses big games)
-  generalized  Malik et al.'s update, exact, with α-vector pruning (rational or Boltzmann human)
+  generalized  Malik et al.'s update, exact: for a rational human the best plan at every reachable
+               belief (or the whole upper envelope when those are too many to list); for a Boltzmann
+               human every distinct plan (refuses big games)
   point-based  the same update over belief points; a lower bound, reported with its gap to the
-               full-information upper bound
-Options are checked here, so a typo or an out-of-range value is a one-line UserError, not a crash
-minutes into a solve.
+               full-information upper bound (a Boltzmann human does no better than a rational one)
+Whatever the solver, `.value` is the expected return of the plan `.policy` follows (result.py), and
+`stats["exact"]` says whether it is also the optimum. Options are checked here, so a typo or an
+out-of-range value is a one-line UserError, not a crash minutes into a solve.
 """
 
 from __future__ import annotations
@@ -16,20 +19,29 @@ import time
 from functools import partial
 
 from cirl_mujoco.core.game import CIRLGame
-from cirl_mujoco.core.solvers import generalized, naive, point_based
-from cirl_mujoco.core.solvers.alpha import DEFAULT_TOL, Pruner
+from cirl_mujoco.core.solvers import boltzmann, generalized, naive, point_based
+from cirl_mujoco.core.solvers.alpha import Observations
 from cirl_mujoco.core.solvers.bounds import full_information_bound
 from cirl_mujoco.core.solvers.induction import backward_induction, initial_value
+from cirl_mujoco.core.solvers.pruning import EnvelopePruner, PointPruner, value_scale
 from cirl_mujoco.core.solvers.result import AlphaPolicy, SolveResult
+from cirl_mujoco.core.solvers.supports import MAX_POINTS, SupportPoints
 from cirl_mujoco.errors import UnknownNameError, UserError
 
 METHODS = ("naive", "generalized", "point-based")
 HUMANS = ("rational", "boltzmann")
+BELIEFS = ("auto", "reachable", "all")
 DEFAULT_BETA = 5.0
 _OPTIONS = {
-    "naive": {"max_actions": naive.DEFAULT_MAX_ACTIONS, "tol": DEFAULT_TOL},
-    "generalized": {"tol": DEFAULT_TOL, "max_plans": generalized.DEFAULT_MAX_PLANS},
-    "point-based": {"points": point_based.DEFAULT_POINTS, "seed": 0},
+    ("naive", "rational"): {"max_actions": naive.DEFAULT_MAX_ACTIONS, "beliefs": "auto"},
+    ("generalized", "rational"): {"beliefs": "auto"},
+    ("generalized", "boltzmann"): {"max_plans": boltzmann.DEFAULT_MAX_PLANS},
+    ("point-based", "rational"): {"points": point_based.DEFAULT_POINTS, "seed": 0},
+    ("point-based", "boltzmann"): {
+        "points": point_based.DEFAULT_POINTS,
+        "seed": 0,
+        "max_plans": boltzmann.DEFAULT_MAX_PLANS,
+    },
 }
 
 
@@ -45,66 +57,98 @@ def solve(
     """Solve `game` exactly (naive, generalized) or from below (point-based) over its finite horizon.
 
     beta is the Boltzmann human's rationality (default 5, the paper's); it is an error for a rational
-    human. horizon overrides the game's. opts by method: naive max_actions, tol; generalized tol,
-    max_plans; point-based points (a count or a [P, |Θ|] array of beliefs), seed.
+    human. horizon overrides the game's. opts by method: naive max_actions, beliefs; generalized
+    beliefs (rational), max_plans (Boltzmann); point-based points (a count or a [P, |Θ|] array of
+    beliefs), seed, and max_plans (Boltzmann). beliefs: "reachable" keeps the best plan at every
+    belief play can reach, "all" the whole upper envelope, "auto" the first unless there are more
+    than supports.MAX_POINTS such beliefs.
     """
     if method not in METHODS:
         raise UnknownNameError(f"unknown solver '{method}' (known: {', '.join(METHODS)})")
     if human not in HUMANS:
         raise UnknownNameError(f"unknown human model '{human}' (known: {', '.join(HUMANS)})")
     beta = _check_beta(human, beta)
-    if human == "boltzmann" and method != "generalized":
-        raise UserError(f"solver '{method}' supports human='rational' only; use 'generalized' for boltzmann")
-    unknown = sorted(set(opts) - set(_OPTIONS[method]))
+    if (method, human) not in _OPTIONS:
+        raise UserError(f"solver '{method}' supports human='rational' only; use 'generalized' or 'point-based'")
+    known = _OPTIONS[(method, human)]
+    unknown = sorted(set(opts) - set(known))
     if unknown:
         raise UserError(
-            f"unknown option(s) for solver '{method}': {', '.join(unknown)} "
-            f"(known: {', '.join(_OPTIONS[method])})"
+            f"unknown option(s) for solver '{method}' with a {human} human: {', '.join(unknown)} "
+            f"(known: {', '.join(known)})"
         )
-    options = {**_OPTIONS[method], **opts}
+    options = {**known, **opts}
     if horizon is not None:
         if isinstance(horizon, bool) or not isinstance(horizon, int) or horizon < 1:
             raise UserError(f"horizon must be an integer ≥ 1, got {horizon!r}")
         game = dataclasses.replace(game, horizon=horizon)
 
     start = time.perf_counter()
-    stats: dict = {}
+    backup, stats = _backup(game, method, human, beta, options)
+    sets = backward_induction(game, backup)
+    value = initial_value(game, sets[0])
     if method == "point-based":
-        beliefs = point_based.belief_points(game, options["points"], int(options["seed"]))
-        sets = backward_induction(game, point_based.PointBackup(game, beliefs))
-        value = initial_value(game, sets[0])
         bound = full_information_bound(game)
-        stats.update(belief_points=int(beliefs.shape[0]), upper_bound=bound, gap=bound - value)
-    else:
-        pruner = Pruner(options["tol"])
-        if method == "naive":
-            naive.check_size(game, int(options["max_actions"]))
-            backup = partial(naive.naive_backup, game, pruner=pruner)
-            stats["coordinator_actions"] = naive.coordinator_actions(game)
-        elif human == "rational":
-            backup = partial(generalized.rational_backup, game, pruner=pruner)
-        else:
-            backup = partial(
-                generalized.boltzmann_backup,
-                game,
-                pruner=pruner,
-                beta=beta,
-                max_plans=int(options["max_plans"]),
-            )
-        sets = backward_induction(game, backup)
-        value = initial_value(game, sets[0])
-        stats["lp_calls"] = pruner.lp_calls
+        stats.update(upper_bound=bound, gap=bound - value)
     sizes = [len(a) for layer in sets for a in layer.values()]
     stats.update(
         method=method,
         human=human,
         beta=beta,
+        exact=method != "point-based",
         seconds=time.perf_counter() - start,
         state_steps=len(sizes),
         alpha_vectors=int(sum(sizes)),
         max_alpha_per_state=int(max(sizes)),
     )
+    if "pruner" in stats:
+        stats.update(stats.pop("pruner").stats())
     return SolveResult(value=value, policy=AlphaPolicy(game, sets), stats=stats)
+
+
+def _backup(game: CIRLGame, method: str, human: str, beta: float | None, options: dict):
+    """The backup for (method, human) and the stats it reports (a pruner's figures are read at the end)."""
+    obs = Observations(game.transition)
+    if method == "point-based":
+        beliefs = point_based.belief_points(game, options["points"], int(options["seed"]))
+        stats = {"belief_points": int(beliefs.shape[0])}
+        if human == "rational":
+            return point_based.PointBackup(game, beliefs), stats
+        _check_max_plans(options["max_plans"])
+        return partial(boltzmann.boltzmann_backup, game, beta=beta, max_plans=options["max_plans"], obs=obs,
+                       pruner=PointPruner(beliefs)), stats
+    if human == "boltzmann":
+        _check_max_plans(options["max_plans"])
+        return partial(boltzmann.boltzmann_backup, game, beta=beta, max_plans=options["max_plans"], obs=obs), {}
+    beliefs = _resolve_beliefs(game, options["beliefs"])
+    stats = {"beliefs": beliefs}
+    if method == "naive":
+        naive.check_size(game, int(options["max_actions"]))
+        stats["coordinator_actions"] = naive.coordinator_actions(game)
+        pruner = PointPruner(SupportPoints(game).matrix()) if beliefs == "reachable" else _envelope(game)
+        return partial(naive.naive_backup, game, pruner=pruner, obs=obs), {**stats, "pruner": pruner}
+    if beliefs == "reachable":
+        points = SupportPoints(game)
+        return generalized.SupportBackup(game, points), {**stats, "belief_points": int(points.offsets[-1])}
+    pruner = _envelope(game)
+    return partial(generalized.envelope_backup, game, pruner=pruner, obs=obs), {**stats, "pruner": pruner}
+
+
+def _envelope(game: CIRLGame) -> EnvelopePruner:
+    return EnvelopePruner(value_scale(game))
+
+
+def _resolve_beliefs(game: CIRLGame, beliefs) -> str:
+    if beliefs not in BELIEFS:
+        raise UserError(f"beliefs must be one of {', '.join(BELIEFS)}, got {beliefs!r}")
+    if beliefs == "auto":
+        return "reachable" if SupportPoints.count(game) <= MAX_POINTS else "all"
+    return beliefs
+
+
+def _check_max_plans(max_plans) -> None:
+    if isinstance(max_plans, bool) or not isinstance(max_plans, int) or max_plans < 1:
+        raise UserError(f"max_plans must be an integer ≥ 1, got {max_plans!r}")
 
 
 def _check_beta(human: str, beta: float | None) -> float | None:

@@ -1,0 +1,166 @@
+"""Independent references for the CIRL solvers: random games, exact policy evaluation, brute force.
+
+Nothing here uses α-vectors, beliefs over supports or pruning: policies are evaluated by recursion
+over what the policy object says it does, and optima are found by enumerating robot plans.
+"""
+
+import itertools
+
+import numpy as np
+from hypothesis import strategies as st
+
+from cirl_mujoco.core import Belief, CIRLGame
+
+
+@st.composite
+def small_games(draw, max_states=3, max_human=3, max_robot=2, max_theta=3, max_horizon=3):
+    """Random finite CIRL games: sparse T, signed R, P0 with zeros, any γ in [0, 1]."""
+    n_s = draw(st.integers(1, max_states))
+    n_h = draw(st.integers(1, max_human))
+    n_r = draw(st.integers(1, max_robot))
+    k = draw(st.integers(1, max_theta))
+    horizon = draw(st.integers(1, max_horizon))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    T = rng.random((n_s, n_h, n_r, n_s)) * (rng.random((n_s, n_h, n_r, n_s)) < 0.6)
+    T[..., 0] += T.sum(axis=-1) == 0
+    T /= T.sum(axis=-1, keepdims=True)
+    R = rng.normal(size=(n_s, n_h, n_r, k)).round(draw(st.sampled_from([1, 3, 12])))
+    P0 = rng.random((n_s, k)) * (rng.random((n_s, k)) < 0.7)
+    P0[0, 0] += P0.sum() == 0
+    P0 /= P0.sum()
+    gamma = draw(st.sampled_from([0.0, 0.5, 0.9, 1.0]))
+    return CIRLGame(T, R, P0, gamma, horizon)
+
+
+def random_game(seed, n_s=3, n_h=3, n_r=2, k=3, horizon=3, gamma=0.9):
+    """A dense random game: every transition stochastic over all states, rewards in [0, 1)."""
+    rng = np.random.default_rng(seed)
+    T = rng.random((n_s, n_h, n_r, n_s))
+    T /= T.sum(axis=-1, keepdims=True)
+    R = rng.random((n_s, n_h, n_r, k))
+    P0 = rng.random((n_s, k))
+    return CIRLGame(T, R, P0 / P0.sum(), gamma, horizon)
+
+
+def policy_return(result, game):
+    """Exact expected return of `result.policy` as the episode loop plays it: R acts on (t, s, b), H of
+    type θ draws from π_H(· | t, s, b, θ), R updates b with what H did, and the next step goes on
+    from the belief update_belief returned."""
+
+    def go(t, s, belief, k):
+        if t == game.horizon:
+            return 0.0
+        a_r = result.policy.robot_action(t, s, belief)
+        total = 0.0
+        for a_h, p in enumerate(result.policy.human_distribution(t, s, belief, k)):
+            if p == 0:
+                continue
+            posterior = result.policy.update_belief(t, s, belief, a_h)
+            future = sum(
+                game.transition[s, a_h, a_r, s2] * go(t + 1, s2, posterior, k)
+                for s2 in np.flatnonzero(game.transition[s, a_h, a_r])
+            )
+            total += p * (game.reward[s, a_h, a_r, k] + game.discount * future)
+        return total
+
+    value = 0.0
+    for s in np.flatnonzero(game.initial.sum(axis=1) > 0):
+        belief = Belief.from_probs(game.initial[s])
+        value += sum(game.initial[s, k] * go(0, s, belief, k) for k in np.flatnonzero(game.initial[s]))
+    return value
+
+
+def brute_force_value(game):
+    """max over every deterministic robot policy (a map from public histories to A_R) of the return
+    when the human, knowing θ, best-responds to it; with identical payoffs this is the optimum over
+    joint deterministic policies. No α-vectors and no beliefs involved."""
+    nodes = []  # (history, t, s) reachable with positive probability
+
+    def expand(history, t, s):
+        if t == game.horizon:
+            return
+        nodes.append((history, t, s))
+        for a_h, a_r in itertools.product(range(game.num_human_actions), range(game.num_robot_actions)):
+            for s2 in np.flatnonzero(game.transition[s, a_h, a_r]):
+                expand(history + ((a_h, a_r, int(s2)),), t + 1, int(s2))
+
+    starts = np.flatnonzero(game.initial.sum(axis=1) > 0)
+    for s in starts:
+        expand((int(s),), 0, int(s))
+    best = -np.inf
+    for choice in itertools.product(range(game.num_robot_actions), repeat=len(nodes)):
+        robot = {node[0]: a for node, a in zip(nodes, choice, strict=True)}
+
+        def human_value(history, t, s, k, robot=robot):
+            if t == game.horizon:
+                return 0.0
+            a_r = robot[history]
+            return max(
+                game.reward[s, a_h, a_r, k]
+                + game.discount
+                * sum(
+                    game.transition[s, a_h, a_r, s2]
+                    * human_value(history + ((a_h, a_r, int(s2)),), t + 1, s2, k)
+                    for s2 in np.flatnonzero(game.transition[s, a_h, a_r])
+                )
+                for a_h in range(game.num_human_actions)
+            )
+
+        value = sum(
+            game.initial[s, k] * human_value((int(s),), 0, int(s), k)
+            for s in starts
+            for k in range(game.num_theta)
+        )
+        best = max(best, value)
+    return best
+
+
+def conditional_plans(game, t, s):
+    """Every robot conditional plan from (t, s): a robot action and a sub-plan for each observation
+    (a_H, s') that action allows; None once the horizon is reached."""
+    if t == game.horizon:
+        yield None
+        return
+    for a_r in range(game.num_robot_actions):
+        observations = [
+            (a_h, int(s2))
+            for a_h in range(game.num_human_actions)
+            for s2 in np.flatnonzero(game.transition[s, a_h, a_r])
+        ]
+        subplans = [list(conditional_plans(game, t + 1, s2)) for _, s2 in observations]
+        for children in itertools.product(*subplans):
+            yield a_r, dict(zip(observations, children, strict=True))
+
+
+def boltzmann_plan_return(game, plan, t, s, k, beta):
+    """A Boltzmann human's expected return for type θ_k under a robot plan: it plays softmax(β·Q),
+    with Q its action values under the plan."""
+    if plan is None:
+        return 0.0
+    a_r, children = plan
+    q = np.array(
+        [
+            game.reward[s, a_h, a_r, k]
+            + game.discount
+            * sum(
+                game.transition[s, a_h, a_r, s2] * boltzmann_plan_return(game, children[(a_h, int(s2))], t + 1, s2, k,
+                                                                          beta)
+                for s2 in np.flatnonzero(game.transition[s, a_h, a_r])
+            )
+            for a_h in range(game.num_human_actions)
+        ]
+    )
+    weights = np.exp(beta * (q - q.max()))
+    return float(weights @ q / weights.sum())
+
+
+def boltzmann_brute_force(game, beta):
+    """max over every robot conditional plan of the Boltzmann human's return, per start state."""
+    total = 0.0
+    for s in np.flatnonzero(game.initial.sum(axis=1) > 0):
+        total += max(
+            sum(game.initial[s, k] * boltzmann_plan_return(game, plan, 0, int(s), k, beta)
+                for k in range(game.num_theta))
+            for plan in conditional_plans(game, 0, int(s))
+        )
+    return total
