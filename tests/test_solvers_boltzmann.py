@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from solver_brute_force import boltzmann_brute_force, policy_return, random_game, small_games
 
 from cirl_mujoco.core import Belief, CIRLGame, solve
+from cirl_mujoco.core.solvers.pruning import EnvelopePruner
 from cirl_mujoco.domains.chef_world_game import chef_world
 from cirl_mujoco.errors import UserError
 
@@ -32,21 +33,19 @@ def test_exact_boltzmann_over_three_steps(seed):
     )
 
 
-def test_the_best_plan_can_use_a_continuation_that_is_best_nowhere():
-    """What keeping only the continuations that are best at some belief loses (the pruning that is
-    exact for a rational human): the exact optimum beats the best plan built from continuations best
-    at one of 200 beliefs on some of these games, and on chef-world-small."""
-    beaten = 0
+def test_the_best_plan_can_continue_with_a_vector_that_is_best_nowhere():
+    """Why nothing is pruned for a Boltzmann human: on some games the optimal plan's first step
+    continues with a next-step vector that is not on the upper envelope there."""
+    off_envelope = 0
     for seed in range(12):
         game = random_game(seed, n_s=1, n_h=3, n_r=2, k=2, horizon=3)
-        exact = solve(game, "generalized", "boltzmann", 5.0).value
-        points = solve(game, "point-based", "boltzmann", 5.0, points=200).value
-        assert points <= exact + 1e-12
-        beaten += points < exact - 1e-6
-    assert beaten > 0
-    chef = chef_world([[1, 1], [2, 0]], 4).game
-    assert solve(chef, "point-based", "boltzmann", 5.0, points=500).value < solve(chef, "generalized", "boltzmann",
-                                                                                  5.0).value - 1e-3
+        result = solve(game, "generalized", "boltzmann", 5.0)
+        prior = Belief.from_probs(game.initial[0])
+        envelope = EnvelopePruner(1.0).prune(result.policy.alpha_set(1, 0).vectors)
+        for a_h in range(game.num_human_actions):
+            after = result.policy.update_belief(0, 0, prior, a_h)
+            off_envelope += after.continuations[0] not in envelope
+    assert off_envelope > 0
 
 
 @SETTINGS
@@ -132,4 +131,4 @@ def test_exact_boltzmann_refuses_what_it_cannot_enumerate():
     game = CIRLGame(np.ones((1, 3, 3, 1)), np.random.default_rng(0).random((1, 3, 3, 2)), np.full((1, 2), 0.5), 0.9, 4)
     with pytest.raises(UserError, match=r"exact backup at state s0 needs \d+ plans \(max_plans=1000\)"):
         solve(game, "generalized", "boltzmann", max_plans=1000)
-    assert solve(game, "point-based", "boltzmann", points=3, max_plans=1000).stats["exact"] is False
+    assert solve(game, "point-based", "boltzmann").stats["exact"] is False

@@ -37,11 +37,7 @@ _OPTIONS = {
     ("generalized", "rational"): {"beliefs": "auto"},
     ("generalized", "boltzmann"): {"max_plans": boltzmann.DEFAULT_MAX_PLANS},
     ("point-based", "rational"): {"points": point_based.DEFAULT_POINTS, "seed": 0},
-    ("point-based", "boltzmann"): {
-        "points": point_based.DEFAULT_POINTS,
-        "seed": 0,
-        "max_plans": boltzmann.DEFAULT_MAX_PLANS,
-    },
+    ("point-based", "boltzmann"): {"points": point_based.DEFAULT_POINTS, "seed": 0},
 }
 
 
@@ -59,7 +55,7 @@ def solve(
     beta is the Boltzmann human's rationality (default 5, the paper's); it is an error for a rational
     human. horizon overrides the game's. opts by method: naive max_actions, beliefs; generalized
     beliefs (rational), max_plans (Boltzmann); point-based points (a count or a [P, |Θ|] array of
-    beliefs), seed, and max_plans (Boltzmann). beliefs: "reachable" keeps the best plan at every
+    beliefs) and seed. beliefs: "reachable" keeps the best plan at every
     belief play can reach, "all" the whole upper envelope, "auto" the first unless there are more
     than supports.MAX_POINTS such beliefs.
     """
@@ -114,12 +110,10 @@ def _backup(game: CIRLGame, method: str, human: str, beta: float | None, options
         stats = {"belief_points": int(beliefs.shape[0])}
         if human == "rational":
             return point_based.PointBackup(game, beliefs), stats
-        _check_max_plans(options["max_plans"])
-        return partial(boltzmann.boltzmann_backup, game, beta=beta, max_plans=options["max_plans"], obs=obs,
-                       pruner=PointPruner(beliefs)), stats
+        return boltzmann.PointBackup(game, beliefs, beta), stats
     if human == "boltzmann":
         _check_max_plans(options["max_plans"])
-        return partial(boltzmann.boltzmann_backup, game, beta=beta, max_plans=options["max_plans"], obs=obs), {}
+        return partial(boltzmann.exact_backup, game, beta=beta, max_plans=options["max_plans"], obs=obs), {}
     beliefs = _resolve_beliefs(game, options["beliefs"])
     stats = {"beliefs": beliefs}
     if method == "naive":
