@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from functools import cached_property
 
-from cirl_mujoco.domains.chef_world_game import DISCOUNT, TURNS, ChefWorld, check_recipes, chef_world
+from cirl_mujoco.domains.chef_world_game import DISCOUNT, FIRST, ChefWorld, check_recipes, chef_world
 from cirl_mujoco.domains.episode_io import abandoned_on_failure, finish, reject_unknown_options, start_recording
 from cirl_mujoco.domains.spec import TaskSpec, require
 from cirl_mujoco.errors import SpecError
@@ -43,10 +43,10 @@ def validate(config: dict, where: str) -> None:
         0.0 <= game["discount"] <= 1.0, where, "game.discount", f"must lie in [0, 1], got {game['discount']}"
     )
     require(
-        game["first"] in TURNS,
+        game["first"] in FIRST,
         where,
         "game.first",
-        f"must be one of {', '.join(TURNS)}, got '{game['first']}'",
+        f"must be one of {', '.join(FIRST)}, got '{game['first']}'",
     )
     check_recipe_index(episode["recipe"], len(recipes), where)
     _check_episode(where, episode["solver"], episode["human"], episode["beta"])

@@ -1,10 +1,12 @@
-"""ChefWorld (Malik et al. 2018, PAPERS.md §3) as a finite `CIRLGame`; pure numpy, no physics.
+"""ChefWorld (Malik et al. 2018, docs/theory.md §4) as a finite `CIRLGame`; pure numpy, no physics.
 
 A pot holds counts of `n` ingredients. θ indexes the human's recipe, a target count per ingredient.
-Turns alternate (the human's first unless `first="robot"`); on its turn an agent adds one unit of one
-ingredient or waits. The shared reward is 1 on the step the pot first holds exactly H's recipe.
+An agent that moves adds one unit of one ingredient or waits. Either turns alternate (the human's
+first unless `first="robot"`), or, with `first="both"`, both agents move at every step, as in Malik
+et al.'s experiments: the pot gains what each of them added. The shared reward is 1 on the step the
+pot first holds exactly H's recipe.
 
-Two modelling choices:
+Modelling choices for alternating turns:
 - `CIRLGame` gives both players an action every step, so the player who is not on turn still picks
   one, and the other sees it. Were its non-waiting actions harmless no-ops, the human could signal θ
   through them for free (cheap talk), which would trivialise the game. So acting out of turn ruins
@@ -13,6 +15,10 @@ Two modelling choices:
   same "ruined" sink: no θ can earn anything from it, so the merge changes no value, and it keeps the
   state space to the pots on the way to some recipe.
 State s = 2·(pot index) + (0 on the human's turn, 1 on the robot's); the last state is the sink.
+With both moving there is no turn and no move out of turn: s is the pot index, the sink comes last,
+and a pot no recipe can still become is the sink as before. Malik et al. cap each count at 6; the
+sink makes that cap moot (a live pot never holds more of an ingredient than some recipe asks for),
+so |S| is the number of pots below some recipe, plus one.
 Action 0 is "wait" and action 1 + i adds ingredient i, for both players.
 """
 
@@ -27,7 +33,8 @@ from cirl_mujoco.core.game import CIRLGame
 from cirl_mujoco.errors import SpecError
 
 WAIT = 0
-TURNS = ("human", "robot")
+TURNS = ("human", "robot")  # who is on turn at a state, when turns alternate
+FIRST = (*TURNS, "both")  # who moves first; "both": the two move together at every step
 DISCOUNT = 0.95
 MIN_INGREDIENTS, MAX_INGREDIENTS = 2, 7
 MAX_TRANSITION_ENTRIES = 50_000_000  # float64 entries of the dense T[s, a_H, a_R, s'], at most
@@ -40,50 +47,88 @@ class ChefWorld:
     recipes: np.ndarray  # [K, n] target counts, one row per θ
     pots: tuple[tuple[int, ...], ...]  # the pots some recipe can still become, by index
     game: CIRLGame
+    first: str = "human"  # one of FIRST
 
     @property
     def ingredients(self) -> int:
         return self.recipes.shape[1]
 
     @property
+    def _per_pot(self) -> int:
+        """States per pot: one per turn, or one when both move."""
+        return 1 if self.first == "both" else 2
+
+    @property
     def ruined(self) -> int:
-        return 2 * len(self.pots)
+        return self._per_pot * len(self.pots)
 
     def state(self, pot, turn: str) -> int:
-        """The state index of `pot` (counts per ingredient) with `turn` to move; ruined if no recipe fits."""
+        """The state index of `pot` (counts per ingredient) with `turn` to move ("both" when both move
+        at every step); ruined if no recipe fits."""
         pot = tuple(int(c) for c in pot)
         if len(pot) != self.ingredients:
             raise SpecError(f"pot: expected {self.ingredients} counts, got {len(pot)}")
-        if turn not in TURNS:
-            raise SpecError(f"turn: must be one of {', '.join(TURNS)}, got '{turn}'")
+        turns = ("both",) if self.first == "both" else TURNS
+        if turn not in turns:
+            raise SpecError(f"turn: must be one of {', '.join(turns)}, got '{turn}'")
         if pot not in self.pots:
             return self.ruined
-        return 2 * self.pots.index(pot) + TURNS.index(turn)
+        return self._per_pot * self.pots.index(pot) + turns.index(turn)
 
     def pot(self, s: int) -> tuple[int, ...] | None:
         """Counts in the pot at state s; None for the ruined sink."""
-        return None if s == self.ruined else self.pots[s // 2]
+        return None if s == self.ruined else self.pots[s // self._per_pot]
 
     def turn(self, s: int) -> str | None:
-        """Whose move it is at state s; None for the ruined sink."""
-        return None if s == self.ruined else TURNS[s % 2]
+        """Whose move it is at state s ("both" when both move at every step); None for the ruined sink."""
+        if s == self.ruined:
+            return None
+        return "both" if self.first == "both" else TURNS[s % 2]
 
 
 def chef_world(recipes, horizon: int, discount: float = DISCOUNT, first: str = "human") -> ChefWorld:
     """The ChefWorld game for `recipes` (one row of target counts per θ), uniform prior over them."""
     recipes = check_recipes(recipes)
-    if first not in TURNS:
-        raise SpecError(f"first: must be one of {', '.join(TURNS)}, got '{first}'")
+    if first not in FIRST:
+        raise SpecError(f"first: must be one of {', '.join(FIRST)}, got '{first}'")
     k, n = recipes.shape
     pots = _alive_pots(recipes)
-    n_s, n_a = 2 * len(pots) + 1, n + 1
+    n_s, n_a = (1 if first == "both" else 2) * len(pots) + 1, n + 1
     if n_s * n_s * n_a * n_a > MAX_TRANSITION_ENTRIES:
         raise SpecError(f"recipes give {n_s} states; the transition tensor would be too large")
-    index = {p: i for i, p in enumerate(pots)}
-    ruined = n_s - 1
+    if first == "both":
+        T, R, P0, names = _simultaneous(recipes, pots)
+    else:
+        T, R, P0, names = _alternating(recipes, pots, first)
+    actions = ["wait"] + [f"add{i}" for i in range(n)]
+    game = CIRLGame(
+        transition=T,
+        reward=R,
+        initial=P0,
+        discount=discount,
+        horizon=horizon,
+        theta_values=np.arange(k, dtype=np.float64),
+        state_names=names,
+        human_action_names=actions,
+        robot_action_names=actions,
+    )
+    return ChefWorld(recipes=recipes, pots=tuple(pots), game=game, first=first)
+
+
+def _empty(recipes: np.ndarray, pots: list[tuple[int, ...]], per_pot: int):
+    """T and R with only the sink (the last state) filled in, and the index of each pot."""
+    k, n = recipes.shape
+    n_s, n_a = per_pot * len(pots) + 1, n + 1
     T = np.zeros((n_s, n_a, n_a, n_s))
-    R = np.zeros((n_s, n_a, n_a, k))
-    T[ruined, :, :, ruined] = 1.0
+    T[-1, :, :, -1] = 1.0
+    return T, np.zeros((n_s, n_a, n_a, k)), {p: i for i, p in enumerate(pots)}
+
+
+def _alternating(recipes: np.ndarray, pots: list[tuple[int, ...]], first: str):
+    """T, R, P0 and state names when turns alternate: acting out of turn ruins the dish."""
+    k, n = recipes.shape
+    T, R, index = _empty(recipes, pots, 2)
+    n_s, n_a, ruined = T.shape[0], T.shape[1], T.shape[0] - 1
     for i, pot in enumerate(pots):
         for turn in range(2):
             s = 2 * i + turn
@@ -106,19 +151,28 @@ def chef_world(recipes, horizon: int, discount: float = DISCOUNT, first: str = "
     P0 = np.zeros((n_s, k))
     P0[2 * index[(0,) * n] + TURNS.index(first)] = 1.0 / k
     names = [f"{'HR'[t]}:{','.join(map(str, p))}" for p in pots for t in range(2)] + ["ruined"]
-    actions = ["wait"] + [f"add{i}" for i in range(n)]
-    game = CIRLGame(
-        transition=T,
-        reward=R,
-        initial=P0,
-        discount=discount,
-        horizon=horizon,
-        theta_values=np.arange(k, dtype=np.float64),
-        state_names=names,
-        human_action_names=actions,
-        robot_action_names=actions,
-    )
-    return ChefWorld(recipes=recipes, pots=tuple(pots), game=game)
+    return T, R, P0, names
+
+
+def _simultaneous(recipes: np.ndarray, pots: list[tuple[int, ...]]):
+    """T, R, P0 and state names when both move at every step: the pot gains both agents' units."""
+    k, n = recipes.shape
+    T, R, index = _empty(recipes, pots, 1)
+    n_s, n_a, ruined = T.shape[0], T.shape[1], T.shape[0] - 1
+    for i, pot in enumerate(pots):
+        for a_h, a_r in itertools.product(range(n_a), repeat=2):
+            after = np.array(pot)
+            for a in (a_h, a_r):
+                if a != WAIT:
+                    after[a - 1] += 1
+            j = index.get(tuple(after.tolist()))
+            T[i, a_h, a_r, ruined if j is None else j] = 1.0
+            if j is not None and (a_h, a_r) != (WAIT, WAIT):
+                R[i, a_h, a_r] = np.all(recipes == after, axis=1)
+    P0 = np.zeros((n_s, k))
+    P0[index[(0,) * n]] = 1.0 / k
+    names = [f"B:{','.join(map(str, p))}" for p in pots] + ["ruined"]
+    return T, R, P0, names
 
 
 def check_recipes(recipes) -> np.ndarray:
