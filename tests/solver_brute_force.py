@@ -1,7 +1,8 @@
 """Independent references for the CIRL solvers: random games, exact policy evaluation, brute force.
 
 Nothing here uses α-vectors, beliefs over supports or pruning: policies are evaluated by recursion
-over what the policy object says it does, and optima are found by enumerating robot plans.
+over what the policy object says it does, and optima are found by enumerating every robot
+conditional plan and evaluating the human's response to it.
 """
 
 import itertools
@@ -70,51 +71,6 @@ def policy_return(result, game):
     return value
 
 
-def brute_force_value(game):
-    """max over every deterministic robot policy (a map from public histories to A_R) of the return
-    when the human, knowing θ, best-responds to it; with identical payoffs this is the optimum over
-    joint deterministic policies. No α-vectors and no beliefs involved."""
-    nodes = []  # (history, t, s) reachable with positive probability
-
-    def expand(history, t, s):
-        if t == game.horizon:
-            return
-        nodes.append((history, t, s))
-        for a_h, a_r in itertools.product(range(game.num_human_actions), range(game.num_robot_actions)):
-            for s2 in np.flatnonzero(game.transition[s, a_h, a_r]):
-                expand(history + ((a_h, a_r, int(s2)),), t + 1, int(s2))
-
-    starts = np.flatnonzero(game.initial.sum(axis=1) > 0)
-    for s in starts:
-        expand((int(s),), 0, int(s))
-    best = -np.inf
-    for choice in itertools.product(range(game.num_robot_actions), repeat=len(nodes)):
-        robot = {node[0]: a for node, a in zip(nodes, choice, strict=True)}
-
-        def human_value(history, t, s, k, robot=robot):
-            if t == game.horizon:
-                return 0.0
-            a_r = robot[history]
-            return max(
-                game.reward[s, a_h, a_r, k]
-                + game.discount
-                * sum(
-                    game.transition[s, a_h, a_r, s2]
-                    * human_value(history + ((a_h, a_r, int(s2)),), t + 1, s2, k)
-                    for s2 in np.flatnonzero(game.transition[s, a_h, a_r])
-                )
-                for a_h in range(game.num_human_actions)
-            )
-
-        value = sum(
-            game.initial[s, k] * human_value((int(s),), 0, int(s), k)
-            for s in starts
-            for k in range(game.num_theta)
-        )
-        best = max(best, value)
-    return best
-
-
 def conditional_plans(game, t, s):
     """Every robot conditional plan from (t, s): a robot action and a sub-plan for each observation
     (a_H, s') that action allows; None once the horizon is reached."""
@@ -132,9 +88,9 @@ def conditional_plans(game, t, s):
             yield a_r, dict(zip(observations, children, strict=True))
 
 
-def boltzmann_plan_return(game, plan, t, s, k, beta):
-    """A Boltzmann human's expected return for type θ_k under a robot plan: it plays softmax(β·Q),
-    with Q its action values under the plan."""
+def plan_return(game, plan, t, s, k, beta=None):
+    """The human's expected return for type θ_k under a robot plan: it best-responds to the plan
+    (beta None), or plays softmax(β·Q) with Q its action values under the plan."""
     if plan is None:
         return 0.0
     a_r, children = plan
@@ -143,24 +99,26 @@ def boltzmann_plan_return(game, plan, t, s, k, beta):
             game.reward[s, a_h, a_r, k]
             + game.discount
             * sum(
-                game.transition[s, a_h, a_r, s2] * boltzmann_plan_return(game, children[(a_h, int(s2))], t + 1, s2, k,
-                                                                          beta)
+                game.transition[s, a_h, a_r, s2] * plan_return(game, children[(a_h, int(s2))], t + 1, s2, k, beta)
                 for s2 in np.flatnonzero(game.transition[s, a_h, a_r])
             )
             for a_h in range(game.num_human_actions)
         ]
     )
+    if beta is None:
+        return float(q.max())
     weights = np.exp(beta * (q - q.max()))
     return float(weights @ q / weights.sum())
 
 
-def boltzmann_brute_force(game, beta):
-    """max over every robot conditional plan of the Boltzmann human's return, per start state."""
+def brute_force_value(game, beta=None):
+    """max over every robot conditional plan of the human's return, per start state: a rational human
+    best-responds (with identical payoffs, the optimum over joint deterministic policies), a Boltzmann
+    one plays softmax(β·Q). No α-vectors and no beliefs involved."""
     total = 0.0
     for s in np.flatnonzero(game.initial.sum(axis=1) > 0):
         total += max(
-            sum(game.initial[s, k] * boltzmann_plan_return(game, plan, 0, int(s), k, beta)
-                for k in range(game.num_theta))
+            sum(game.initial[s, k] * plan_return(game, plan, 0, int(s), k, beta) for k in range(game.num_theta))
             for plan in conditional_plans(game, 0, int(s))
         )
     return total

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from solver_brute_force import boltzmann_brute_force, policy_return, random_game, small_games
+from solver_brute_force import brute_force_value, policy_return, random_game, small_games
 
 from cirl_mujoco.core import Belief, CIRLGame, solve
 from cirl_mujoco.core.solvers.pruning import EnvelopePruner
@@ -21,7 +21,7 @@ SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[Healt
 @given(TINY, st.sampled_from([0.5, 2.0, 10.0]))
 def test_exact_boltzmann_is_the_best_conditional_plan(game, beta):
     assert solve(game, "generalized", "boltzmann", beta).value == pytest.approx(
-        boltzmann_brute_force(game, beta), abs=1e-9
+        brute_force_value(game, beta), abs=1e-9
     )
 
 
@@ -29,7 +29,7 @@ def test_exact_boltzmann_is_the_best_conditional_plan(game, beta):
 def test_exact_boltzmann_over_three_steps(seed):
     game = random_game(seed, n_s=1, n_h=2, n_r=2, k=3, horizon=3)
     assert solve(game, "generalized", "boltzmann", 3.0).value == pytest.approx(
-        boltzmann_brute_force(game, 3.0), abs=1e-9
+        brute_force_value(game, 3.0), abs=1e-9
     )
 
 
