@@ -1,4 +1,4 @@
-"""Apprenticeship CIRL (PAPERS.md §4): a learning round where H acts, then deployment where R acts.
+"""Apprenticeship CIRL (docs/theory.md §5): a learning round where H acts, then deployment where R acts.
 
 The tools here are exact on the game's finite Θ and work on any `CIRLGame` with that structure:
 round 0 is the learning round (only H's action matters: rewards and transitions do not depend on

@@ -1,10 +1,10 @@
 """The human's learning-phase demonstration in the navigation game: expert (DBE) or instructive.
 
-Expert (demonstration by expert, PAPERS.md §4): the path that maximises the human's own reward θᵀφ(τ),
+Expert (demonstration by expert, docs/theory.md §5): the path that maximises the human's own reward θᵀφ(τ),
 found by value iteration; ties go to the lowest action index, so the path is a function of θ.
 
-Instructive (PAPERS.md §5): τ_H = argmax_τ θᵀφ(τ) − η·‖φ_θ − φ(τ)‖², with φ_θ the feature counts R's
-MaxEnt model expects under the true θ. The objective depends on a path only through its multiset of
+Instructive (docs/theory.md §7): τ_H = argmax_τ θᵀφ(τ) − η·‖φ_θ − φ(τ)‖², with φ_θ the feature counts
+R's MaxEnt model expects under the true θ. The objective depends on a path only through its multiset of
 visited states, so the exact argmax needs one representative per distinct multiset, not every path:
 `PathCandidates` builds them by a DP over (state, visited multiset) pairs. From the middle of a
 10×10 grid, horizon 8 has 102,973 distinct multisets against 385,505 paths, and the candidate set

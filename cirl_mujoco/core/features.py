@@ -1,4 +1,4 @@
-"""Radial basis features of position, φ_i(x) = exp(−‖x − c_i‖ / σ) (PAPERS.md §5).
+"""Radial basis features of position, φ_i(x) = exp(−‖x − c_i‖ / σ) (docs/theory.md §7).
 
 The navigation game's reward is linear in these features, R(x; θ) = φ(x)ᵀθ. The same function is
 evaluated on the grid's cell centres (the abstract game) and on continuous positions read back from

@@ -1,4 +1,4 @@
-"""The finite CIRL game M = (S, A_H, A_R, T, Θ, R, P0, γ) over a finite horizon (PAPERS.md §1).
+"""The finite CIRL game M = (S, A_H, A_R, T, Θ, R, P0, γ) over a finite horizon (docs/theory.md §1).
 
 Everything the solvers, belief updates and ACIRL tools compute is a function of these tensors, so
 they are validated once, here, with errors that name the offending field. Θ is finite: a continuous

@@ -1,4 +1,4 @@
-"""Maximum-Entropy IRL with rationality λ, batched over many demonstrations (PAPERS.md §6).
+"""Maximum-Entropy IRL with rationality λ, batched over many demonstrations (docs/theory.md §8).
 
 R models a demonstration τ from start s_0 as drawn with probability exp(λ·θᵀφ(τ)) / Z(θ), where φ(τ)
 sums the features of the states the path arrives in. The log-likelihood λ·θᵀφ(τ_D) − log Z(θ) is

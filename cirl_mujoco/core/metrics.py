@@ -1,4 +1,4 @@
-"""How well R learned θ: regret, trajectory-distribution KL, reward-vector ℓ2 (PAPERS.md §6).
+"""How well R learned θ: regret, trajectory-distribution KL, reward-vector ℓ2 (docs/theory.md §8).
 
 All three are computed exactly, batched over trials, for R's deployment phase: R starts in a state
 drawn uniformly from the grid and acts for the deployment horizon. Regret is what R loses, in true
