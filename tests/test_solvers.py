@@ -229,6 +229,7 @@ def test_stats_report_what_was_kept():
     assert stats["exact"] is True and stats["beliefs"] == "reachable"
     assert stats["belief_points"] == 3 * 7  # three start states, 7 non-empty subsets of Θ each
     assert {"max_alpha_per_state", "method", "human", "beta"} <= set(stats)
+    assert solve(game, "generalized").stats["belief_points"] == stats["belief_points"]
     assert solve(game, "generalized", beliefs="all").stats["lp_calls"] > 0
 
 

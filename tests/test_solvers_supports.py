@@ -42,7 +42,7 @@ def test_support_points_are_the_restrictions_of_each_start_belief():
     P0 = np.array([[0.2, 0.0, 0.2], [0.1, 0.1, 0.1], [0.3, 0.0, 0.0]])
     game = CIRLGame(T, np.zeros((3, 1, 1, 3)), P0 / P0.sum(), 1.0, 1)
     points = SupportPoints(game)
-    assert SupportPoints.count(game) == 4 + 8 + 2 == points.offsets[-1]
+    assert SupportPoints.count(game) == 3 + 7 + 1 == points.size
     rows = points.matrix()
     normalised = {tuple(np.round(r / r.sum(), 12)) for r in rows}
     assert {(0.5, 0.0, 0.5), (round(1 / 3, 12),) * 3, (1.0, 0.0, 0.0)} <= normalised

@@ -123,7 +123,7 @@ def _backup(game: CIRLGame, method: str, human: str, beta: float | None, options
         return partial(naive.naive_backup, game, pruner=pruner, obs=obs), {**stats, "pruner": pruner}
     if beliefs == "reachable":
         points = SupportPoints(game)
-        return generalized.SupportBackup(game, points), {**stats, "belief_points": int(points.offsets[-1])}
+        return generalized.SupportBackup(game, points), {**stats, "belief_points": points.size}
     pruner = _envelope(game)
     return partial(generalized.envelope_backup, game, pruner=pruner, obs=obs), {**stats, "pruner": pruner}
 

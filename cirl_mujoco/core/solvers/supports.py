@@ -43,10 +43,15 @@ class SupportPoints:
 
     @staticmethod
     def count(game: CIRLGame) -> int:
-        """How many support points `game` has (without building them)."""
+        """How many support points (non-empty subsets, over all roots) `game` has, without building them."""
         starts = game.initial[game.initial.sum(axis=1) > 0]
         starts = np.unique(starts / starts.sum(axis=1, keepdims=True), axis=0)
-        return int(sum(2 ** int(np.count_nonzero(w)) for w in starts))
+        return int(sum(2 ** int(np.count_nonzero(w)) - 1 for w in starts))
+
+    @property
+    def size(self) -> int:
+        """How many support points there are (non-empty subsets, over all roots)."""
+        return int(self.offsets[-1]) - len(self.weights)
 
     def matrix(self) -> np.ndarray:
         """All non-empty points as rows [P, K] (for pruning vector sets at them)."""
