@@ -80,7 +80,7 @@ def solve(
         game = dataclasses.replace(game, horizon=horizon)
 
     start = time.perf_counter()
-    backup, stats = _backup(game, method, human, beta, options)
+    backup, stats, pruner = _backup(game, method, human, beta, options)
     sets = backward_induction(game, backup)
     value = initial_value(game, sets[0])
     if method == "point-based":
@@ -97,35 +97,36 @@ def solve(
         alpha_vectors=int(sum(sizes)),
         max_alpha_per_state=int(max(sizes)),
     )
-    if "pruner" in stats:
-        stats.update(stats.pop("pruner").stats())
+    if pruner is not None:
+        stats.update(pruner.stats())
     return SolveResult(value=value, policy=AlphaPolicy(game, sets), stats=stats)
 
 
 def _backup(game: CIRLGame, method: str, human: str, beta: float | None, options: dict):
-    """The backup for (method, human) and the stats it reports (a pruner's figures are read at the end)."""
+    """The backup for (method, human), the stats known before solving, and the pruner whose figures
+    are read after (None for the backups that prune nothing or prune without one)."""
     obs = Observations(game.transition)
     if method == "point-based":
         beliefs = point_based.belief_points(game, options["points"], int(options["seed"]))
         stats = {"belief_points": int(beliefs.shape[0])}
         if human == "rational":
-            return point_based.PointBackup(game, beliefs), stats
-        return boltzmann.PointBackup(game, beliefs, beta), stats
+            return point_based.PointBackup(game, beliefs), stats, None
+        return boltzmann.PointBackup(game, beliefs, beta), stats, None
     if human == "boltzmann":
         _check_max_plans(options["max_plans"])
-        return partial(boltzmann.exact_backup, game, beta=beta, max_plans=options["max_plans"], obs=obs), {}
+        return partial(boltzmann.exact_backup, game, beta=beta, max_plans=options["max_plans"], obs=obs), {}, None
     beliefs = _resolve_beliefs(game, options["beliefs"])
     stats = {"beliefs": beliefs}
     if method == "naive":
         naive.check_size(game, int(options["max_actions"]))
         stats["coordinator_actions"] = naive.coordinator_actions(game)
         pruner = PointPruner(SupportPoints(game).matrix()) if beliefs == "reachable" else _envelope(game)
-        return partial(naive.naive_backup, game, pruner=pruner, obs=obs), {**stats, "pruner": pruner}
+        return partial(naive.naive_backup, game, pruner=pruner, obs=obs), stats, pruner
     if beliefs == "reachable":
         points = SupportPoints(game)
-        return generalized.SupportBackup(game, points), {**stats, "belief_points": points.size}
+        return generalized.SupportBackup(game, points), {**stats, "belief_points": points.size}, None
     pruner = _envelope(game)
-    return partial(generalized.envelope_backup, game, pruner=pruner, obs=obs), {**stats, "pruner": pruner}
+    return partial(generalized.envelope_backup, game, pruner=pruner, obs=obs), stats, pruner
 
 
 def _envelope(game: CIRLGame) -> EnvelopePruner:
