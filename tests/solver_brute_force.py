@@ -11,6 +11,7 @@ import numpy as np
 from hypothesis import strategies as st
 
 from cirl_mujoco.core import Belief, CIRLGame
+from cirl_mujoco.core.random_games import stochastic_game
 
 
 @st.composite
@@ -34,13 +35,8 @@ def small_games(draw, max_states=3, max_human=3, max_robot=2, max_theta=3, max_h
 
 
 def random_game(seed, n_s=3, n_h=3, n_r=2, k=3, horizon=3, gamma=0.9):
-    """A dense random game: every transition stochastic over all states, rewards in [0, 1)."""
-    rng = np.random.default_rng(seed)
-    T = rng.random((n_s, n_h, n_r, n_s))
-    T /= T.sum(axis=-1, keepdims=True)
-    R = rng.random((n_s, n_h, n_r, k))
-    P0 = rng.random((n_s, k))
-    return CIRLGame(T, R, P0 / P0.sum(), gamma, horizon)
+    """A dense random game (every transition stochastic over all states, rewards in [0, 1))."""
+    return stochastic_game(seed, n_s, n_h, n_r, k, horizon, gamma)
 
 
 def policy_return(result, game):
