@@ -1,15 +1,24 @@
-"""Solver benchmark (issue 4): naive reduction vs generalized update vs pomdp-py on ChefWorld.
+"""Solver benchmark (issues 4 and 9): exact solvers against each other, pomdp-py and the LP envelope.
 
-For each ChefWorld size the same coordination POMDP is solved by the naive reduction (decision rules
-enumerated), by the generalized update, and by pomdp-py's exact value iteration (policy trees), each
-in its own subprocess with a time limit, so nothing can hang the run: a method that is refused or
-runs out of time is null in the JSON, with the reason under "notes". Also reported: the ChefWorld
-4-ingredient, |Θ| = 4, horizon 6 exact solve, the largest spec solved exactly and point-based with
-its gap to the full-information upper bound, and the office-supply game solved as a general game.
+Sections, each timed solve in its own subprocess with a time limit (nothing can hang the run; a line
+says when each starts, and another every 15 s while it runs):
+  sweep       ChefWorld, 3 ingredients, recipes of 3 units, horizon 6, |Θ| = 2..10: the generalized
+              update (best plan at every reachable belief) against the same update pruned to the whole
+              LP upper envelope, the naive reduction and pomdp-py
+  curve       4 ingredients, recipes of 3 units, horizon 6, |Θ| = 8..16: how the generalized update
+              scales with |Θ| (the envelope baseline until it first runs out of time)
+  pomdp-py    one-unit recipes at horizon 1, the only ChefWorld size pomdp-py finishes
+  stochastic  random games with every transition stochastic (3 states, |A_H| = 2, |A_R| = 3, |Θ| = 4,
+              horizon 4, γ = 0.9): generalized, naive, point-based and the envelope baseline
+  specs       every chef-world task spec: naive, generalized, point-based, the full-information bound
+  boltzmann   a Boltzmann human (β = 5): exact where it fits, point-based, both against the bound
+  office      the office-supply game solved as a general game (|Θ| = 101: the envelope path)
+Ratios are between solves of the same run; the machine and package versions go into the JSON.
 
     .venv/bin/python scripts/bench_solvers.py [--json PATH] [--full]
 
-The default run takes a few minutes; --full extends the |Θ| sweep and gives naive its 10 minutes.
+The default run takes about twenty minutes, most of it the slow baselines running out of time; --full
+runs naive to |Θ| = 7, gives the slow baselines ten minutes each, and solves five stochastic games.
 """
 
 from __future__ import annotations
@@ -29,17 +38,42 @@ sys.path.insert(0, str(ROOT))
 AGREE_EXACT = 1e-9
 AGREE_POMDP_PY = 1e-6  # pomdp-py keeps γ in single precision
 POMDP_PY_MAX_TREES_LOG10 = 7.0
-MEMORY_LIMIT = 4 * 2**30
+MEMORY_LIMIT = 8 * 2**30
+HEARTBEAT_S = 15.0
+STOCHASTIC = {"states": 3, "human_actions": 2, "robot_actions": 3, "theta": 4, "horizon": 4, "discount": 0.9}
+# label: (method, options); "envelope" is the generalized update pruned to the whole upper envelope
+METHODS = {
+    "generalized": ("generalized", {}),
+    "envelope": ("generalized", {"beliefs": "all"}),
+    "naive": ("naive", {}),
+    "point-based": ("point-based", {}),
+    "pomdp-py": ("pomdp-py", {}),
+}
+
+
+def build_game(spec: dict):
+    """The game a job names: a ChefWorld, a task spec's game or a random stochastic game."""
+    if spec["kind"] == "chef":
+        from cirl_mujoco.domains.chef_world_game import chef_world
+
+        return chef_world(spec["recipes"], spec["horizon"], first=spec.get("first", "human")).game
+    if spec["kind"] == "task":
+        from cirl_mujoco.domains import registry
+
+        return registry.load(spec["name"]).game
+    from cirl_mujoco.core.random_games import stochastic_game
+
+    return stochastic_game(spec["seed"], **STOCHASTIC)
 
 
 def worker(job: dict) -> dict:
     """Solve one game with one method in this process; returns value, seconds and stats."""
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
     from cirl_mujoco.core import solve
-    from cirl_mujoco.domains.chef_world_game import chef_world
 
-    game = chef_world(job["recipes"], job["horizon"], first=job.get("first", "human")).game
-    if job["method"] == "pomdp-py":
+    game = build_game(job["game"])
+    method, options = METHODS[job["label"]]
+    if method == "pomdp-py":
         import pomdp_py  # noqa: F401  (imported before the clock starts)
 
         from cirl_mujoco.core.solvers.pomdp_py_bridge import pomdp_py_value
@@ -47,71 +81,84 @@ def worker(job: dict) -> dict:
         start = time.perf_counter()
         value = pomdp_py_value(game)
         return {"value": value, "seconds": time.perf_counter() - start, "stats": {}}
-    # The pruning LPs import scipy on first use; import it before the clock starts, as for pomdp-py,
+    # The envelope's LPs import scipy on first use; import it before the clock starts, as for pomdp-py,
     # so no timed solve pays a one-off import that the others do not.
     import scipy.optimize  # noqa: F401
 
-    result = solve(game, job["method"], **job.get("options", {}))
+    result = solve(game, method, job.get("human", "rational"), job.get("beta"), **options)
     return {"value": result.value, "seconds": result.stats["seconds"], "stats": result.stats}
 
 
-def run_job(job: dict, limit: float) -> tuple[dict | None, str | None]:
-    """(result, None) if the job finished within `limit` seconds, else (None, why not)."""
-    try:
-        done = subprocess.run(
-            [sys.executable, __file__, "--worker", json.dumps(job)],
-            capture_output=True,
-            text=True,
-            timeout=limit,
-        )
-    except subprocess.TimeoutExpired:
-        return None, f"did not finish within {limit:g} s"
-    if done.returncode != 0:
-        lines = (done.stderr or done.stdout).strip().splitlines()
-        return None, lines[-1] if lines else f"exit status {done.returncode}"
-    return json.loads(done.stdout.strip().splitlines()[-1]), None
+def run_job(job: dict, limit: float, what: str) -> tuple[dict | None, str | None]:
+    """(result, None) if the job finished within `limit` seconds, else (None, why not); says what it
+    runs, and that it still does every HEARTBEAT_S seconds."""
+    print(f"    {what}: {job['label']} (limit {limit:g} s) ...", flush=True)
+    start = time.perf_counter()
+    proc = subprocess.Popen(
+        [sys.executable, __file__, "--worker", json.dumps(job)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    while True:
+        waited = time.perf_counter() - start
+        try:
+            out, err = proc.communicate(timeout=min(HEARTBEAT_S, max(0.1, limit - waited)))
+            break
+        except subprocess.TimeoutExpired:
+            waited = time.perf_counter() - start
+            if waited >= limit:
+                proc.kill()
+                proc.communicate()
+                return None, f"did not finish within {limit:g} s"
+            print(f"      ... {job['label']} still running after {waited:.0f} s", flush=True)
+    if proc.returncode != 0:
+        lines = (err or out).strip().splitlines()
+        return None, lines[-1] if lines else f"exit status {proc.returncode}"
+    return json.loads(out.strip().splitlines()[-1]), None
 
 
-def measure(recipes, horizon: int, limits: dict, methods=("generalized", "naive", "pomdp-py")) -> dict:
-    """One row of the benchmark: every method on ChefWorld(recipes, horizon)."""
+def measure(game_spec: dict, labels, limits: dict, what: str, human: str = "rational", beta=None) -> dict:
+    """Every method of `labels` on one game: values, seconds, the bound, and why a method is missing."""
+    from cirl_mujoco.core.solvers.bounds import full_information_bound
     from cirl_mujoco.core.solvers.naive import DEFAULT_MAX_ACTIONS, coordinator_actions
     from cirl_mujoco.core.solvers.pomdp_py_bridge import policy_trees_log10
-    from cirl_mujoco.domains.chef_world_game import chef_world
 
-    game = chef_world(recipes, horizon).game
+    game = build_game(game_spec)
     row = {
-        "theta": game.num_theta,
-        "ingredients": len(recipes[0]),
-        "horizon": horizon,
+        "game": game_spec,
         "states": game.num_states,
-        "recipes": [list(map(int, r)) for r in recipes],
+        "theta": game.num_theta,
+        "horizon": game.horizon,
         "coordinator_actions": coordinator_actions(game),
-        "naive_s": None,
-        "generalized_s": None,
-        "pomdp_py_s": None,
+        "upper_bound": full_information_bound(game),
+        "seconds": {},
         "values": {},
         "notes": {},
     }
-    trees_log10 = policy_trees_log10(game)
-    for method in methods:
-        key = method.replace("-", "_")
-        if method == "pomdp-py" and trees_log10 > POMDP_PY_MAX_TREES_LOG10:
-            row["notes"][key] = f"not run: pomdp-py would enumerate 10^{trees_log10:.3g} policy trees"
+    for label in labels:
+        if label == "pomdp-py" and policy_trees_log10(game) > POMDP_PY_MAX_TREES_LOG10:
+            row["notes"][label] = f"not run: pomdp-py would enumerate 10^{policy_trees_log10(game):.3g} policy trees"
             continue
-        if method == "naive" and row["coordinator_actions"] > DEFAULT_MAX_ACTIONS:
-            row["notes"][key] = f"not run: {row['coordinator_actions']} coordinator actions"
+        if label == "naive" and row["coordinator_actions"] > DEFAULT_MAX_ACTIONS:
+            row["notes"][label] = f"not run: {row['coordinator_actions']} coordinator actions"
             continue
-        job = {"method": method, "recipes": row["recipes"], "horizon": horizon}
-        result, why = run_job(job, limits[method])
+        job = {"label": label, "game": game_spec, "human": human, "beta": beta}
+        result, why = run_job(job, limits.get(label, limits["default"]), what)
         if result is None:
-            row["notes"][key] = why
+            row["notes"][label] = why
             continue
-        row[f"{key}_s"] = result["seconds"]
-        row["values"][key] = result["value"]
-    row["values_agree"] = _agree(row["values"])
-    for key in ("naive", "pomdp_py"):
-        if row[f"{key}_s"] is not None and row["generalized_s"]:
-            row[f"{key}_over_generalized"] = row[f"{key}_s"] / row["generalized_s"]
+        row["seconds"][label] = result["seconds"]
+        row["values"][label] = result["value"]
+        if label == "generalized":
+            row["max_alpha_per_state"] = result["stats"]["max_alpha_per_state"]
+    exact = {k: v for k, v in row["values"].items() if k != "point-based"}
+    row["values_agree"] = _agree(exact)
+    if "generalized" in row["seconds"]:
+        for label, seconds in row["seconds"].items():
+            if label != "generalized":
+                row.setdefault("over_generalized", {})[label] = seconds / row["seconds"]["generalized"]
+    _print_row(what, row)
     return row
 
 
@@ -119,64 +166,49 @@ def _agree(values: dict) -> bool | None:
     if len(values) < 2:
         return None
     reference = values.get("generalized", next(iter(values.values())))
-    tol = AGREE_POMDP_PY if "pomdp_py" in values else AGREE_EXACT
+    tol = AGREE_POMDP_PY if "pomdp-py" in values else AGREE_EXACT
     return all(abs(v - reference) <= tol for v in values.values())
 
 
-def largest_exact_and_point_based(limit: float) -> dict:
-    """The largest chef-world spec: generalized exact within `limit`, and point-based with its gap."""
-    from cirl_mujoco.domains import registry
-
-    task = registry.load("chef-world-large")
-    cfg = task.config["game"]
-    out = {
-        "task": task.name,
-        "theta": task.game.num_theta,
-        "states": task.game.num_states,
-        "horizon": cfg["horizon"],
-        "ingredients": len(cfg["recipes"][0]),
-    }
-    for method in ("generalized", "point-based"):
-        job = {"method": method, "recipes": cfg["recipes"], "horizon": cfg["horizon"]}
-        result, why = run_job(job, limit)
-        key = method.replace("-", "_")
-        out[key] = (
-            why
-            if result is None
-            else {
-                "value": result["value"],
-                "seconds": result["seconds"],
-                **{k: result["stats"][k] for k in ("upper_bound", "gap") if k in result["stats"]},
-            }
-        )
-    return out
+def _print_row(what: str, row: dict) -> None:
+    times = "  ".join(f"{k} {v:.3f}s" for k, v in row["seconds"].items())
+    values = "  ".join(f"{k} {v:.6f}" for k, v in row["values"].items())
+    ratios = "  ".join(f"{k}/gen {v:.3g}x" for k, v in row.get("over_generalized", {}).items())
+    print(f"  {what} |S|={row['states']} |Θ|={row['theta']} H={row['horizon']}: {times}", flush=True)
+    print(f"      values {values}  bound {row['upper_bound']:.6f}  agree={row['values_agree']}  {ratios}", flush=True)
+    for label, why in row["notes"].items():
+        print(f"      {label}: {why}", flush=True)
 
 
-def floors(rows: list[dict], chef_row: dict) -> dict:
-    """The issue's three floors, each with the figures it is judged on."""
+def chef_spec(recipes, horizon: int, first: str = "human") -> dict:
+    return {"kind": "chef", "recipes": [list(map(int, r)) for r in recipes], "horizon": horizon, "first": first}
+
+
+def floors(sections: dict) -> dict:
+    """The floors of issues 4 and 9, each with the figures it is judged on."""
     out = {}
-    for slow, name in (("naive", "naive_vs_generalized"), ("pomdp_py", "exact_vs_pomdp_py")):
-        done = [r for r in rows if r[f"{slow}_s"] is not None and r["generalized_s"] is not None]
-        if done:
-            r = max(done, key=lambda r: r[f"{slow}_s"])  # the largest size the slower method finished
-            ratio = r[f"{slow}_over_generalized"]
-            out[name] = {
-                "theta": r["theta"],
-                "ingredients": r["ingredients"],
-                "horizon": r["horizon"],
-                "ratio": ratio,
-                "values_agree": r["values_agree"],
-                "met": ratio >= 100 and bool(r["values_agree"]),
-            }
-    seconds = chef_row["generalized_s"]
-    out["chef_4x4_horizon6_exact"] = {"generalized_s": seconds, "met": seconds is not None and seconds < 10}
+    sweep = sections["sweep"]
+    for slow, name in (("naive", "naive_vs_generalized"), ("pomdp-py", "exact_vs_pomdp_py")):
+        rows = [r for r in sweep + sections["pomdp_py"] if slow in r["seconds"] and "generalized" in r["seconds"]]
+        if rows:
+            r = max(rows, key=lambda r: r["seconds"][slow])  # the largest size the slower method finished
+            ratio = r["over_generalized"][slow]
+            out[name] = {"theta": r["theta"], "horizon": r["horizon"], "ratio": ratio,
+                         "values_agree": r["values_agree"], "met": ratio >= 100 and bool(r["values_agree"])}
+    chef = sections["specs"]["chef-world"]["seconds"].get("generalized")
+    out["chef_4x4_horizon6_exact"] = {"generalized_s": chef, "met": chef is not None and chef < 10}
+    ten = next(r for r in sweep if r["theta"] == 10)["seconds"].get("generalized")
+    out["theta10_3_ingredients_under_1s"] = {"generalized_s": ten, "met": ten is not None and ten < 1}
+    stochastic = [r["seconds"].get("generalized") for r in sections["stochastic"]]
+    out["stochastic_under_1s"] = {"generalized_s": stochastic,
+                                  "met": all(s is not None and s < 1 for s in stochastic)}
     return out
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", metavar="PATH", help="write the figures here")
-    parser.add_argument("--full", action="store_true", help="|Θ| up to 7 and 10 minutes for naive")
+    parser.add_argument("--full", action="store_true", help="naive to |Θ| = 7, 10 minutes for slow baselines")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
@@ -184,36 +216,54 @@ def main(argv=None) -> int:
         return 0
 
     from cirl_mujoco.bench.office_general import compare, format_table
-    from cirl_mujoco.domains.chef_world import default_config
     from cirl_mujoco.domains.chef_world_game import random_recipes
     from cirl_mujoco.results import package_versions, write_json
 
-    limits = {"generalized": 60.0, "naive": 600.0 if args.full else 120.0, "pomdp-py": 120.0}
-    rows = []
-    # |Θ| sweep: 3 ingredients, recipes of 3 units, horizon 6 (the naive action count grows as 4^|Θ|).
-    for k in range(2, 8 if args.full else 6):
-        rows.append(measure(random_recipes(3, k, 3, seed=0).tolist(), 6, limits))
-        _print_row(rows[-1])
-    # pomdp-py's reach: one-unit recipes (one per ingredient) at horizon 1; policy trees explode past it.
-    for n in (2, 3, 4):
-        rows.append(measure([[int(i == j) for i in range(n)] for j in range(n)], 1, limits))
-        _print_row(rows[-1])
-    chef = default_config()["game"]
-    chef_row = measure(chef["recipes"], chef["horizon"], limits)
-    rows.append(chef_row)
-    _print_row(chef_row)
+    slow = 600.0 if args.full else 120.0
+    limits = {"default": 60.0, "naive": slow, "envelope": slow, "pomdp-py": 120.0}
+    sections: dict = {"sweep": [], "curve": [], "pomdp_py": [], "stochastic": [], "specs": {}, "boltzmann": {}}
 
-    large = largest_exact_and_point_based(limits["generalized"])
-    print(
-        f"{large['task']} (|Θ| = {large['theta']}, {large['states']} states, horizon {large['horizon']}): "
-        f"generalized {large['generalized']}, point-based {large['point_based']}"
-    )
+    print("sweep: 3 ingredients, recipes of 3 units, horizon 6", flush=True)
+    for k in range(2, 11):
+        labels = ["generalized", "envelope", "pomdp-py"] + (["naive"] if k <= (7 if args.full else 5) else [])
+        sections["sweep"].append(measure(chef_spec(random_recipes(3, k, 3, seed=0), 6), labels, limits, f"|Θ|={k}"))
+
+    print("curve: 4 ingredients, recipes of 3 units, horizon 6", flush=True)
+    envelope_finishes = True
+    for k in range(8, 17):
+        labels = ["generalized"] + (["envelope"] if envelope_finishes else [])
+        row = measure(chef_spec(random_recipes(4, k, 3, seed=0), 6), labels, limits, f"|Θ|={k}")
+        envelope_finishes = "envelope" in row["seconds"]
+        sections["curve"].append(row)
+
+    print("pomdp-py's reach: one-unit recipes, horizon 1", flush=True)
+    for n in (2, 3, 4):
+        recipes = [[int(i == j) for i in range(n)] for j in range(n)]
+        sections["pomdp_py"].append(
+            measure(chef_spec(recipes, 1), ["generalized", "naive", "pomdp-py"], limits, f"{n} ingredients")
+        )
+
+    print("stochastic: 3 states, |A_H| = 2, |A_R| = 3, |Θ| = 4, horizon 4, γ = 0.9", flush=True)
+    for seed in range(5 if args.full else 2):
+        labels = ["generalized", "naive", "point-based", "envelope"]
+        sections["stochastic"].append(measure({"kind": "stochastic", "seed": seed}, labels, limits, f"seed {seed}"))
+
+    print("specs: every chef-world task", flush=True)
+    for name in ("chef-world-small", "chef-world", "chef-world-large", "chef-world-shared", "chef-world-malik"):
+        spec = {"kind": "task", "name": name}
+        sections["specs"][name] = measure(spec, ["generalized", "point-based", "naive"], limits, name)
+
+    print("boltzmann: β = 5", flush=True)
+    for name in ("chef-world-small", "chef-world", "chef-world-shared", "chef-world-malik"):
+        labels = ["generalized", "point-based"] if name == "chef-world-small" else ["point-based"]
+        spec = {"kind": "task", "name": name}
+        sections["boltzmann"][name] = measure(spec, labels, limits, name, "boltzmann", 5.0)
+
     office = compare(101)
     print(format_table(office))
     result = {
-        "sizes": rows,
-        "floors": floors(rows, chef_row),
-        "largest_spec": large,
+        **sections,
+        "floors": floors(sections),
         "office": office,
         "limits_s": limits,
         "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine()},
@@ -225,23 +275,6 @@ def main(argv=None) -> int:
         write_json(args.json, result)
         print(f"results JSON: {args.json}")
     return 0
-
-
-def _print_row(row: dict) -> None:
-    def fmt(x):
-        return "   null" if x is None else f"{x:8.3f}s"
-
-    ratios = "  ".join(
-        f"{k.split('_over')[0]}/gen {row[k]:.0f}x" for k in row if k.endswith("_over_generalized")
-    )
-    print(
-        f"|Θ|={row['theta']} n={row['ingredients']} H={row['horizon']} |S|={row['states']:4d}  "
-        f"naive {fmt(row['naive_s'])}  generalized {fmt(row['generalized_s'])}  "
-        f"pomdp-py {fmt(row['pomdp_py_s'])}  agree={row['values_agree']}  {ratios}",
-        flush=True,
-    )
-    for method, why in row["notes"].items():
-        print(f"    {method}: {why}", flush=True)
 
 
 if __name__ == "__main__":
