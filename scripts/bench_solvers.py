@@ -255,9 +255,8 @@ def main(argv=None) -> int:
 
     print("boltzmann: β = 5", flush=True)
     for name in ("chef-world-small", "chef-world", "chef-world-shared", "chef-world-malik"):
-        labels = ["generalized", "point-based"] if name == "chef-world-small" else ["point-based"]
-        spec = {"kind": "task", "name": name}
-        sections["boltzmann"][name] = measure(spec, labels, limits, name, "boltzmann", 5.0)
+        spec = {"kind": "task", "name": name}  # exact refuses all but the smallest, and says why
+        sections["boltzmann"][name] = measure(spec, ["generalized", "point-based"], limits, name, "boltzmann", 5.0)
 
     office = compare(101)
     print(format_table(office))

@@ -62,10 +62,10 @@ def test_brute_force_and_solver_see_the_value_of_teaching():
 
 @pytest.mark.parametrize("seed", range(3))
 def test_stochastic_game_that_was_pathologically_slow(seed):
-    """3 states, |A_H| = 2, |A_R| = 3, |Θ| = 4, horizon 4, every transition stochastic: the upper
-    envelope runs to hundreds of vectors per state, the reachable beliefs are 15 per start state.
-    Correctness only (the time is scripts/bench_solvers.py's): naive agrees, and so does point-based
-    at exactly the reachable beliefs."""
+    """3 states, |A_H| = 2, |A_R| = 3, |Θ| = 4, horizon 4, every transition stochastic: building the
+    whole upper envelope takes minutes, yet the reachable beliefs are 15 per start state. Correctness
+    only (the time is scripts/bench_solvers.py's): naive agrees, and so does point-based at exactly
+    the reachable beliefs."""
     game = random_game(seed, n_s=3, n_h=2, n_r=3, k=4, horizon=4)
     exact = solve(game, "generalized")
     assert exact.stats["beliefs"] == "reachable"
