@@ -6,6 +6,7 @@ import pytest
 
 import cirl_mujoco
 from cirl_mujoco.agents.protocol import HumanInfo, Observation, TaskInfo, noisy_likelihood
+from cirl_mujoco.core.belief import Belief
 from cirl_mujoco.agents.registry import ROBOTS, listing, make_human, make_robot
 from cirl_mujoco.core import acirl
 from cirl_mujoco.core.solvers import solve
@@ -111,3 +112,27 @@ def test_names_resolve_and_bad_names_are_one_line():
     with pytest.raises(UserError, match="takes no option --beta"):
         make_human("expert", family="finite", beta=2.0)
     assert make_human("boltzmann", family="finite", beta=2.0).solved.beta == 2.0
+
+
+def test_policy_agents_follow_the_committed_plan_as_the_solver_defines_it():
+    """With ε = 0 a cirl-exact robot and a Boltzmann human play exactly what the solved policy's own
+    update_belief prescribes (the plan's continuation after each step), whatever H drew."""
+    task = cirl_mujoco.load("chef-world-small", seed=0)
+    game = task.game
+    solved = solve(game, method="generalized", human="boltzmann", beta=1.0)
+    for seed in range(12):
+        info = TaskInfo("chef-world-small", game, 0.0, seed)
+        robot, human = make_robot("cirl-exact", family="finite"), make_human("boltzmann", family="finite", beta=1.0)
+        robot.solved._cache = human.solved._cache = {id(game): solved}  # R plays the Boltzmann-solved policy
+        k = task.sample_theta(seed)
+        from cirl_mujoco.episode import AbstractWorld, run_episode
+
+        robot.reset(info)
+        human.reset(HumanInfo(**vars(info), theta_index=k))
+        trace = run_episode(game, AbstractWorld(game, k, seed), robot, human, k)
+        policy, belief, state = solved.policy, Belief.from_probs(game.initial[trace.states[0]]), trace.states[0]
+        for t, (s, a_h, a_r) in enumerate(zip(trace.states, trace.human_actions, trace.robot_actions, strict=True)):
+            assert s == state and a_r == policy.robot_action(t, s, belief)
+            belief = policy.update_belief(t, s, belief, a_h)
+            state = int(np.argmax(game.transition[s, a_h, a_r]))
+        assert robot.follower.off_plan == 0 and robot.follower.off_policy == 0

@@ -141,3 +141,15 @@ def test_a_unit_r_knocks_in_is_rs_not_hs(monkeypatch):
     assert world.contents().tolist() == [2, 0]
     assert outcome.human_action == 0  # H's wait, not "add0"
     assert not world.ruined and outcome.state == chef.state((2, 0), "human")
+
+
+def test_malik_setting_both_move_every_step_in_the_kitchen():
+    """first = "both": each step runs H's add and R's add, nobody is out of turn, and the pot holds
+    what both added, as the abstract game says."""
+    task = cirl_mujoco.load("chef-world-malik", seed=1)
+    physical = task.run_episode(recipe=1)
+    abstract = task.run_episode(recipe=1, physics=False)
+    assert all(s["status"] == "ok" for s in physical["statuses"])
+    assert list(physical["pot"].values()) == _executed_adds(physical, 4).tolist()
+    assert physical["pot"] == abstract["pot"] and not physical["ruined"]
+    assert physical["return"] == pytest.approx(abstract["return"]) > 0.9

@@ -30,6 +30,7 @@ from cirl_mujoco.agents.protocol import HumanInfo, Observation, TaskInfo, noisy_
 from cirl_mujoco.core import acirl
 from cirl_mujoco.core.belief import Belief
 from cirl_mujoco.core.game import CIRLGame, GameSpecError
+from cirl_mujoco.core.solvers.result import PlanBelief
 from cirl_mujoco.errors import UserError
 
 _TIE_TOL = 1e-12
@@ -218,10 +219,62 @@ class _Solved:
         return self._cache[id(game)]
 
 
+class _PlanFollower:
+    """What a robot and a human model playing a solved policy share: R's belief, updated with what
+    physics showed of H and the execution noise ε, and the committed plan it follows.
+
+    After each step the policy's `update_belief` gives the plan's continuation at every next state
+    the step can lead to (core/solvers/result.py); while physics lands in one of those states the
+    plan goes on, which earns exactly the solver's value. When physics leaves the plan (a state it
+    did not foresee, an action it ruled out, nothing recognisable of H) the belief is kept without a
+    plan, and the best vector at it is played from there. The belief itself is always the noisy
+    posterior (1 − ε)·π_H + ε/|A_H|, so no observation is impossible.
+    """
+
+    def __init__(self, info: TaskInfo, policy):
+        self.info, self.policy = info, policy
+        self.belief: Belief | None = None
+        self.previous: tuple[int, int | None] | None = None
+        self.off_policy = 0  # steps at a (t, s) the policy never reached: a_R = 0 was played
+        self.off_plan = 0  # steps where the plan was dropped and the best vector re-chosen
+
+    def step(self, observation: Observation, choose) -> int:
+        game, policy, t = self.info.game, self.policy, observation.t
+        if t == 0:
+            state = observation.state
+            self.belief = Belief.from_probs(game.initial[state] if state is not None else game.initial.sum(axis=0))
+        else:
+            self._observe(observation)
+        self.previous = (t, observation.state)
+        if observation.state is None or observation.state not in policy.sets[t]:
+            self.off_policy += 1
+            self.previous = (t, None)
+            return 0
+        if isinstance(self.belief, PlanBelief) and observation.state not in self.belief.continuations:
+            self.off_plan += 1
+            self.belief = Belief(self.belief.log_probs)
+        return choose(t, observation.state, self.belief)
+
+    def _observe(self, observation: Observation) -> None:
+        t, s = self.previous
+        action = observation.human_action
+        if s is None or action is None:
+            self.belief = Belief(self.belief.log_probs)
+            return
+        raw = self.policy.human_likelihood(t, s, self.belief, action)
+        weights = noisy_likelihood(raw, self.info.epsilon, self.info.game.num_human_actions)
+        posterior = self.belief.update_with_probs(weights)
+        if np.any(raw * self.belief.probs > 0):
+            plan = self.policy.update_belief(t, s, self.belief, action)
+            self.belief = PlanBelief(posterior, plan.step, plan.continuations)
+        else:
+            self.belief = posterior
+
+
 class PolicyRobot:
-    """R plays a solved CIRL policy's π_R(t, s, b), its belief updated with the policy's own human
-    model and execution noise ε. A (t, s) the policy never reached (physics left the abstraction's
-    reachable set) gets a_R = 0 and is counted in `off_policy`."""
+    """R plays a solved CIRL policy's π_R(t, s, b), following its committed plan (_PlanFollower).
+    A (t, s) the policy never reached (physics left the abstraction's reachable set) gets a_R = 0
+    and is counted in `off_policy`."""
 
     def __init__(self, method: str):
         self.solved = _Solved(method, "rational", None)
@@ -229,29 +282,14 @@ class PolicyRobot:
     def reset(self, info: TaskInfo) -> None:
         self.result = self.solved.policy(info.game)
         self.policy = self.result.policy
-        self.tracker = _Tracker(info)
-        self.off_policy = 0
+        self.follower = _PlanFollower(info, self.policy)
 
     @property
     def belief(self) -> Belief | None:
-        return self.tracker.belief
+        return self.follower.belief
 
     def act(self, observation: Observation) -> int:
-        return _policy_step(self, observation, lambda t, s, b: self.policy.robot_action(t, s, b))
-
-
-def _policy_step(agent, observation: Observation, choose) -> int:
-    tracker = agent.tracker
-    if observation.t == 0:
-        tracker.start(observation.state)
-    else:
-        tracker.observe(observation, agent.policy.human_likelihood)
-    tracker.acted(observation)
-    if observation.state is None or observation.state not in agent.policy.sets[observation.t]:
-        agent.off_policy += 1
-        tracker.previous = (observation.t, None)
-        return 0
-    return choose(observation.t, observation.state, tracker.belief)
+        return self.follower.step(observation, self.policy.robot_action)
 
 
 class RuleHuman:
@@ -281,21 +319,21 @@ def best_response_human() -> RuleHuman:
 
 class PolicyHuman:
     """H plays π_H(t, s, b, θ) of a solved policy (rational: the coordination optimum; boltzmann:
-    softmax over its action values with rationality β), drawing from its seeded stream."""
+    softmax over its action values with rationality β), drawing from its seeded stream and tracking
+    R's belief and plan exactly as R does (_PlanFollower), from the same observations."""
 
     def __init__(self, human: str, beta: float | None = None):
         self.solved = _Solved("generalized", human, beta)
 
     def reset(self, info: HumanInfo) -> None:
         self.policy = self.solved.policy(info.game).policy
-        self.tracker = _Tracker(info)
+        self.follower = _PlanFollower(info, self.policy)
         self.theta = info.theta_index
         self.rng = np.random.default_rng(np.random.SeedSequence(info.seed, spawn_key=(0x48,)))
-        self.off_policy = 0
 
     def act(self, observation: Observation) -> int:
         def choose(t, s, b):
             probs = self.policy.human_distribution(t, s, b, self.theta)
             return int(np.argmax(probs)) if probs.max() == 1.0 else int(self.rng.choice(probs.size, p=probs))
 
-        return _policy_step(self, observation, choose)
+        return self.follower.step(observation, choose)

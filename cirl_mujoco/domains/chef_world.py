@@ -12,7 +12,7 @@ from functools import cached_property
 
 import numpy as np
 
-from cirl_mujoco.domains.chef_world_game import DISCOUNT, TURNS, ChefWorld, check_recipes, chef_world
+from cirl_mujoco.domains.chef_world_game import DISCOUNT, FIRST, ChefWorld, check_recipes, chef_world
 from cirl_mujoco.domains.finite_task import FiniteGameTask, check_epsilon
 from cirl_mujoco.domains.spec import TaskSpec, require
 from cirl_mujoco.errors import SpecError
@@ -45,7 +45,7 @@ def validate(config: dict, where: str) -> None:
         raise SpecError(f"{where}: game.{err}") from None
     require(1 <= game["horizon"] <= 100, where, "game.horizon", f"must be in [1, 100], got {game['horizon']}")
     require(0.0 <= game["discount"] <= 1.0, where, "game.discount", f"must lie in [0, 1], got {game['discount']}")
-    require(game["first"] in TURNS, where, "game.first", f"must be one of {', '.join(TURNS)}, got '{game['first']}'")
+    require(game["first"] in FIRST, where, "game.first", f"must be one of {', '.join(FIRST)}, got '{game['first']}'")
     check_recipe_index(episode["recipe"], len(recipes), where, "episode.recipe")
     require(episode["beta"] >= 0 and np.isfinite(episode["beta"]), where, "episode.beta",
             f"(Boltzmann β) must be ≥ 0 and finite, got {episode['beta']}")

@@ -1,7 +1,9 @@
 """The physical kitchen seen through ChefWorld's abstraction, as an episode's World.
 
-A joint step runs the mover's plan (its add or its wait) and then, should the other player act out
-of turn, the other's. Everything R observes is read back from physics:
+When turns alternate, a joint step runs the mover's plan (its add or its wait) and then, should the
+other player act out of turn, the other's. When both move at every step (Malik et al.'s setting,
+`first = "both"`), it runs H's plan and then R's (one after the other in physics, one step in the
+game); nobody is out of turn. Everything R observes is read back from physics:
 - H's action is what the pot gained during H's own plan: WAIT when nothing, "add i" when one unit
   of ingredient i, nothing recognisable otherwise. A unit R knocks in during its own plan is R's, not
   H's: R knows its own actions, so its physical effects are never read as H's.
@@ -30,7 +32,8 @@ class KitchenWorld:
             scene, seed, recorder, lambda: dict(zip(names, pot_contents(scene).tolist(), strict=True)), observer
         )
         self.steps = 0
-        self._first = TURNS.index(first)
+        self._both = first == "both"
+        self._first = 0 if self._both else TURNS.index(first)
         self.ruined = False
         self.completed = False
 
@@ -42,7 +45,7 @@ class KitchenWorld:
         return pot_contents(self.scene)
 
     def _turn(self) -> str:
-        return TURNS[(self._first + self.steps) % 2]
+        return "both" if self._both else TURNS[(self._first + self.steps) % 2]
 
     def _state(self) -> int:
         return self.chef.ruined if self.ruined else self.chef.state(self.contents(), self._turn())
@@ -67,7 +70,9 @@ class KitchenWorld:
         executions, gained = [], {}
         for index, (actor, action) in enumerate(order):
             if index == 1 and action == WAIT:
-                break  # the player not on turn waits: nothing to run
+                break  # the second player waits: nothing more to run
+            if self._both and index == 0 and action == WAIT and order[1][1] != WAIT:
+                continue  # both move: H waits while R adds, so only R's plan runs
             execution, delta = self._run(actor, action)
             executions.append(execution)
             gained[actor] = delta
@@ -77,7 +82,7 @@ class KitchenWorld:
         human_delta = gained.get("human", np.zeros_like(before))
         observed = self._human_action(human_delta)
         other = order[1][0]
-        if np.any(gained.get(other, np.zeros_like(before)) > 0):
+        if not self._both and np.any(gained.get(other, np.zeros_like(before)) > 0):
             self.ruined = True
         state = self._state()
         if state == self.chef.ruined:
