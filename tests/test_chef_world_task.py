@@ -152,4 +152,4 @@ def test_malik_setting_both_move_every_step_in_the_kitchen():
     assert all(s["status"] == "ok" for s in physical["statuses"])
     assert list(physical["pot"].values()) == _executed_adds(physical, 4).tolist()
     assert physical["pot"] == abstract["pot"] and not physical["ruined"]
-    assert physical["return"] == pytest.approx(abstract["return"]) > 0.9
+    assert physical["return"] == pytest.approx(abstract["return"]) and physical["return"] > 0.9
