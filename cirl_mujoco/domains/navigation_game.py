@@ -1,4 +1,4 @@
-"""The paper's 2D navigation game (PAPERS.md §6) as an apprenticeship CIRL game on a grid.
+"""The paper's 2D navigation game (docs/theory.md §8) as an apprenticeship CIRL game on a grid.
 
 A trial: RBF centres and θ_GT ~ U([−1, 1]^k) are drawn from the trial's own seed; H demonstrates for
 `learning_steps` steps from the middle cell (R no-ops); R fits θ̂ by MaxEnt IRL on what it saw; then

@@ -1,4 +1,4 @@
-"""The office-supply game of the CIRL paper (PAPERS.md §4) as a finite `CIRLGame`.
+"""The office-supply game of the CIRL paper (docs/theory.md §6) as a finite `CIRLGame`.
 
 State (p, q, t): H's paperclips and staples and the round. Round 0: H makes two items and R's action
 is ignored; round 1: R makes 90 units and H's action is ignored; round 2: a sink with no reward.
@@ -16,7 +16,7 @@ from cirl_mujoco.errors import SpecError
 
 HUMAN_ACTIONS = ((0, 2), (1, 1), (2, 0))
 ROBOT_ACTIONS = ((0, 90), (50, 50), (90, 0))
-# π_E at θ = 0.5, where all three human actions tie, plays (1, 1) (PAPERS.md §4): ties go to the
+# π_E at θ = 0.5, where all three human actions tie, plays (1, 1) (docs/theory.md §6): ties go to the
 # balanced action first.
 EXPERT_TIE_PREFERENCE = [1, 0, 2]
 START, SINK = 0, 4

@@ -1,4 +1,4 @@
-"""The paper's navigation experiments (PAPERS.md §6), each a function of one config dict.
+"""The paper's navigation experiments (docs/theory.md §8), each a function of one config dict.
 
 figure0                the ground-truth reward, the expert demonstration on the reward R infers
                        from it, the instructive demonstration on the reward R infers from that one;

@@ -1,4 +1,4 @@
-"""The office-supply analysis of the CIRL paper (PAPERS.md §4), derived from the game definition.
+"""The office-supply analysis of the CIRL paper (docs/theory.md §6), derived from the game definition.
 
 Nothing here is typed in: R's reply to the expert, H's best response to that reply (with its
 switching points) and the Theorem 2 deployment example all come from the ACIRL tools applied to

@@ -1,4 +1,4 @@
-"""The office-supply game solved as a general CIRL game, against the ACIRL pairs (PAPERS.md §4).
+"""The office-supply game solved as a general CIRL game, against the ACIRL pairs (docs/theory.md §6).
 
 The generalized solver optimises over every joint policy pair; the ACIRL tools give particular pairs:
 (π_E, br(π_E)), classic IRL, and (br(br(π_E)), its robot best response). The optimum bounds both
