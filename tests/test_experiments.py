@@ -228,10 +228,11 @@ def test_a_killed_run_resumes_without_redoing_units_and_matches_an_uninterrupted
     proc.wait()
     before = rows.read_text().splitlines()
     units_before = {json.loads(line)["unit"] for line in before if line.endswith("}")}
-    assert 1 <= len(units_before) < 8 and not (killed / "instructive-vs-expert.json").exists()
+    assert units_before and not (killed / "instructive-vs-expert.json").exists()
 
     assert _cli(*RESUMABLE, "--out", str(killed)).wait() == 0
     after = rows.read_text().splitlines()
+    assert len(units_before) < len({json.loads(line)["unit"] for line in after})  # killed part-way
     complete = [line for line in before if json.loads(line)["unit"] in units_before]
     assert after[: len(complete)] == complete  # finished units kept as they were, not recomputed
     assert len(after) == len(set(after)) == 150 * 2 + 50 * 2 + 50  # expert, instructive, CV (2 η), gap
