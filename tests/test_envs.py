@@ -58,7 +58,7 @@ def test_gymnasium_check_env_passes_on_the_abstraction(task):
     check_env(gymnasium.make(f"cirl_mujoco/{task}", physics=False).unwrapped, skip_render_check=True)
 
 
-@pytest.mark.parametrize("task", ["OfficeSupplies-v1", "GoalReaching-v1"])
+@pytest.mark.parametrize("task", ["OfficeSupplies-v1", "ChefWorldSmall-v1", "GoalReaching-v1"])
 def test_gymnasium_check_env_passes_in_physics(task):
     env = gymnasium.make(f"cirl_mujoco/{task}")
     check_env(env.unwrapped, skip_render_check=True)
@@ -69,6 +69,10 @@ def test_gymnasium_check_env_passes_in_physics(task):
 @pytest.mark.parametrize("task", ["office-supplies", "chef-world", "chef-world-small", "goal-reaching"])
 def test_pettingzoo_parallel_api_passes_on_the_abstraction(task):
     parallel_api_test(TwoAgentEnv(task, physics=False), num_cycles=30)
+
+
+def test_pettingzoo_parallel_api_passes_in_the_kitchen():
+    parallel_api_test(TwoAgentEnv("chef-world-small", physics=True), num_cycles=2)
 
 
 def test_goal_reaching_in_physics_shows_r_the_cells_and_h_s_moves_but_not_theta():
