@@ -6,9 +6,9 @@ import pytest
 
 import cirl_mujoco
 from cirl_mujoco.agents.protocol import HumanInfo, Observation, TaskInfo, noisy_likelihood
-from cirl_mujoco.core.belief import Belief
 from cirl_mujoco.agents.registry import ROBOTS, listing, make_human, make_robot
 from cirl_mujoco.core import acirl
+from cirl_mujoco.core.belief import Belief
 from cirl_mujoco.core.solvers import solve
 from cirl_mujoco.core.solvers.bounds import full_information_values
 from cirl_mujoco.domains.office_game import EXPERT_TIE_PREFERENCE, START, after_human, office_supply_game

@@ -53,7 +53,7 @@ def test_fidelity_runs_resumes_and_reports_every_figure(tmp_path, capsys):
     assert first["config"]["overrides"] == {"scene": {"randomization": {"level": "hard"}}}
     capsys.readouterr()
     _, more = _fidelity(tmp_path, "f", 3, "--level", "hard")
-    assert "found 2 episodes done" in capsys.readouterr().err
+    assert "found 2 of 3 episodes done" in capsys.readouterr().err
     assert more["episodes"] == 3
 
 

@@ -86,7 +86,7 @@ def default_kitchen_config() -> dict:
         "bin_x": 0.30,
         "bin_pitch": 0.16,
         "bin_half_width": 0.07,
-        "item_pitch": 0.05,
+        "item_pitch": 0.065,
         "pot_xy": [0.60, 0.0],
     }
     config["plan"] = {
@@ -247,13 +247,19 @@ def kitchen_info(scene: Scene) -> KitchenInfo:
 
 
 def stock(scene: Scene, ingredient: int) -> list:
-    """The units of `ingredient` resting in its bin, nearest the pot first."""
+    """The units of `ingredient` resting in its bin, farthest from the pot first.
+
+    Why that order: closed on a unit, the Jaco's fingers reach 5.5 cm to one side of the pinch site
+    (finger 2) but only 3 cm to the other (finger 3), and with the preferred grasp yaw the long side
+    faces away from the pot. Taking the unit farthest from the pot leaves the rest of the row on the
+    short side, clear of the fingers; the other order let finger 2 close on the next unit too and
+    carry two at once (docs/physics.md)."""
     info = kitchen_info(scene)
     name, key = info.ingredient_names[ingredient], info.bins[ingredient]
     where = placements(scene)
     units = [it for it in scene.items if it.kind == name and where[it.name].container == key]
     pot = scene.containers[info.pot].to_world(scene.data, (0.0, 0.0))[:2]
-    return sorted(units, key=lambda it: float(np.linalg.norm(scene.item_pos(it)[:2] - pot)))
+    return sorted(units, key=lambda it: -float(np.linalg.norm(scene.item_pos(it)[:2] - pot)))
 
 
 def pot_contents(scene: Scene) -> np.ndarray:

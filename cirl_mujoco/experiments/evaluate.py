@@ -12,14 +12,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import sys
 import time
 from pathlib import Path
 
-from cirl_mujoco.errors import Interrupted
 from cirl_mujoco.experiments.episodes import EpisodeUnit, episode_row, summarize
-from cirl_mujoco.experiments.results_store import ResultsStore
-from cirl_mujoco.experiments.runner import Runner
+from cirl_mujoco.experiments.runner import run_stored
 from cirl_mujoco.results import stamp, write_json
 
 REFERENCES = ("random", "oracle")
@@ -45,16 +42,9 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     plan = {robot: units_for(config, robot, episodes) for robot in robots}
     units = [u for robot in robots for u in plan[robot]]
     start = time.perf_counter()
-    with ResultsStore(out, {"experiment": "evaluate", "seed": config["seed"], "config": config}) as store:
-        if store.done:
-            print(f"resuming {out}: found {store.rows} of {len(units)} episodes done", file=sys.stderr)
-        try:
-            with Runner(store, workers, len(units), episode_row, executor=executor, address=address,
-                        unit_name="episode") as runner:
-                done = runner.run(units, f"evaluate {config['robot']} on {config['task']}")
-        except KeyboardInterrupt:
-            raise Interrupted(f"kept {store.rows} of {len(units)} episodes in {out}; "
-                              "rerun the same command to resume") from None
+    run_info = {"experiment": "evaluate", "seed": config["seed"], "config": config}
+    done = run_stored(out, run_info, units, episode_row, f"evaluate {config['robot']} on {config['task']}",
+                      workers, executor, address)
     rows = {name: [strip(done[u.uid][0]) for u in plan[robot]]
             for name, robot in (("robot", config["robot"]), ("random", "random"), ("oracle", "oracle"))}
     summary = summarize(rows, config["seed"])

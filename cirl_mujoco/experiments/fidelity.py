@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import sys
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -27,10 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from cirl_mujoco.domains import registry
-from cirl_mujoco.errors import Interrupted
 from cirl_mujoco.experiments.episodes import agents_for
-from cirl_mujoco.experiments.results_store import ResultsStore
-from cirl_mujoco.experiments.runner import Runner
+from cirl_mujoco.experiments.runner import run_stored
 from cirl_mujoco.results import stamp, write_json
 
 KINDS = ("pick", "place", "move")
@@ -187,24 +184,16 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     run_info = {"experiment": "fidelity", "seed": config["seed"], "config": config}
     execute = partial(execute_unit, config["task"], config["overrides"], config["robot"], config["human"],
                       config["beta"])
-    with ResultsStore(out, run_info) as store:
-        if store.done:
-            print(f"resuming {out}: found {store.rows} episodes done", file=sys.stderr)
-        try:
-            with Runner(store, workers, len(units), execute, executor=executor, address=address,
-                        unit_name="episode") as runner:
-                rows = runner.run(units, f"fidelity {config['task']} ({config['level']})")
-        except KeyboardInterrupt:
-            raise Interrupted(f"kept {store.rows} of {len(units)} episodes in {out}; "
-                              "rerun the same command to resume") from None
-        ordered = [row for unit in units for row in rows[unit.uid]]
-        figures = summarize(ordered, config["seed"])
-        result = stamp({"experiment": "fidelity", "task": config["task"], "level": config["level"],
-                        **figures, "rows": f"{out}/trials.jsonl"}, config, config["seed"])
-        write_json(out / "fidelity.json", result)
-        plot(figures, f"fidelity of {config['task']} at level {config['level']}: "
-                      f"{config['robot']} robot, {config['human']} human, n = {len(ordered)} episodes",
-             out / "fidelity.png")
+    rows = run_stored(out, run_info, units, execute, f"fidelity {config['task']} ({config['level']})",
+                      workers, executor, address)
+    ordered = [row for unit in units for row in rows[unit.uid]]
+    figures = summarize(ordered, config["seed"])
+    result = stamp({"experiment": "fidelity", "task": config["task"], "level": config["level"],
+                    **figures, "rows": f"{out}/trials.jsonl"}, config, config["seed"])
+    write_json(out / "fidelity.json", result)
+    plot(figures, f"fidelity of {config['task']} at level {config['level']}: "
+                  f"{config['robot']} robot, {config['human']} human, n = {len(ordered)} episodes",
+         out / "fidelity.png")
     return result
 
 

@@ -11,17 +11,15 @@ and a PNG of the normalized scores.
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
 from cirl_mujoco.agents.registry import HUMANS, ROBOTS, is_privileged
 from cirl_mujoco.domains import registry
-from cirl_mujoco.errors import Interrupted, UserError
+from cirl_mujoco.errors import UserError
 from cirl_mujoco.experiments.episodes import EpisodeUnit, agents_for, episode_row, summarize
 from cirl_mujoco.experiments.evaluate import REFERENCES, strip
-from cirl_mujoco.experiments.results_store import ResultsStore
-from cirl_mujoco.experiments.runner import Runner
+from cirl_mujoco.experiments.runner import run_stored
 from cirl_mujoco.results import stamp, write_json
 
 DEFAULT_TASKS = ("office-supplies", "chef-world", "goal-reaching")
@@ -64,16 +62,8 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
         for task, human, beta, robot in sorted(wanted, key=str) for i in range(episodes)
     ]
     start = time.perf_counter()
-    with ResultsStore(out, {"experiment": "leaderboard", "seed": config["seed"], "config": config}) as store:
-        if store.done:
-            print(f"resuming {out}: found {store.rows} of {len(units)} episodes done", file=sys.stderr)
-        try:
-            with Runner(store, workers, len(units), episode_row, executor=executor, address=address,
-                        unit_name="episode") as runner:
-                done = runner.run(units, "leaderboard")
-        except KeyboardInterrupt:
-            raise Interrupted(f"kept {store.rows} of {len(units)} episodes in {out}; "
-                              "rerun the same command to resume") from None
+    run_info = {"experiment": "leaderboard", "seed": config["seed"], "config": config}
+    done = run_stored(out, run_info, units, episode_row, "leaderboard", workers, executor, address)
 
     def rows_of(task, human, beta, robot):
         return [strip(done[EpisodeUnit(task, robot, human, config["seed"] + i, config["physics"], beta).uid][0])

@@ -30,10 +30,11 @@ import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
+from pathlib import Path
 
 import torch
 
-from cirl_mujoco.errors import UserError
+from cirl_mujoco.errors import Interrupted, UserError
 from cirl_mujoco.experiments.results_store import ResultsStore
 from cirl_mujoco.progress import progress
 
@@ -194,3 +195,29 @@ class Runner:
             for process in self._workers:
                 process.terminate()
         self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def run_stored(
+    out: Path,
+    run_info: dict,
+    units: list,
+    execute: Callable,
+    desc: str,
+    workers: int = 1,
+    executor: str = "local",
+    address: str | None = None,
+    unit_name: str = "episode",
+) -> dict[str, list[dict]]:
+    """Open (or resume) the results store in `out` for `run_info`, run every unit it does not hold,
+    and return each unit's rows by uid. A Ctrl-C becomes `Interrupted`, saying what the store kept
+    and how to resume."""
+    with ResultsStore(out, run_info) as store:
+        if store.done:
+            print(f"resuming {out}: found {store.rows} of {len(units)} {unit_name}s done", file=sys.stderr)
+        try:
+            with Runner(store, workers, len(units), execute, executor=executor, address=address,
+                        unit_name=unit_name) as runner:
+                return runner.run(units, desc)
+        except KeyboardInterrupt:
+            raise Interrupted(f"kept {store.rows} of {len(units)} {unit_name}s in {out}; "
+                              "rerun the same command to resume") from None
