@@ -13,6 +13,10 @@ class UnknownNameError(UserError):
     """A task, human model, robot policy, solver or experiment name that does not exist."""
 
 
+class OtherFamilyError(UserError):
+    """A robot or human model of one game family (finite CIRL, navigation) named for a task of another."""
+
+
 class Interrupted(KeyboardInterrupt):
     """Ctrl-C, carrying what the interrupted command kept (the CLI prints it in one line, exit 130).
 

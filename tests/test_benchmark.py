@@ -93,7 +93,7 @@ def test_leaderboard_writes_its_table_and_says_what_does_not_apply(tmp_path):
     skipped = {(s["task"], s["robot"], s["human"]) for s in result["not_applicable"]}
     assert ("chef-world-small-v1", "aware", "expert") in skipped
     assert ("chef-world-small-v1", "irl", "best-response") in skipped
-    assert "Not applicable" in table
+    assert "- chef-world-small-v1: aware × expert" in table and "needs an apprenticeship game" in table
 
 
 def test_leaderboard_scores_goal_reaching_and_says_which_agents_do_not_play_it(tmp_path):
@@ -110,7 +110,11 @@ def test_leaderboard_scores_goal_reaching_and_says_which_agents_do_not_play_it(t
     why = {(s["task"], s["robot"], s["human"]): s["why"] for s in result["not_applicable"]}
     assert "does not apply to the navigation game" in why[("goal-reaching-v1", "cirl-exact", "expert")]
     assert "does not apply to the navigation game" in why[("goal-reaching-v1", "irl", "best-response")]
-    assert "### goal-reaching-v1" in (out / "leaderboard.md").read_text()
+    table = (out / "leaderboard.md").read_text()
+    assert "### goal-reaching-v1" in table
+    across = sum(s["other_family"] for s in result["not_applicable"])
+    assert across > 0 and f"{across} pairs whose robot or human model plays another game family" in table
+    assert "cirl-exact × expert" not in table
 
 
 @pytest.mark.parametrize(

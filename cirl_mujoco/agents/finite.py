@@ -162,7 +162,8 @@ def _best_response_rules(info: TaskInfo, q):
     try:
         rule0 = acirl.best_response_chain(game, info.human_tie_preference)[2]
     except GameSpecError as err:
-        raise UserError(f"the best-response human model needs an apprenticeship game: {err}") from None
+        raise UserError(f"br(br(π_E)), the rule of the aware robot and the best-response human, needs an "
+                        f"apprenticeship game: {err}") from None
     rules = expert_rule(game, q, info.human_tie_preference)
     rules[0] = rule0
     return rules

@@ -21,7 +21,7 @@ import inspect
 from importlib import metadata
 
 from cirl_mujoco.agents import finite
-from cirl_mujoco.errors import UnknownNameError, UserError
+from cirl_mujoco.errors import OtherFamilyError, UnknownNameError, UserError
 
 ROBOT_GROUP, HUMAN_GROUP = "cirl_mujoco.robots", "cirl_mujoco.humans"
 FAMILIES = {
@@ -93,7 +93,8 @@ def _resolve(name: str, family: str, kind: str, group: str):
         return _imported(factory, kind) if isinstance(factory, str) else factory
     elsewhere = [FAMILIES[f] for f, table in builtins.items() if name in table]
     if elsewhere:
-        raise UserError(f"{kind} '{name}' does not apply to {FAMILIES[family]}; it plays {' and '.join(elsewhere)}")
+        raise OtherFamilyError(
+            f"{kind} '{name}' does not apply to {FAMILIES[family]}; it plays {' and '.join(elsewhere)}")
     installed = _entry_points(group)
     if name in installed:
         return installed[name].load()

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from cirl_mujoco.agents.registry import HUMANS, ROBOTS, is_privileged
 from cirl_mujoco.domains import registry
-from cirl_mujoco.errors import UserError
+from cirl_mujoco.errors import OtherFamilyError, UserError
 from cirl_mujoco.experiments.episodes import EpisodeUnit, agents_for, episode_row, summarize
 from cirl_mujoco.experiments.evaluate import REFERENCES, strip
 from cirl_mujoco.experiments.runner import run_stored
@@ -28,6 +28,12 @@ DEFAULT_TASKS = ("office-supplies", "chef-world", "goal-reaching")
 def applicable(task, robot: str, human: str, beta) -> str | None:
     """None if the pair can play the task, else the one-line reason it cannot. Resetting the agents
     solves what they need, which the workers then reuse (forked) or redo (Ray)."""
+    why = _inapplicable(task, robot, human, beta)
+    return None if why is None else why[0]
+
+
+def _inapplicable(task, robot: str, human: str, beta) -> tuple[str, bool] | None:
+    """(reason, whether an agent belongs to another game family), or None if the pair can play."""
     try:
         robot_agent, human_agent = agents_for(task, robot, human, beta)
         info = task.info(0)
@@ -35,7 +41,7 @@ def applicable(task, robot: str, human: str, beta) -> str | None:
         robot_agent.reset(human_info if is_privileged(robot_agent) else info)
         human_agent.reset(human_info)
     except UserError as err:
-        return " ".join(str(err).split())
+        return " ".join(str(err).split()), isinstance(err, OtherFamilyError)
     return None
 
 
@@ -47,9 +53,12 @@ def plan(config: dict) -> tuple[list[dict], list[dict]]:
         for human in config["humans"]:
             beta = config["beta"] if human == "boltzmann" else None
             for robot in config["robots"]:
-                why = applicable(task, robot, human, beta)
+                why = _inapplicable(task, robot, human, beta)
                 row = {"task": task.name, "human": human, "beta": beta, "robot": robot}
-                (entries if why is None else skipped).append(row if why is None else {**row, "why": why})
+                if why is None:
+                    entries.append(row)
+                else:
+                    skipped.append({**row, "why": why[0], "other_family": why[1]})
     return entries, skipped
 
 
@@ -107,10 +116,25 @@ def markdown(result: dict, config: dict) -> str:
             row = [_cell(cells[(robot, h)]["normalized_score"]) if (robot, h) in cells else "n/a" for h in humans]
             lines.append(f"| {robot}{' (knows θ)' if robot == 'oracle' else ''} | " + " | ".join(row) + " |")
         lines.append("")
-    if result["not_applicable"]:
-        lines.append("Not applicable: " + "; ".join(
-            f"{s['robot']} with {s['human']} on {s['task']} ({s['why']})" for s in result["not_applicable"]))
+    lines += _not_applicable(result["not_applicable"])
     return "\n".join(lines) + "\n"
+
+
+def _not_applicable(skipped: list[dict]) -> list[str]:
+    """The n/a cells grouped by reason; pairs across game families are only counted (the JSON lists them)."""
+    lines = []
+    by_reason: dict[tuple[str, str], list[str]] = {}
+    for s in skipped:
+        if not s["other_family"]:
+            by_reason.setdefault((s["task"], s["why"]), []).append(f"{s['robot']} × {s['human']}")
+    if by_reason:
+        lines += ["Not applicable (robot × human: reason):", ""]
+        lines += [f"- {task}: {', '.join(pairs)}: {why}" for (task, why), pairs in by_reason.items()]
+    across = sum(s["other_family"] for s in skipped)
+    if across:
+        lines += ["", f"Not applicable: {across} pairs whose robot or human model plays another game family "
+                      "(finite CIRL or navigation) are left out; leaderboard.json lists them."]
+    return lines
 
 
 def plot(result: dict, path: Path) -> None:
