@@ -1,5 +1,6 @@
 """The physical goal-reaching scene: grid, RBF markers, cell moves read back from the end-effector."""
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -105,6 +106,29 @@ def test_start_plan_places_the_arm_without_time(ex):
     assert cell_of(ex.scene, ex.scene.ee_pos()) == (9, 0)
     assert ex.run(move_plan(ex.scene, (8, 0))).status == "ok"
     assert cell_of(ex.scene, ex.scene.ee_pos()) == (8, 0)
+
+
+def test_every_cell_is_placed_away_from_the_wrist_singularity(ex):
+    """A placement near the wrist singularity (joints 4 and 6 aligned) leaves the Cartesian
+    controller unable to hold the tool: with the grid 3 cm nearer the base the near column placed at
+    least singular value 0.0008 and paths from there timed out."""
+    scene, model, data = ex.scene, ex.scene.model, ex.scene.data
+    jacobian = np.zeros((6, model.nv))
+    least = []
+    for cell in np.ndindex(scene.extra.rows, scene.extra.cols):
+        ex.reset()
+        assert ex.run(start_plan(scene, cell)).status == "ok"
+        mujoco.mj_jacSite(model, data, jacobian[:3], jacobian[3:], scene.ee_site_id)
+        least.append(np.linalg.svd(jacobian[:, scene.arm_dof_adr], compute_uv=False)[-1])
+    assert min(least) > 0.03
+
+
+def test_a_path_down_the_near_column_and_along_the_near_row_reaches_every_cell(ex):
+    path = [(r, 0) for r in range(5, -1, -1)] + [(0, c) for c in range(1, 4)] + [(1, 1), (1, 1)]
+    assert ex.run(start_plan(ex.scene, path[0])).status == "ok"
+    for cell in path[1:]:
+        assert ex.run(move_plan(ex.scene, cell)).status == "ok", cell
+        assert cell_of(ex.scene, ex.scene.ee_pos()) == cell
 
 
 def test_off_grid_is_none(ex):

@@ -62,7 +62,10 @@ def default_reach_config(
         "rows": int(rows),
         "cols": int(cols),
         "cell_size": float(cell_size),
-        "centre": [0.45, 0.0],
+        # 0.48 m out, not nearer: at x = 0.45 the placement at the near column straightens the wrist
+        # (joint 5 at 0.02 rad, the Jacobian's least singular value 0.0008) and moves from there
+        # time out; at 0.48 the least over the grid is 0.067 (docs/physics.md, "Goal reaching").
+        "centre": [0.48, 0.0],
         "ee_height": 0.08,
         "tile_gap": 0.002,
     }
