@@ -181,6 +181,21 @@ def test_store_keeps_complete_units_and_refuses_another_run(tmp_path):
         ResultsStore(tmp_path, {**run, "seed": 1})
 
 
+def test_an_interrupt_between_a_units_write_and_its_bookkeeping_still_counts_the_unit(tmp_path, monkeypatch):
+    """The Ctrl-C message says how many rows were kept: what the file holds, not what `done` knew."""
+    run = {"experiment": "e", "seed": 0, "config": {"a": 1}}
+    with ResultsStore(tmp_path, run) as store:
+        store.append("u1", [{"v": 1.0}])
+
+        def interrupted_fsync(fd):
+            raise KeyboardInterrupt
+
+        monkeypatch.setattr(os, "fsync", interrupted_fsync)
+        with pytest.raises(KeyboardInterrupt):
+            store.append("u2", [{"v": 2.0}, {"v": 3.0}])
+        assert store.rows == 1 and store.kept == 3
+
+
 def test_a_store_in_use_is_refused_with_its_holder_named(tmp_path):
     run = {"experiment": "e", "seed": 0, "config": {"a": 1}}
     with ResultsStore(tmp_path / "s", run) as store:

@@ -112,7 +112,7 @@ def run(
             write_json(out / f"{name}.json", result)
         except KeyboardInterrupt:
             raise Interrupted(
-                f"kept {store.rows} of {total} trial rows in {out}; rerun the same command to resume"
+                f"kept {store.kept} of {total} trial rows in {out}; rerun the same command to resume"
             ) from None
     return result
 

@@ -61,6 +61,12 @@ class ResultsStore:
         """How many rows the complete units hold."""
         return sum(map(len, self.done.values()))
 
+    @property
+    def kept(self) -> int:
+        """How many rows the complete units on disk hold: what an interrupted run keeps, counted from
+        the file, since a Ctrl-C can land between a unit's write and `done` being updated."""
+        return sum(map(len, self._read()[0].values()))
+
     def close(self) -> None:
         self._lock.release()
 
@@ -70,16 +76,17 @@ class ResultsStore:
     def __exit__(self, exc_type, exc, tb) -> None:
         """On a failure (not an interrupt, whose message names the folder) a folder this store made
         and that holds no rows is removed: a run that failed before its first unit leaves nothing."""
-        if exc_type is not None and not issubclass(exc_type, KeyboardInterrupt) and self._created and not self.done:
+        if exc_type is not None and not issubclass(exc_type, KeyboardInterrupt) and self._created and not self.kept:
             for path in (self.directory / "run.json", self.rows_path):
                 path.unlink(missing_ok=True)
             if not any(self.directory.iterdir()):
                 self.directory.rmdir()
         self.close()
 
-    def _load(self) -> dict[str, list[dict]]:
+    def _read(self) -> tuple[dict[str, list[dict]], bool]:
+        """(the complete units on disk, whether the file also holds anything else)."""
         if not self.rows_path.exists():
-            return {}
+            return {}, False
         units: dict[str, list[dict]] = {}
         for line in self.rows_path.read_text().splitlines():
             try:
@@ -88,7 +95,11 @@ class ResultsStore:
                 continue  # the torn last line of a killed write
             units.setdefault(row["unit"], []).append(row)
         done = {uid: rows for uid, rows in units.items() if len(rows) == rows[0]["unit_size"]}
-        if sum(map(len, done.values())) != sum(map(len, units.values())) or self._has_torn_tail():
+        return done, sum(map(len, done.values())) != sum(map(len, units.values())) or self._has_torn_tail()
+
+    def _load(self) -> dict[str, list[dict]]:
+        done, broken = self._read()
+        if broken:
             self._rewrite(done)
         return done
 

@@ -219,5 +219,5 @@ def run_stored(
                         unit_name=unit_name) as runner:
                 return runner.run(units, desc)
         except KeyboardInterrupt:
-            raise Interrupted(f"kept {store.rows} of {len(units)} {unit_name}s in {out}; "
+            raise Interrupted(f"kept {store.kept} of {len(units)} {unit_name}s in {out}; "
                               "rerun the same command to resume") from None
