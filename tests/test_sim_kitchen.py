@@ -7,6 +7,7 @@ import cirl_mujoco.paths
 from cirl_mujoco.domains.kitchen_scene import (
     PlanError,
     add_plan,
+    bin_centres,
     build_kitchen_scene,
     default_kitchen_config,
     pot_contents,
@@ -53,6 +54,30 @@ def test_scene_at_home_rests_every_unit_in_its_bin(n):
     assert pot_contents(scene).tolist() == [0] * n
     assert [len(stock(scene, i)) for i in range(n)] == [info.units_per_bin] * n
     assert d.site_xmat[scene.ee_site_id].reshape(3, 3)[:, 2][2] < -0.99
+
+
+@pytest.mark.parametrize("n", [4, 7])
+def test_the_jaco_reaches_every_units_grasp_height_at_the_hard_levels_extreme_draws(n):
+    """Too near the base the Jaco's forearm hits its upper arm before the fingers reach a unit (with
+    the bins 3 cm nearer, 2 of 100 hard episodes timed out so): every bin's nearest and farthest unit,
+    moved by the hard level's largest container and item offsets towards and away from the base and
+    the bin turned by its largest yaw, is reached by the vertical approach a pick makes."""
+    config = _config()
+    layout, hard = config["layout"], config["randomization"]["hard"]
+    scene = build_kitchen_scene(config, n)
+    ex = Executor(scene)
+    shift = hard["container_xy"] + hard["item_xy"]
+    yaw = np.radians(hard["container_yaw_deg"])
+    half_row = (layout["units_per_bin"] - 1) / 2 * layout["item_pitch"]
+    z = 0.005 + 0.015 + config["plan"]["grasp_above_centre"]  # board floor, half a unit, grasp offset
+    for x0, y0 in bin_centres(layout, n):
+        inward = np.sign(y0) if y0 else 1.0
+        for x, y in ((x0 - half_row * np.cos(yaw) - shift, y0 - inward * (half_row * np.sin(yaw) + shift)),
+                     (x0 + half_row * np.cos(yaw) + shift, y0 + inward * (half_row * np.sin(yaw) + shift))):
+            ex.reset()
+            descent = (MoveArm((x, y, 0.15), None, "carry"), MoveArm((x, y, z), None, "approach"))
+            result = ex.run(Plan("robot", (Primitive("move", descent),)))
+            assert result.status == "ok", (round(x, 3), round(y, 3), result.detail)
 
 
 def test_missing_asset_is_reported(monkeypatch, tmp_path):

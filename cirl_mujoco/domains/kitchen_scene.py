@@ -83,11 +83,14 @@ def default_kitchen_config() -> dict:
         **jaco_layout(),
         "hand_home": [1.05, 0.0, 0.25],
         "units_per_bin": 3,
-        "bin_x": 0.30,
+        # Not nearer: under about 0.21 m from the base the forearm hits the upper arm before the
+        # fingers reach a unit, and the hard level moves a row's near unit up to 6 cm inwards
+        # (docs/physics.md, "Reach"). The pot stands clear of the boards at every draw.
+        "bin_x": 0.33,
         "bin_pitch": 0.16,
         "bin_half_width": 0.07,
         "item_pitch": 0.065,
-        "pot_xy": [0.60, 0.0],
+        "pot_xy": [0.63, 0.0],
     }
     config["plan"] = {
         "carry_height": 0.15,

@@ -515,7 +515,10 @@ class Executor:
             if d.time - start >= cfg["settle_time"] and resting:
                 return
             if d.time - start >= cfg["max_settle_time"]:
-                raise _Failure("timeout", f"items still moving after {cfg['max_settle_time']} s")
+                fastest = int(np.argmax(np.abs(speeds)))
+                body = self.scene.model.body(self.scene.model.dof_bodyid[self._free_dofs[fastest]]).name
+                raise _Failure("timeout", f"items still moving after {cfg['max_settle_time']} s "
+                                          f"(fastest: {body.rstrip('/')}, {abs(speeds[fastest]):.3f} m/s or rad/s)")
             self._tick(kind)
 
     def _recover(self, status: str, detail: str) -> tuple[str, str]:
