@@ -113,6 +113,25 @@ def test_release_over_bare_table_is_misplaced_and_counted_where_it_lies(ex):
     assert tray_counts(ex.scene) == {"paperclips": 50, "staples": 0}
 
 
+def test_a_failed_carry_lets_go_and_counts_only_where_the_crate_came_to_rest(ex):
+    """A carry sent out of reach fails with the crate in the fingers (straining, the arm lets it shift
+    past the carry tolerance: `dropped`); the hand must open, the arm go home, and the crate count only
+    where physics left it. It once stayed welded above the tray after a failed carry, counted, with
+    full reward."""
+    _, seen = _noise(ex.scene)
+    plan = robot_plan(ex.scene, (90, 0), seen)
+    first_place = next(p for p in plan.primitives if p.kind == "place")
+    carry_away = Primitive("place", (MoveArm((1.0, 0.0, 0.15), None, "carry"), *first_place.steps[1:]),
+                           item=first_place.item, container="paperclip")
+    result = ex.run(Plan("robot", (plan.primitives[0], carry_away)))
+    assert result.status == "dropped" and f"{first_place.item} moved" in result.detail
+    assert not ex.carried and not ex.scene.data.eq_active.any()
+    assert np.all(ex.scene.data.qpos[ex.scene.finger_qpos_adr] < 0.4)  # the fingers opened
+    where = placements(ex.scene)[first_place.item]
+    assert where.reason != HELD
+    assert tray_counts(ex.scene)["paperclips"] == (50 if where.container == "paperclip" else 0)
+
+
 def test_grasping_air_is_a_missed_pick(ex):
     plan = Plan("robot", (Primitive("pick", (Grasp("arm", "staple_crate_50"),), item="staple_crate_50"),))
     result = ex.run(plan)
