@@ -132,6 +132,18 @@ def test_a_failed_carry_lets_go_and_counts_only_where_the_crate_came_to_rest(ex)
     assert tray_counts(ex.scene)["paperclips"] == (50 if where.container == "paperclip" else 0)
 
 
+def test_a_settle_that_times_out_names_the_body_still_moving():
+    config = _config()
+    config["physics"]["sleep"] = False  # a sleeping body ignores the kick below
+    config["executor"]["max_settle_time"] = 0.4
+    ex = Executor(build_office_scene(config))
+    model, data = ex.scene.model, ex.scene.data
+    crate = model.body("staple_crate_50/").id
+    data.qvel[model.jnt_dofadr[model.body_jntadr[crate]] + 2] = 2.5  # tossed up: in the air for 0.5 s
+    result = ex.run(Plan("robot", (Primitive("settle", (Settle(),)),)))
+    assert result.status == "timeout" and "(fastest: staple_crate_50, " in result.detail
+
+
 def test_grasping_air_is_a_missed_pick(ex):
     plan = Plan("robot", (Primitive("pick", (Grasp("arm", "staple_crate_50"),), item="staple_crate_50"),))
     result = ex.run(plan)
