@@ -61,15 +61,17 @@ def test_the_jaco_reaches_every_units_grasp_height_at_the_hard_levels_extreme_dr
     """Too near the base the Jaco's forearm hits its upper arm before the fingers reach a unit (with
     the bins 3 cm nearer, 2 of 100 hard episodes timed out so): every bin's nearest and farthest unit,
     moved by the hard level's largest container and item offsets towards and away from the base and
-    the bin turned by its largest yaw, is reached by the vertical approach a pick makes."""
+    the bin turned by its largest yaw, is reached by the vertical approach a pick makes. The scene
+    holds one unit per bin, at the bin's centre, so the open fingers meet no neighbour of a unit that
+    is not there: this checks the arm, not the row."""
     config = _config()
     layout, hard = config["layout"], config["randomization"]["hard"]
-    scene = build_kitchen_scene(config, n)
-    ex = Executor(scene)
     shift = hard["container_xy"] + hard["item_xy"]
     yaw = np.radians(hard["container_yaw_deg"])
     half_row = (layout["units_per_bin"] - 1) / 2 * layout["item_pitch"]
-    z = 0.005 + 0.015 + config["plan"]["grasp_above_centre"]  # board floor, half a unit, grasp offset
+    scene = build_kitchen_scene(_config(units=1), n)
+    ex = Executor(scene)
+    z = scene.item_pos(scene.items[0])[2] + config["plan"]["grasp_above_centre"]  # as add_plan grasps
     for x0, y0 in bin_centres(layout, n):
         inward = np.sign(y0) if y0 else 1.0
         for x, y in ((x0 - half_row * np.cos(yaw) - shift, y0 - inward * (half_row * np.sin(yaw) + shift)),
