@@ -11,6 +11,7 @@ physics or against an abstract world.
 
 from __future__ import annotations
 
+import reprlib
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -18,6 +19,7 @@ import numpy as np
 
 from cirl_mujoco.agents.protocol import Human, Observation, Robot
 from cirl_mujoco.core.game import CIRLGame
+from cirl_mujoco.errors import AgentFault
 
 
 class SteppedGame(Protocol):
@@ -130,8 +132,11 @@ class Session:
     whatever calls their step.
     """
 
-    def __init__(self, game: SteppedGame, world: World, human: Human | None, theta, log: EpisodeLog | None = None):
+    def __init__(self, game: SteppedGame, world: World, human: Human | None, theta, log: EpisodeLog | None = None,
+                 robot_label: str = "robot"):
         self.game, self.world, self.human, self.log = game, world, human, log
+        self.robot_label = robot_label
+        self.human_label = agent_label(human, "human model")
         self.trace = EpisodeTrace(theta=theta, discount=game.discount)
         self.observation: Observation | None = None
         self.done = False
@@ -148,10 +153,9 @@ class Session:
             raise RuntimeError("the episode is over (or not started): start a new one first")
         game, trace, log, observation = self.game, self.trace, self.log, self.observation
         t = observation.t
-        a_r = int(robot_action)
-        _check_action(a_r, game.num_robot_actions, "robot")
-        a_h = int(self.human.act(observation) if human_action is None else human_action)
-        _check_action(a_h, game.num_human_actions, "human")
+        a_r = checked_action(robot_action, game.num_robot_actions, self.robot_label, t)
+        a_h = checked_action(self.human.act(observation) if human_action is None else human_action,
+                             game.num_human_actions, self.human_label, t)
         trace.states.append(observation.state)
         trace.human_actions.append(a_h)
         trace.robot_actions.append(a_r)
@@ -159,7 +163,13 @@ class Session:
             where = "no abstract state" if observation.state is None else game.state_names[observation.state]
             log.decision(t, self.sim_time, f"t={t} {where}: H plays {game.human_action_names[a_h]}, "
                                            f"R plays {game.robot_action_names[a_r]}")
-        outcome = self.world.step(a_h, a_r)
+        # A human model whose hand can fumble (agents/imperfect.FumblingHuman) says what it carried out.
+        slip = getattr(self.human, "slip", None) if human_action is None else None
+        executed = a_h if slip is None else slip(a_h)
+        if log and executed != a_h:
+            log.decision(t, self.sim_time, f"t={t}: H's hand fumbles and carries out "
+                                           f"{game.human_action_names[executed]}")
+        outcome = self.world.step(executed, a_r)
         trace.executions.extend(outcome.executions)
         if outcome.executions:
             self.sim_time = outcome.executions[-1].sim_time
@@ -186,7 +196,7 @@ def run_episode(
     log: EpisodeLog | None = None,
 ) -> EpisodeTrace:
     """Play the game's horizon in `world` with agents already reset for this episode."""
-    session = Session(game, world, human, theta, log)
+    session = Session(game, world, human, theta, log, agent_label(robot, "robot"))
     observation = session.start()
     while not session.done:
         a_r = robot.act(observation)
@@ -199,9 +209,18 @@ def run_episode(
     return session.trace
 
 
-def _check_action(action: int, count: int, who: str) -> None:
-    if not 0 <= action < count:
-        raise ValueError(f"the {who} model returned action {action}, outside 0..{count - 1}")
+def agent_label(agent, kind: str) -> str:
+    """How faults name an agent: a sandboxed one's label ("robot 'module:attr'"), else its kind."""
+    return getattr(agent, "label", None) or kind
+
+
+def checked_action(value, count: int, agent: str, t: int) -> int:
+    """`value` as an action index, or the agent's fault: an integer (numpy's too, never a bool) in
+    0..count-1. A float is not truncated, None or a string not taken for 0."""
+    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)) and 0 <= value < count:
+        return int(value)
+    what = f"{type(value).__name__} {reprlib.repr(value)}"
+    raise AgentFault(agent, t, f"returned {what}, not an action in 0..{count - 1}")
 
 
 class AbstractWorld:

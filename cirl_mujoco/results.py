@@ -48,6 +48,12 @@ _command: list[str] | None = None
 
 def package_versions(extra: tuple[str, ...] = ()) -> dict[str, str]:
     """Python's version and each package's (the core and analysis stacks, then `extra`)."""
+    return dict(_package_versions(tuple(extra)))
+
+
+@functools.cache
+def _package_versions(extra: tuple[str, ...]) -> dict[str, str]:
+    """Read once per process: reading installed metadata costs milliseconds a package."""
     versions = {"python": platform.python_version()}
     for name in _PACKAGES + tuple(extra):
         try:

@@ -1,16 +1,36 @@
-"""A robot defined outside the package, for the `module:attr` plug-in test."""
+"""A robot defined outside the package, for the `module:attr` plug-in tests.
+
+It runs in a sandbox (agents/sandbox.py), so what it was told is written to a file the test names
+(`record=PATH`), one pickled (method, argument) pair per call."""
+
+import pickle
 
 
 class FirstActionRobot:
-    """Always plays action 0; remembers what it was told, to check what R may know."""
+    """Always plays action 0; with `record`, appends what it was told to that file."""
 
-    def __init__(self, tag: str = "plain"):
-        self.tag = tag
-        self.infos, self.observations = [], []
+    def __init__(self, tag: str = "plain", record: str | None = None):
+        self.tag, self.record = tag, record
+
+    def _keep(self, method, value):
+        if self.record:
+            with open(self.record, "ab") as fh:
+                pickle.dump((method, self.tag, value), fh)
 
     def reset(self, info):
-        self.infos.append(info)
+        self._keep("reset", info)
 
     def act(self, observation):
-        self.observations.append(observation)
+        self._keep("act", observation)
         return 0
+
+
+def recorded(path) -> list[tuple]:
+    """Every (method, tag, argument) FirstActionRobot wrote to `path`."""
+    calls = []
+    with open(path, "rb") as fh:
+        while True:
+            try:
+                calls.append(pickle.load(fh))
+            except EOFError:
+                return calls

@@ -82,16 +82,22 @@ def test_random_robot_is_seeded_and_covers_its_actions(office):
     assert set(actions(1)) == {0, 1, 2}
 
 
-def test_the_oracle_alone_is_told_theta():
+def test_the_oracle_alone_is_told_theta(tmp_path):
+    from plugin_agents import recorded
+
     task = cirl_mujoco.load("office-supplies", seed=0)
-    robot = make_robot("plugin_agents:FirstActionRobot", family="finite", tag="x")
+    args = {"tag": "x", "record": str(tmp_path / "r")}
+    robot = make_robot("plugin_agents:FirstActionRobot", family="finite", args=args)
     human = make_human("expert", family="finite")
     result = task.run_episode(theta=0.8, agents=(robot, human), physics=False)
-    assert robot.tag == "x" and result["steps"][1]["robot"] == "0,90"
-    (info,) = robot.infos
-    assert not hasattr(info, "theta_index") and info.game is task.game
-    assert [o.t for o in robot.observations] == [0, 1]
-    assert robot.observations[1].human_action == 2  # π_E at θ = 0.8 plays (2,0), seen by R
+    calls = recorded(tmp_path / "r")
+    assert result["steps"][1]["robot"] == "0,90" and {tag for _, tag, _ in calls} == {"x"}
+    (info,) = [value for method, _, value in calls if method == "reset"]
+    assert not hasattr(info, "theta_index") and np.array_equal(info.game.reward, task.game.reward)
+    assert info.seed != task.seed  # R's own stream, not the episode's root seed
+    observations = [value for method, _, value in calls if method == "act"]
+    assert [o.t for o in observations] == [0, 1]
+    assert observations[1].human_action == 2  # π_E at θ = 0.8 plays (2,0), seen by R
 
 
 def test_names_resolve_and_bad_names_are_one_line():
@@ -100,9 +106,9 @@ def test_names_resolve_and_bad_names_are_one_line():
     assert {r["name"] for r in rows["humans"]} >= {"expert", "best-response", "rational", "boltzmann"}
     with pytest.raises(UnknownNameError, match="unknown robot 'nope'"):
         make_robot("nope", family="finite")
-    with pytest.raises(UnknownNameError, match="cannot import robot"):
+    with pytest.raises(UserError, match="robot 'no_such_module_here:Robot': cannot import"):
         make_robot("no_such_module_here:Robot", family="finite")
-    with pytest.raises(UnknownNameError, match="has no attribute Nope"):
+    with pytest.raises(UserError, match="has no attribute Nope"):
         make_robot("plugin_agents:Nope", family="finite")
     with pytest.raises(UserError, match="'instructive' does not apply to finite CIRL games"):
         make_human("instructive", family="finite")

@@ -70,7 +70,7 @@ def test_same_seed_same_json(tmp_path):
         (["--human", "boltzmann", "--beta", "-0.5"], "beta must be a finite number ≥ 0"),
         (["--robot", "magic"], "unknown robot 'magic'"),
         (["--human", "best-response"], "needs an apprenticeship game"),
-        (["--seed", "-1"], "seed must be an integer ≥ 0"),
+        (["--seed", "-1"], "seed must be an integer in [0, 2^62)"),
         (["--set", "scene.layout.units_per_bin=1"], "'scene.layout.units_per_bin' must be ≥ 2"),
     ],
 )

@@ -120,3 +120,38 @@ def test_pettingzoo_parallel_api_passes_in_physics_and_only_the_human_sees_theta
     assert env.agents == []
     with pytest.raises(RuntimeError, match="reset"):
         env.step({"human": 0, "robot": 0})
+
+
+def _dm_env_suite(task_name: str):
+    """dm_env's own conformance suite (dm_env.test_utils.EnvironmentTestMixin) on one task, on the
+    abstraction, with random actions from a seeded stream long enough to end two episodes."""
+    import unittest
+
+    from dm_env import test_utils
+
+    class Conformance(test_utils.EnvironmentTestMixin, unittest.TestCase):
+        def make_object_under_test(self):
+            return cirl_mujoco.make(task_name, physics=False, seed=0)
+
+        def make_action_sequence(self):
+            rng = np.random.default_rng(0)
+            for _ in range(60):
+                yield np.int64(rng.integers(self.environment.action_spec().num_values))
+
+    return unittest.defaultTestLoader.loadTestsFromTestCase(Conformance)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_dm_env_conformance_suite_passes(task):
+    import unittest
+
+    result = unittest.TestResult()
+    _dm_env_suite(_spec_name(task)).run(result)
+    assert result.testsRun >= 4 and not result.failures and not result.errors, result.failures + result.errors
+
+
+def _spec_name(gym_task: str) -> str:
+    """The spec name (chef-world-small-v1) of a Gymnasium id's task part (ChefWorldSmall-v1)."""
+    from cirl_mujoco.domains import registry
+
+    return next(name for name in registry.spec_files() if gym_id(name) == f"cirl_mujoco/{gym_task}")

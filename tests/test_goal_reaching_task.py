@@ -9,6 +9,7 @@ from volatile import EPISODE_WALL_CLOCK, comparable
 
 import cirl_mujoco
 from cirl_mujoco import cli
+from cirl_mujoco.domains.spec import EPISODE_SHARED
 from cirl_mujoco.viz.rerun import entity_paths
 
 
@@ -37,7 +38,8 @@ def test_physical_episode(task, tmp_path, human, eta):
     assert np.all(np.abs(r["theta_hat"]) <= 1.0) and r["irl_iterations"] >= 1
     written = json.loads(out.read_text())
     assert written["theta_hat"] == r["theta_hat"]
-    assert written["config"]["episode"] == {"human": human, "robot": "irl", **({"eta": eta} if eta else {})}
+    assert written["config"]["episode"] == {"human": human, "robot": "irl", **EPISODE_SHARED,
+                                            **({"eta": eta} if eta else {})}
     expected = {"/paths/demonstration/physical", "/paths/deployment/physical", "/paths/deployment/abstract",
                 "/reward/true", "/reward/inferred", "/rbf/centres", "/irl/theta_hat/0", "/scene/bodies/jaco_arm",
                 "/decisions"}
@@ -59,14 +61,14 @@ def test_same_seed_same_episode(tmp_path):
     "extra, message",
     [
         (["--features", "0"], "'num_features' must be in [1, 100]"),
-        (["--human", "teacher"], "unknown human model 'teacher' (known: expert, instructive"),
+        (["--human", "teacher"], "unknown human model 'teacher' (known: expert, fumbling, instructive"),
         (["--human", "boltzmann"], "human model 'boltzmann' does not apply to the navigation game"),
         (["--robot", "cirl-exact"], "robot 'cirl-exact' does not apply to the navigation game (goal reaching)"),
         (["--robot", "nope"], "unknown robot 'nope' (known: irl, oracle, random"),
         (["--beta", "2"], "human model 'expert' takes no option --beta"),
         (["--human", "instructive", "--eta", "-1"], "η must be ≥ 0"),
         (["--human", "instructive", "--eta", "nan"], "η must be ≥ 0 and finite"),
-        (["--seed", "-1"], "seed must be an integer ≥ 0"),
+        (["--seed", "-1"], "seed must be an integer in [0, 2^62)"),
         (["--theta", "0.3"], "does not take --theta"),
         (["--human", "expert", "--eta", "1"], "human model 'expert' takes no option --eta"),
     ],
@@ -89,18 +91,18 @@ def test_a_grid_too_large_for_the_table_is_a_spec_error():
 
 def test_the_cross_validated_eta_is_cached_and_says_so(tmp_path, monkeypatch):
     """The second run with the same settings reads η from the cache (same η, same curve); another
-    seed is another key."""
+    seed is another key; the instructive human cross-validates on seed 0's validation trials."""
     monkeypatch.setenv("CIRL_MUJOCO_CACHE_DIR", str(tmp_path / "cache"))
     small = {"instructive": {"validation_samples": 2, "eta_grid": [0.0, 1.0, 10.0]}}
     from cirl_mujoco.domains import instructive_eta as episode
 
     task = cirl_mujoco.load("goal-reaching", seed=1, overrides=small)
-    first = episode.cross_validated_eta(task.game, 2, task.config, 1)
-    again = episode.cross_validated_eta(task.game, 2, task.config, 1)
+    first = episode.cross_validated_eta(task.game, 2, task.config, 0)
+    again = episode.cross_validated_eta(task.game, 2, task.config, 0)
     assert first["cached"] is False and again["cached"] is True and again["cache"] == first["cache"]
     assert (again["eta"], again["curve"]) == (first["eta"], first["curve"])
     assert [c["eta"] for c in first["curve"]] == [0.0, 1.0, 10.0]
-    other = episode.cross_validated_eta(task.game, 2, task.config, 2)
+    other = episode.cross_validated_eta(task.game, 2, task.config, 1)
     assert other["cached"] is False and other["cache"] != first["cache"]
     assert len(list((tmp_path / "cache" / "eta").iterdir())) == 2
     result = task.run_episode(human="instructive", features=2)

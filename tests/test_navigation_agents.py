@@ -83,7 +83,7 @@ def test_demonstrations_are_the_navigation_games_paths(kind, eta):
 def test_a_human_off_its_plan_moves_towards_the_next_planned_cell(task):
     human = make_human("expert", family="navigation")
     info = task.info(0)
-    human.reset(task.human_info(info, task.sample_theta(0)))
+    human.reset(task.human_info(0, task.sample_theta(0)))
     view, plan = info.game, human.plan
     assert [human.act(Observation(t, plan[t], None, None)) for t in range(view.learning_steps)] == [
         view.move_between(a, b) for a, b in zip(plan, plan[1:], strict=False)]
@@ -95,19 +95,23 @@ def test_a_human_off_its_plan_moves_towards_the_next_planned_cell(task):
     assert human.act(Observation(view.learning_steps, plan[-1], None, None)) == STAY
 
 
-def test_the_random_robot_is_seeded_and_the_oracle_alone_is_told_theta(task):
+def test_the_random_robot_is_seeded_and_the_oracle_alone_is_told_theta(task, tmp_path):
     def moves(seed):
         robot = make_robot("random", family="navigation")
         robot.reset(task.info(seed))
         return [robot.act(Observation(t, 55, None, None)) for t in range(40)]
 
     assert moves(1) == moves(1) and moves(1) != moves(2) and set(moves(1)) == set(range(5))
-    robot = make_robot("plugin_agents:FirstActionRobot", family="navigation")
+    from plugin_agents import recorded
+
+    robot = make_robot("plugin_agents:FirstActionRobot", family="navigation", args={"record": str(tmp_path / "r")})
     task.run_episode(physics=False, agents=(robot, make_human("expert", family="navigation")))
-    (info,) = robot.infos
+    calls = recorded(tmp_path / "r")
+    (info,) = [value for method, _, value in calls if method == "reset"]
+    observations = [value for method, _, value in calls if method == "act"]
     assert not hasattr(info, "theta") and info.game.centres.tolist() == task.trial.centres.tolist()
     L = info.game.learning_steps
-    assert robot.observations[L].state == task.trial.deploy_start and robot.observations[L].human_action is not None
+    assert observations[L].state == task.trial.deploy_start and observations[L].human_action is not None
 
 
 def test_the_instructive_human_cross_validates_eta_when_none_is_given(tmp_path, monkeypatch):
@@ -117,6 +121,6 @@ def test_the_instructive_human_cross_validates_eta_when_none_is_given(tmp_path, 
     small = {"instructive": {"validation_samples": 2, "eta_grid": [0.0, 10.0]}}
     task = cirl_mujoco.load("goal-reaching", seed=4, overrides=small)
     human = make_human("instructive", family="navigation")
-    human.reset(task.human_info(task.info(4), task.sample_theta(4)))
+    human.reset(task.human_info(4, task.sample_theta(4)))
     assert human.eta_info["source"] == "cross-validation"
-    assert human.eta_info["eta"] == cross_validated_eta(task.game, 3, task.config, 4)["eta"]
+    assert human.eta_info["eta"] == cross_validated_eta(task.game, 3, task.config, 0)["eta"]

@@ -112,7 +112,7 @@ def test_impossible_physics_fails_honestly_and_is_recorded(tmp_path, override):
         (["run", "office-supplies", "--theta", "-0.1"], "'theta' must lie in [0, 1]"),
         (["run", "office-supplies", "--human", "psychic"], "unknown human model 'psychic'"),
         (["run", "office-supplies", "--robot", "psychic"], "unknown robot 'psychic'"),
-        (["run", "office-supplies", "--robot", "no.such.module:Robot"], "cannot import robot"),
+        (["run", "office-supplies", "--robot", "no.such.module:Robot"], "robot 'no.such.module:Robot': cannot import"),
         (["run", "office-supplies", "--set", "scene.items.friction=-1"], "'scene.items.friction' must be in"),
         (["run", "office-supplies", "--set", "scene.randomization.level=chaos"], "level must be one of"),
         (["run", "office-supplies", "--set", "scene.physics.timestep=-0.1"], "'scene.physics.timestep'"),

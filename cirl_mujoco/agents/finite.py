@@ -119,8 +119,6 @@ class OracleRobot:
     """Knows θ: plays its part of the full-information team optimum at (t, s) (ties: lowest a_R).
     Privileged, so it is an upper reference, not an entrant."""
 
-    privileged = True
-
     def __init__(self):
         self._q: dict[int, list[np.ndarray]] = {}
 

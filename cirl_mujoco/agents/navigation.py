@@ -13,12 +13,15 @@ Robots:
           task's λ (core/irl.py), and deploys the policy optimal for θ̂ (value iteration, ties to
           the lowest move). Exposes `theta_hat`, `theta_hat_history` (per IRL iteration) and
           `demonstration` (the cells it fitted on).
+  bayes   Bayesian IRL over a discretised Θ: the exact posterior over a θ grid given the moves it
+          saw, H assumed Boltzmann-rational with λ; deploys the policy optimal for the posterior
+          mean. Where irl takes the single most likely θ, bayes weighs every θ the moves allow.
   oracle  knows θ (privileged: the upper reference): deploys the policy optimal for θ.
   random  agents.finite.RandomRobot: uniform over the five moves, from its own seeded stream.
 Humans:
   expert       demonstrates the learning-phase path optimal for θ;
   instructive  demonstrates the instructive path for θ with η (option `eta`; without it, η is
-               cross-validated exactly as `run goal-reaching` always did: instructive_eta, cached).
+               cross-validated once on the validation trials of seed 0: instructive_eta, cached).
 Both plan their path at reset on the abstraction (NavigationGame.demonstrations); at each learning
 step they move towards the next planned cell from the cell physics shows now, and stay in
 deployment. `plan` is the path, `eta_info` the η used and where it came from.
@@ -75,23 +78,66 @@ class IRLRobot:
             theta = torch.zeros(1, k, dtype=torch.float64)
             history = theta[None]
         else:
-            nav, features = view.navigation, view.features
-            demo = torch.as_tensor([cells], device=view.mdp.device)
-            fit = fit_maxent_irl(
-                view.mdp, features, path_feature_counts(features, demo), demo[:, 0], len(cells) - 1,
-                view.rationality, tol=nav.irl_tol, max_iters=nav.irl_max_iters, record_history=True,
-            )
-            theta, history = fit.theta, fit.history
+            theta, history = self._estimate(cells)
         self.theta_hat = theta[0].cpu().numpy()
         self.theta_hat_history = history[:, 0].cpu().numpy()
         self._policy = deployment_policy(view, theta)
+
+    def _estimate(self, cells: list[int]) -> tuple[torch.Tensor, torch.Tensor]:
+        """(θ̂ [1, k], its history [iterations, 1, k]) from the demonstration's cells: MaxEnt IRL."""
+        view = self.view
+        nav, features = view.navigation, view.features
+        demo = torch.as_tensor([cells], device=view.mdp.device)
+        fit = fit_maxent_irl(
+            view.mdp, features, path_feature_counts(features, demo), demo[:, 0], len(cells) - 1,
+            view.rationality, tol=nav.irl_tol, max_iters=nav.irl_max_iters, record_history=True,
+        )
+        return fit.theta, fit.history
+
+
+class BayesRobot(IRLRobot):
+    """Bayesian IRL over a discretised Θ: the exact posterior over a grid of θ in [−1, 1]^k
+    (`points` per coordinate; where that grid would pass MAX_CANDIDATES points, as many uniform
+    draws from R's own seed), each weighted by the likelihood of the moves R saw under the MaxEnt
+    policy of rationality λ for it (a Boltzmann-rational H, not an optimal one); then it deploys the
+    policy optimal for the posterior mean, which is optimal for the posterior because the reward
+    is linear in θ. `posterior` holds the weights, `candidates` the θ grid."""
+
+    MAX_CANDIDATES = 4096
+
+    def __init__(self, points: int = 5):
+        self.points = int(points)
+
+    def reset(self, info: TaskInfo) -> None:
+        super().reset(info)
+        self.seed = info.seed
+
+    def _estimate(self, cells: list[int]) -> tuple[torch.Tensor, torch.Tensor]:
+        from cirl_mujoco.core.solvers.mdp import soft_value_iteration
+
+        view, k = self.view, self.view.num_features
+        if self.points**k <= self.MAX_CANDIDATES:
+            axis = torch.linspace(-1.0, 1.0, self.points, dtype=torch.float64)
+            candidates = torch.cartesian_prod(*[axis] * k).reshape(-1, k)
+        else:
+            generator = torch.Generator().manual_seed(self.seed)
+            candidates = torch.rand(self.MAX_CANDIDATES, k, generator=generator, dtype=torch.float64) * 2 - 1
+        steps = len(cells) - 1
+        log_policy = soft_value_iteration(view.mdp, view.rewards(candidates), steps, view.rationality).log_policy
+        log_likelihood = torch.zeros(len(candidates), dtype=torch.float64)
+        for t, (here, there) in enumerate(zip(cells, cells[1:], strict=False)):
+            move = view.move_between(here, there)
+            if move is not None:  # a change no move makes (physics) says nothing under this model
+                log_likelihood += log_policy[t, :, here, move]
+        posterior = torch.softmax(log_likelihood, dim=0)
+        self.candidates, self.posterior = candidates.numpy(), posterior.numpy()
+        theta = (posterior[:, None] * candidates).sum(dim=0, keepdim=True)
+        return theta, theta[None]
 
 
 class OracleRobot:
     """Knows θ: plays stay while H demonstrates, then the deployment policy optimal for θ.
     Privileged, so it is an upper reference, not an entrant."""
-
-    privileged = True
 
     def reset(self, info: HumanInfo) -> None:
         self.view: NavigationView = info.game
@@ -113,12 +159,14 @@ class DemonstratingHuman:
     def reset(self, info: HumanInfo) -> None:
         view: NavigationView = info.game
         self.view = view
-        self.eta_info = self._eta_info(view, info.seed)
+        self.eta_info = self._eta_info(view)
         etas = (self.eta_info["eta"] or 0.0,)  # the expert's path does not depend on η
         theta = torch.as_tensor([info.theta], dtype=torch.float64)
         self.plan = view.navigation.demonstrations(view.features, theta, self.kind, etas)[0, 0].tolist()
 
-    def _eta_info(self, view: NavigationView, seed: int) -> dict:
+    def _eta_info(self, view: NavigationView) -> dict:
+        """η as given, else cross-validated on the validation trials of seed 0: a property of the
+        human model and the task (k, the spec), not of the episode, so it is computed once."""
         if self.kind == "expert":
             return {"eta": None, "source": "not used (expert)"}
         if self.eta is not None:
@@ -126,7 +174,7 @@ class DemonstratingHuman:
         from cirl_mujoco.domains.instructive_eta import cross_validated_eta
 
         return {"source": "cross-validation", **cross_validated_eta(view.navigation, view.num_features, view.config,
-                                                                       seed)}
+                                                                       0)}
 
     def act(self, observation: Observation) -> int:
         if observation.t >= self.view.learning_steps:

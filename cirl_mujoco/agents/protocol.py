@@ -9,8 +9,12 @@ A robot is any object with `reset(info)` and `act(observation) -> action`:
   read back from physics, what H did at the previous step as inferred from physics (never what H
   chose), and R's own previous action.
 A human model has the same two methods and also sees θ (`HumanInfo.theta_index` on a finite game,
-`HumanInfo.theta` on goal reaching's continuous Θ). A robot that is given θ as well (the oracle, an
-upper reference) says so with `privileged = True`; the runner gives θ to no other robot.
+`HumanInfo.theta` on goal reaching's continuous Θ). The one robot also given θ is the built-in
+oracle, an upper reference: the registry decides (registry.PRIVILEGED), never the agent, and an
+outside agent that claims privilege is refused. Each agent's `seed` is its own stream of the
+episode's root seed (splits.agent_seed): θ, the scene's draws and the other agent's randomness
+cannot be computed from it. Outside agents get all of this as messages in a process of their own
+(agents/sandbox.py), so nothing else of the runner is within their reach.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ class TaskInfo:
     """What R knows before an episode. `epsilon` is the probability that what physics shows of H's
     action is not what H chose (the observation model's execution noise: docs/physics.md; 0 on goal
     reaching, whose robots model H's noise through the rationality λ instead); `seed` seeds the
-    agent's own randomness."""
+    agent's own randomness (its own stream: splits.agent_seed)."""
 
     task: str
     game: CIRLGame | NavigationView

@@ -11,7 +11,9 @@ resolves, in this order, to
 - `module:attr`, an importable factory: a class or function called with the options, returning an
   object with `reset(info)` and `act(observation)` (agents/protocol.py), for every family.
 Options (e.g. Boltzmann β, the instructive human's η) are keyword arguments of the factory; a
-factory that does not take one is told so in one line.
+factory that does not take one is told so in one line. An outside agent is built and played in a
+process of its own (agents/sandbox.py), its factory also given the `--robot-arg`/`--human-arg`
+KEY=VALUE pairs; only the registry's PRIVILEGED robots (the built-in oracle) are ever given θ.
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ import importlib
 import inspect
 from importlib import metadata
 
-from cirl_mujoco.agents import finite
+from cirl_mujoco.agents import finite, imperfect
+from cirl_mujoco.agents.sandbox import Limits
 from cirl_mujoco.errors import OtherFamilyError, UnknownNameError, UserError
 
 ROBOT_GROUP, HUMAN_GROUP = "cirl_mujoco.robots", "cirl_mujoco.humans"
@@ -43,6 +46,7 @@ FACTORIES = {
             "random": finite.RandomRobot,  # uniform over info.game's robot actions: any game's
             "oracle": "cirl_mujoco.agents.navigation:OracleRobot",
             "irl": "cirl_mujoco.agents.navigation:IRLRobot",
+            "bayes": "cirl_mujoco.agents.navigation:BayesRobot",
         },
     },
     "human model": {
@@ -51,10 +55,18 @@ FACTORIES = {
             "best-response": finite.best_response_human,
             "rational": lambda: finite.PolicyHuman("rational"),
             "boltzmann": lambda beta=5.0: finite.PolicyHuman("boltzmann", beta),
+            "softmax": imperfect.softmax_human,
+            "noisy": imperfect.noisy_human,
+            "myopic": imperfect.MyopicHuman,
+            "fumbling": imperfect.fumbling_human,
         },
         "navigation": {
             "expert": "cirl_mujoco.agents.navigation:expert_human",
             "instructive": "cirl_mujoco.agents.navigation:instructive_human",
+            "softmax": imperfect.softmax_demonstrator,
+            "noisy": "cirl_mujoco.agents.imperfect:noisy_demonstrator",
+            "myopic": imperfect.MyopicDemonstrator,
+            "fumbling": "cirl_mujoco.agents.imperfect:fumbling_demonstrator",
         },
     },
 }
@@ -69,6 +81,7 @@ DESCRIPTIONS = {
     "random": "uniform over R's actions (the lower reference)",
     "oracle": "knows θ: the full-information team optimum (the upper reference, privileged)",
     "irl": "classic IRL: assumes an expert human (finite: acts on its posterior; navigation: MaxEnt IRL)",
+    "bayes": "Bayesian IRL over a discretised Θ: the posterior given H's moves (Boltzmann H), then optimal for its mean",
     "aware": "best response to the human's best response br(br(π_E)) (apprenticeship games)",
     "cirl-exact": "the generalized Bellman update's optimal CIRL policy",
     "point-based": "the point-based CIRL solver's policy",
@@ -77,14 +90,27 @@ DESCRIPTIONS = {
     "rational": "the CIRL coordination optimum's human policy",
     "boltzmann": "Boltzmann-rational human with rationality β (--beta)",
     "instructive": "instructive demonstration: reward minus η·‖φ_θ − φ(τ)‖² (--eta; default cross-validated)",
+    "softmax": "Boltzmann-noisy expert: softmax over the full-information action values, β (--beta)",
+    "noisy": "ε-noisy expert: a uniformly random action with probability 0.2",
+    "myopic": "best for the current step only (goal reaching: the neighbouring cell of largest reward)",
+    "fumbling": "chooses as the expert; its hand proxy carries out another action at episode.fumble_rate",
 }
+
+
+PRIVILEGED = frozenset({"oracle"})  # the only robots given θ: the registry decides, never the agent
 
 
 def _entry_points(group: str) -> dict:
     return {ep.name: ep for ep in metadata.entry_points(group=group)}
 
 
+def is_outside(name: str, family: str, kind: str) -> bool:
+    """Whether `name` is an outside agent (an entry point or module:attr), played in a sandbox."""
+    return name not in FACTORIES[kind][family] and not any(name in t for t in FACTORIES[kind].values())
+
+
 def _resolve(name: str, family: str, kind: str, group: str):
+    """The factory of a built-in agent, or None for an outside one (resolved in its sandbox)."""
     if family not in FAMILIES:
         raise ValueError(f"unknown game family {family!r} (known: {', '.join(FAMILIES)})")
     builtins = FACTORIES[kind]
@@ -95,59 +121,56 @@ def _resolve(name: str, family: str, kind: str, group: str):
     if elsewhere:
         raise OtherFamilyError(
             f"{kind} '{name}' does not apply to {FAMILIES[family]}; it plays {' and '.join(elsewhere)}")
-    installed = _entry_points(group)
-    if name in installed:
-        return installed[name].load()
-    if ":" in name:
-        return _imported(name, kind)
-    known = sorted(builtins[family]) + sorted(installed)
-    raise UnknownNameError(f"unknown {kind} '{name}' (known: {', '.join(known)}; or module:attr)")
+    if name in _entry_points(group):
+        return None
+    module_name, sep, attr = name.partition(":")
+    if sep and module_name and attr and all(part.isidentifier() for part in (*module_name.split("."), attr)):
+        return None
+    known = sorted(builtins[family]) + sorted(_entry_points(group))
+    shown = repr(name) if not name.strip() else f"'{name}'"
+    raise UnknownNameError(f"unknown {kind} {shown} (known: {', '.join(known)}; or module:attr)")
 
 
 def _imported(name: str, kind: str):
-    """The attribute `attr` of module `module` for a name "module:attr"."""
+    """The attribute `attr` of module `module` for a built-in's "module:attr"."""
     module_name, _, attr = name.partition(":")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as err:
-        raise UnknownNameError(f"cannot import {kind} '{name}': {err}") from None
-    try:
-        return getattr(module, attr)
-    except AttributeError:
-        raise UnknownNameError(f"{kind} '{name}': module {module_name} has no attribute {attr}") from None
+    return getattr(importlib.import_module(module_name), attr)
 
 
-def _build(factory, name: str, kind: str, options: dict):
+def _build(factory, name: str, kind: str, options: dict, args: dict | None, limits: Limits | None):
     given = {k: v for k, v in options.items() if v is not None}
+    if factory is None:
+        from cirl_mujoco.agents.sandbox import SandboxedAgent
+
+        return SandboxedAgent(name, kind, {**given, **(args or {})}, limits or Limits())
+    if args:
+        flag = "--robot-arg" if kind == "robot" else "--human-arg"
+        raise UserError(f"{kind} '{name}' is built in and takes no {flag} (its options are flags such as --beta)")
     if given:
-        try:
-            params = inspect.signature(factory).parameters
-        except (TypeError, ValueError):
-            params = {}
+        params = inspect.signature(factory).parameters
         takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
         extra = sorted(k for k in given if k not in params and not takes_any)
         if extra:
             raise UserError(f"{kind} '{name}' takes no option {', '.join('--' + k for k in extra)}")
-    agent = factory(**given)
-    for method in ("reset", "act"):
-        if not callable(getattr(agent, method, None)):
-            raise UserError(f"{kind} '{name}' has no {method}() method (see cirl_mujoco.agents.protocol)")
-    return agent
+    return factory(**given)
 
 
-def make_robot(name: str, *, family: str, **options):
-    """A fresh robot object for `name` in games of `family` (see the module docstring)."""
-    return _build(_resolve(name, family, "robot", ROBOT_GROUP), name, "robot", options)
+def make_robot(name: str, *, family: str, args: dict | None = None, limits: Limits | None = None, **options):
+    """A fresh robot object for `name` in games of `family` (see the module docstring): a built-in
+    in this process, an outside robot in a sandbox of its own (agents/sandbox.py) built with the
+    factory's keyword `args` (--robot-arg) and played within `limits`."""
+    return _build(_resolve(name, family, "robot", ROBOT_GROUP), name, "robot", options, args, limits)
 
 
-def make_human(name: str, *, family: str, **options):
-    """A fresh human-model object for `name` in games of `family`."""
-    return _build(_resolve(name, family, "human model", HUMAN_GROUP), name, "human model", options)
+def make_human(name: str, *, family: str, args: dict | None = None, limits: Limits | None = None, **options):
+    """A fresh human-model object for `name` in games of `family` (as make_robot)."""
+    return _build(_resolve(name, family, "human model", HUMAN_GROUP), name, "human model", options, args, limits)
 
 
-def is_privileged(robot) -> bool:
-    """Whether the robot is given θ (an upper reference such as the oracle, never an entrant)."""
-    return bool(getattr(robot, "privileged", False))
+def is_privileged(name: str) -> bool:
+    """Whether the robot named `name` is given θ: only the registry's PRIVILEGED (the oracle, an
+    upper reference and never an entrant). What an agent says of itself counts for nothing."""
+    return name in PRIVILEGED
 
 
 def listing() -> dict[str, list[dict]]:
@@ -166,4 +189,10 @@ def listing() -> dict[str, list[dict]]:
              "families": list(FAMILIES)}
             for n, ep in sorted(_entry_points(group).items())
         ]
+    from cirl_mujoco.agents import population
+
+    rows["population"] = {
+        family: [{"name": m.name, "human": m.human, "beta": m.beta, "why": m.why} for m in population.members(family)]
+        for family in FAMILIES
+    }
     return rows

@@ -21,6 +21,52 @@ def add_runner_options(p) -> None:
     p.add_argument("--address", help="with --executor ray: an existing Ray cluster's address")
 
 
+def add_split_options(p) -> None:
+    """--split and --test-key: which episodes a many-episode command plays (splits.py)."""
+    p.add_argument("--split", default="test", help="episodes of train, validation or test (default test)")
+    p.add_argument("--test-key", metavar="FILE",
+                   help="a file holding the test key (else $CIRL_MUJOCO_TEST_KEY_FILE or $CIRL_MUJOCO_TEST_KEY)")
+
+
+def add_agent_options(p) -> None:
+    """--robot-arg, --human-arg and --step-timeout: how outside agents are built and timed."""
+    p.add_argument("--robot-arg", action="append", default=[], metavar="KEY=VALUE",
+                   help="a keyword argument for an outside robot's factory (repeatable), e.g. checkpoint=DIR")
+    p.add_argument("--human-arg", action="append", default=[], metavar="KEY=VALUE",
+                   help="a keyword argument for an outside human model's factory (repeatable)")
+    p.add_argument("--step-timeout", type=float, metavar="SECONDS",
+                   help="seconds an outside agent may take per act (spec key episode.step_timeout, default 5)")
+
+
+def agent_args(items: list[str], flag: str) -> dict[str, str] | None:
+    """["k=v", ...] as {k: v} (values stay strings: the factory parses them), None when empty."""
+    args = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.isidentifier():
+            raise UserError(f"{flag} takes KEY=VALUE with KEY a Python identifier, got '{item}'")
+        if name in args:
+            raise UserError(f"{flag} {name} is given twice")
+        args[name] = value
+    return args or None
+
+
+def split_and_key(args) -> tuple[str, str | None]:
+    """The split asked for, and the test key where the split is test and a key is set."""
+    from cirl_mujoco.splits import check_split, load_key
+
+    split = check_split(args.split)
+    return split, (load_key(args.test_key) if split == "test" else None)
+
+
+def with_step_timeout(overrides: dict, step_timeout: float | None) -> dict:
+    """The overrides, with --step-timeout as the spec key episode.step_timeout it stands for."""
+    if step_timeout is None:
+        return overrides
+    episode = {**overrides.get("episode", {}), "step_timeout": step_timeout}
+    return {**overrides, "episode": episode}
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser("evaluate", help="score a robot against a human model on a task (resumable)")
     p.add_argument("task", help="task name (see `cirl-mujoco list`)")
@@ -28,7 +74,9 @@ def register(subparsers) -> None:
     p.add_argument("--human", help="human model (default: the spec's)")
     p.add_argument("--beta", type=float, help="the boltzmann human's β (default: the spec's)")
     p.add_argument("--episodes", type=int, default=20, help="seeded episodes (default 20)")
-    p.add_argument("--seed", type=int, default=0, help="the first episode's seed (episodes use S, S+1, ...)")
+    p.add_argument("--seed", type=int, default=0, help="the first episode's index in its split (S, S+1, ...)")
+    add_split_options(p)
+    add_agent_options(p)
     p.add_argument("--abstract", action="store_true", help="play the abstract game instead of physics")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a spec value")
     add_runner_options(p)
@@ -42,8 +90,10 @@ def check_runs(args, episodes: int) -> None:
 
     if not 1 <= episodes <= MAX_EPISODES:
         raise UserError(f"--episodes must be in [1, {MAX_EPISODES:,}], got {episodes}")
-    if args.seed < 0:
-        raise UserError(f"--seed must be ≥ 0, got {args.seed}")
+    from cirl_mujoco.splits import MAX_INDEX
+
+    if not 0 <= args.seed <= MAX_INDEX - episodes:
+        raise UserError(f"--seed must be in [0, 2^62 − episodes], got {args.seed}")
     check_executor(args.executor, args.address, args.workers)
 
 
@@ -52,21 +102,25 @@ def run(args) -> int:
     from cirl_mujoco.domains import registry
     from cirl_mujoco.experiments import evaluate
     from cirl_mujoco.experiments.leaderboard import applicable
+    from cirl_mujoco.splits import fingerprint
 
     check_runs(args, args.episodes)
-    overrides = parse_overrides(args.set)
-    task = registry.load(args.task, seed=args.seed, overrides=overrides)
+    split, key = split_and_key(args)
+    overrides = with_step_timeout(parse_overrides(args.set), args.step_timeout)
+    robot_args, human_args = agent_args(args.robot_arg, "--robot-arg"), agent_args(args.human_arg, "--human-arg")
+    task = registry.load(args.task, seed=0, overrides=overrides)
     human = args.human or task.config["episode"]["human"]
     beta = task.beta_for(human, args.beta)
     for robot in (args.robot, *evaluate.REFERENCES):
-        why = applicable(task, robot, human, beta)
+        why = applicable(task, robot, human, beta, robot_args if robot == args.robot else None, human_args)
         if why is not None:
             raise UserError(f"{robot} cannot play {task.name} with the {human} human: {why}")
     config = {"task": task.name, "robot": args.robot, "human": human, "beta": beta,
-              "physics": not args.abstract, "overrides": overrides, "seed": args.seed}
+              "physics": not args.abstract, "overrides": overrides, "seed": args.seed, "split": split,
+              "key_fingerprint": fingerprint(key), "robot_args": robot_args, "human_args": human_args}
     out = Path(args.out) if args.out else evaluate.default_out(config)
     check_output_path(out, directory=True)
-    result = evaluate.run(config, args.episodes, out, args.workers, args.executor, args.address)
+    result = evaluate.run(config, args.episodes, out, args.workers, args.executor, args.address, key, task.family)
     if args.json:
         write_json(args.json, result)
     print(evaluate.format_summary(result))

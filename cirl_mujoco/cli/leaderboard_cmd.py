@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cirl_mujoco.cli.evaluate_cmd import add_runner_options, check_runs
+from cirl_mujoco.cli.evaluate_cmd import add_runner_options, add_split_options, check_runs, split_and_key
 
 
 def register(subparsers) -> None:
@@ -13,9 +13,11 @@ def register(subparsers) -> None:
     p.add_argument("--episodes", type=int, default=20, help="seeded episodes per cell (default 20)")
     p.add_argument("--tasks", nargs="+", help="tasks (default: office-supplies chef-world goal-reaching)")
     p.add_argument("--robots", nargs="+", help="robots (default: every built-in)")
-    p.add_argument("--humans", nargs="+", help="human models (default: every built-in)")
+    p.add_argument("--humans", nargs="+",
+                   help="human models or population members (default: population, then each member)")
     p.add_argument("--beta", type=float, default=5.0, help="the boltzmann human's β (default 5)")
-    p.add_argument("--seed", type=int, default=0, help="the first episode's seed")
+    p.add_argument("--seed", type=int, default=0, help="the first episode's index in its split")
+    add_split_options(p)
     p.add_argument("--abstract", action="store_true", help="play the abstract games instead of physics")
     add_runner_options(p)
     p.add_argument("--out", metavar="DIR", default="out/leaderboard", help="results folder (default out/leaderboard)")
@@ -26,12 +28,15 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from cirl_mujoco.experiments import leaderboard
     from cirl_mujoco.results import check_output_path, write_json
+    from cirl_mujoco.splits import fingerprint
 
     check_runs(args, args.episodes)
-    config = leaderboard.default_config(args.tasks, args.humans, args.robots, args.beta, not args.abstract, args.seed)
+    split, key = split_and_key(args)
+    config = leaderboard.default_config(args.tasks, args.humans, args.robots, args.beta, not args.abstract, args.seed,
+                                        split, fingerprint(key))
     out = Path(args.out)
     check_output_path(out, directory=True)
-    result = leaderboard.run(config, args.episodes, out, args.workers, args.executor, args.address)
+    result = leaderboard.run(config, args.episodes, out, args.workers, args.executor, args.address, key)
     if args.json:
         write_json(args.json, result)
     print((out / "leaderboard.md").read_text())

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 
-from cirl_mujoco.agents.registry import listing
+from cirl_mujoco.agents.registry import FAMILIES, listing
 from cirl_mujoco.domains import registry
 from cirl_mujoco.results import stamp, write_json
 
@@ -38,6 +38,12 @@ def run(args) -> int:
             source = "" if agent["source"] == "built-in" else f"  [{agent['source']}]"
             print(f"  {agent['name']:<{width}}  {agent['description']}  (games: {', '.join(agent['families'])})"
                   f"{source}")
+    print("\nthe human population (--human population: each episode draws one member; a member's name plays it):")
+    for family, members in agents["population"].items():
+        print(f"  {FAMILIES[family]}:")
+        width = max(len(m["name"]) for m in members)
+        for m in members:
+            print(f"    {m['name']:<{width}}  {m['why']}")
     if args.json:
         write_json(args.json, stamp({"tasks": rows, "broken": broken, **agents}, None, None))
     return 0

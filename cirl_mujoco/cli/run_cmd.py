@@ -10,13 +10,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cirl_mujoco.cli.evaluate_cmd import add_agent_options, agent_args, split_and_key, with_step_timeout
 from cirl_mujoco.domains import registry
+from cirl_mujoco.errors import AgentFault
+from cirl_mujoco.splits import episode_seed
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("run", help="run one physical episode of a task")
     p.add_argument("task", help="task name (see `cirl-mujoco list`)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="the episode's index in its split (default 0)")
+    p.add_argument("--split", default="train", help="train (default), validation or test (splits.py)")
+    p.add_argument("--test-key", metavar="FILE", help="with --split test: a file holding the test key")
     p.add_argument("--theta", type=float, help="the human's reward parameter θ (office-supplies)")
     p.add_argument("--human", help="human model: a name from `cirl-mujoco list`, or module:attr")
     p.add_argument("--robot", help="robot: a name from `cirl-mujoco list`, or module:attr")
@@ -28,6 +33,7 @@ def register(subparsers) -> None:
         "--set", action="append", default=[], metavar="KEY=VALUE",
         help="override a spec value for this run, e.g. --set scene.items.mass_scale=2",
     )
+    add_agent_options(p)
     p.add_argument("--rrd", metavar="PATH", help="write the Rerun recording here")
     p.add_argument("--json", metavar="PATH", help="write the episode's results here")
     p.add_argument("--out", metavar="DIR", help="directory for <task>.rrd and <task>.json when not given")
@@ -40,12 +46,24 @@ _TASK_OPTIONS = ("theta", "human", "robot", "features", "recipe", "beta", "eta")
 def run(args) -> int:
     from cirl_mujoco.cli.experiment_cmd import parse_overrides
 
-    task = registry.load(args.task, seed=args.seed, overrides=parse_overrides(args.set))
+    split, key = split_and_key(args)
+    root = episode_seed(split, args.seed, key)
+    overrides = with_step_timeout(parse_overrides(args.set), args.step_timeout)
+    task = registry.load(args.task, seed=root, overrides=overrides)
     options = {k: getattr(args, k) for k in _TASK_OPTIONS if getattr(args, k) is not None}
+    robot_args, human_args = agent_args(args.robot_arg, "--robot-arg"), agent_args(args.human_arg, "--human-arg")
+    if robot_args or human_args:
+        names = (options.get("robot") or task.config["episode"]["robot"], options.get("human") or
+                 task.config["episode"]["human"])
+        options["agents"] = task.agents(*names, task.beta_for(names[1], args.beta), robot_args=robot_args,
+                                        human_args=human_args)
     out = Path(args.out) if args.out else None
     rrd = args.rrd or (args.outputs.claim(out / f"{task.name}.rrd") if out else None)
     json_path = args.json or (args.outputs.claim(out / f"{task.name}.json") if out else None)
-    result = task.run_episode(rrd=rrd, json_path=json_path, **options)
+    try:
+        result = task.run_episode(rrd=rrd, json_path=json_path, **options)
+    except AgentFault as fault:
+        raise fault.at(f"{split} seed {args.seed}") from None
     print(task.format_result(result))
     if rrd:
         print(f"Rerun recording: {rrd}  (open with: rerun {rrd})")

@@ -8,13 +8,14 @@ table says which recipe H wants, which robot and human model play, and R's execu
 
 from __future__ import annotations
 
+import functools
 from functools import cached_property
 
 import numpy as np
 
 from cirl_mujoco.domains.chef_world_game import DISCOUNT, FIRST, ChefWorld, check_recipes, chef_world
 from cirl_mujoco.domains.finite_task import FiniteGameTask, check_epsilon
-from cirl_mujoco.domains.spec import TaskSpec, require
+from cirl_mujoco.domains.spec import EPISODE_SHARED, TaskSpec, check_episode_shared, require
 from cirl_mujoco.errors import SpecError
 
 KIND = "chef-world"
@@ -30,7 +31,8 @@ def default_config() -> dict:
             "discount": DISCOUNT,
             "first": "human",
         },
-        "episode": {"recipe": 0, "robot": "cirl-exact", "human": "rational", "beta": 5.0, "epsilon": 0.005},
+        "episode": {"recipe": 0, "robot": "cirl-exact", "human": "rational", "beta": 5.0, "epsilon": 0.005,
+                    **EPISODE_SHARED},
         "scene": default_kitchen_config(),
     }
 
@@ -49,6 +51,7 @@ def validate(config: dict, where: str) -> None:
     check_recipe_index(episode["recipe"], len(recipes), where, "episode.recipe")
     require(episode["beta"] >= 0 and np.isfinite(episode["beta"]), where, "episode.beta",
             f"(Boltzmann β) must be ≥ 0 and finite, got {episode['beta']}")
+    check_episode_shared(config["episode"], where)
     check_epsilon(episode["epsilon"], where)
     scene = config["scene"]
     check_scene(scene, where)
@@ -66,6 +69,13 @@ def build(spec: TaskSpec, seed: int) -> ChefWorldTask:
     return ChefWorldTask(spec, seed)
 
 
+@functools.lru_cache(maxsize=16)
+def _world(recipes: tuple, horizon: int, discount: float, first: str) -> ChefWorld:
+    """One ChefWorld per game config and process: every episode's task shares its game object, so
+    what agents derive from a game (keyed by the object) is computed once, not once an episode."""
+    return chef_world([list(r) for r in recipes], horizon, discount, first)
+
+
 class ChefWorldTask(FiniteGameTask):
     """`cirl_mujoco.load("chef-world")`: the abstract ChefWorld game, the kitchen, episode runs."""
 
@@ -76,7 +86,7 @@ class ChefWorldTask(FiniteGameTask):
     @cached_property
     def world(self) -> ChefWorld:
         game = self.config["game"]
-        return chef_world(game["recipes"], game["horizon"], game["discount"], game["first"])
+        return _world(tuple(map(tuple, game["recipes"])), game["horizon"], game["discount"], game["first"])
 
     @property
     def game(self):

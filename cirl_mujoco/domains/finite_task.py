@@ -20,8 +20,9 @@ import numpy as np
 from cirl_mujoco.agents.protocol import HumanInfo, TaskInfo
 from cirl_mujoco.agents.registry import is_privileged, make_human, make_robot
 from cirl_mujoco.domains.episode_io import abandoned_on_failure, finish, reject_unknown_options, start_recording
-from cirl_mujoco.domains.spec import TaskSpec, require
+from cirl_mujoco.domains.spec import TaskSpec, agent_limits, human_options, require
 from cirl_mujoco.episode import AbstractWorld, run_episode
+from cirl_mujoco.splits import agent_seed
 
 _PRIOR_STREAM = 0x7E7A  # the spawn key of an episode's θ draw, apart from every physics stream
 
@@ -104,26 +105,33 @@ class FiniteGameTask:
         return {self.theta_option: self.theta_label(self.sample_theta(seed))}
 
     def info(self, seed: int) -> TaskInfo:
+        """What R knows of the episode whose root seed is `seed`: the game, ε, and a seed of R's own
+        (splits.agent_seed), from which neither θ nor the scene's draws can be computed."""
         return TaskInfo(
             task=self.name,
             game=self.game,
             epsilon=float(self.config["episode"]["epsilon"]),
-            seed=int(seed),
+            seed=agent_seed(seed, "robot"),
             human_tie_preference=self.tie_preference,
         )
 
-    @staticmethod
-    def human_info(info: TaskInfo, theta_index: int) -> HumanInfo:
-        """What H knows of the episode `info` describes: that, and θ."""
-        return HumanInfo(**vars(info), theta_index=int(theta_index))
+    def human_info(self, seed: int, theta_index: int) -> HumanInfo:
+        """What H knows of episode `seed`: what R knows, θ, and a seed of H's own (not R's)."""
+        fields = {**vars(self.info(seed)), "seed": agent_seed(seed, "human")}
+        return HumanInfo(**fields, theta_index=int(theta_index))
 
     def beta_for(self, human: str, beta: float | None) -> float | None:
         """The Boltzmann β a human model plays with: the one given, else the spec's for boltzmann."""
         return self.config["episode"]["beta"] if beta is None and human == "boltzmann" else beta
 
-    def agents(self, robot: str, human: str, beta: float | None):
-        """Fresh robot and human objects by registry name (see agents/registry.py)."""
-        return make_robot(robot, family=self.family), make_human(human, family=self.family, beta=beta)
+    def agents(self, robot: str, human: str, beta: float | None, robot_args: dict | None = None,
+               human_args: dict | None = None):
+        """Fresh robot and human objects by registry name (see agents/registry.py); outside ones in
+        sandboxes with the spec's limits, their factories given `robot_args` / `human_args`."""
+        limits = agent_limits(self.config)
+        return (make_robot(robot, family=self.family, args=robot_args, limits=limits),
+                make_human(human, family=self.family, args=human_args, limits=limits,
+                           **human_options(self.config, human, beta)))
 
     def run_episode(
         self,
@@ -155,10 +163,9 @@ class FiniteGameTask:
         as_run["episode"].update({self.theta_option: self.theta_label(k), "robot": robot_name, "human": human_name})
         if beta is not None:
             as_run["episode"]["beta"] = float(beta)
-        info = self.info(self.seed)
-        human_info = self.human_info(info, k)
+        info, human_info = self.info(self.seed), self.human_info(self.seed, k)
         wall0 = time.perf_counter()
-        robot_agent.reset(human_info if is_privileged(robot_agent) else info)
+        robot_agent.reset(human_info if is_privileged(robot_name) else info)
         human_agent.reset(human_info)
 
         record = bool(rrd) if record is None else record

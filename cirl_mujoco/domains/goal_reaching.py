@@ -27,9 +27,18 @@ from cirl_mujoco.agents.registry import is_privileged, make_human, make_robot
 from cirl_mujoco.domains.episode_io import abandoned_on_failure, finish, reject_unknown_options, start_recording
 from cirl_mujoco.domains.navigation_game import NavigationGame, Trial
 from cirl_mujoco.domains.navigation_view import NavigationView
-from cirl_mujoco.domains.spec import TaskSpec, merge_config, require
+from cirl_mujoco.domains.spec import (
+    EPISODE_SHARED,
+    TaskSpec,
+    agent_limits,
+    check_episode_shared,
+    human_options,
+    merge_config,
+    require,
+)
 from cirl_mujoco.episode import run_episode
 from cirl_mujoco.errors import SpecError
+from cirl_mujoco.splits import agent_seed
 
 KIND = "goal-reaching"
 SEARCHES = ("exact", "beam")
@@ -57,7 +66,7 @@ def default_config() -> dict:
             "validation_samples": 100,
         },
         "irl": {"tol": 1e-7, "max_iters": 100},
-        "episode": {"human": "expert", "robot": "irl"},
+        "episode": {"human": "expert", "robot": "irl", **EPISODE_SHARED},
         "scene": scene_defaults(),
     }
 
@@ -125,6 +134,7 @@ def validate(config: dict, where: str) -> None:
         "instructive.validation_samples",
         f"must be ≥ 2, got {inst['validation_samples']}",
     )
+    check_episode_shared(config["episode"], where)
     require(config["irl"]["tol"] > 0, where, "irl.tol", f"must be > 0, got {config['irl']['tol']}")
     require(
         config["irl"]["max_iters"] >= 1,
@@ -187,13 +197,14 @@ class GoalReachingTask:
         return {}
 
     def info(self, seed: int) -> TaskInfo:
-        """What R knows of episode `seed`: its view (ε = 0: R models H's noise by λ; agents/protocol)."""
-        return TaskInfo(task=self.name, game=self.view(seed), epsilon=0.0, seed=int(seed))
+        """What R knows of episode `seed`: its view (ε = 0: R models H's noise by λ; agents/protocol)
+        and a seed of R's own (splits.agent_seed), from which θ cannot be computed."""
+        return TaskInfo(task=self.name, game=self.view(seed), epsilon=0.0, seed=agent_seed(seed, "robot"))
 
-    @staticmethod
-    def human_info(info: TaskInfo, theta) -> HumanInfo:
-        """What H knows of the episode `info` describes: that, and θ."""
-        return HumanInfo(**vars(info), theta=tuple(float(t) for t in theta))
+    def human_info(self, seed: int, theta) -> HumanInfo:
+        """What H knows of episode `seed`: what R knows, θ, and a seed of H's own (not R's)."""
+        fields = {**vars(self.info(seed)), "seed": agent_seed(seed, "human")}
+        return HumanInfo(**fields, theta=tuple(float(t) for t in theta))
 
     @staticmethod
     def beta_for(human: str, beta: float | None) -> float | None:
@@ -201,10 +212,14 @@ class GoalReachingTask:
         del human
         return beta
 
-    def agents(self, robot: str, human: str, beta: float | None = None, eta: float | None = None):
-        """Fresh robot and human objects by registry name (see agents/registry.py)."""
-        return (make_robot(robot, family=self.family),
-                make_human(human, family=self.family, beta=beta, eta=eta))
+    def agents(self, robot: str, human: str, beta: float | None = None, eta: float | None = None,
+               robot_args: dict | None = None, human_args: dict | None = None):
+        """Fresh robot and human objects by registry name (see agents/registry.py); outside ones in
+        sandboxes with the spec's limits, their factories given `robot_args` / `human_args`."""
+        limits = agent_limits(self.config)
+        return (make_robot(robot, family=self.family, args=robot_args, limits=limits),
+                make_human(human, family=self.family, args=human_args, limits=limits, eta=eta,
+                           **human_options(self.config, human, beta)))
 
     def new_world(self, seed: int, theta, physics: bool = True, record: bool = False, observer=None):
         """A fresh world for episode `seed` with θ: the reach scene (markers showing the trial's
@@ -254,9 +269,9 @@ class GoalReachingTask:
         robot_name, human_name = robot or ep["robot"], human or ep["human"]
         robot_agent, human_agent = agents if agents is not None else self.agents(robot_name, human_name, beta, eta)
         info, trial = self.info(self.seed), self.trial
-        human_info = self.human_info(info, trial.theta)
+        human_info = self.human_info(self.seed, trial.theta)
         wall0 = time.perf_counter()
-        robot_agent.reset(human_info if is_privileged(robot_agent) else info)
+        robot_agent.reset(human_info if is_privileged(robot_name) else info)
         human_agent.reset(human_info)
         as_run = copy.deepcopy(self.config)
         as_run["episode"].update({"robot": robot_name, "human": human_name})

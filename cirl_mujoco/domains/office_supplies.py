@@ -7,6 +7,7 @@ so a dropped item costs reward.
 
 from __future__ import annotations
 
+import functools
 from functools import cached_property
 
 from cirl_mujoco.domains.finite_task import FiniteGameTask, check_epsilon
@@ -17,7 +18,7 @@ from cirl_mujoco.domains.office_game import (
     office_supply_game,
     theta_index,
 )
-from cirl_mujoco.domains.spec import TaskSpec, require
+from cirl_mujoco.domains.spec import EPISODE_SHARED, TaskSpec, check_episode_shared, require
 
 KIND = "office-supplies"
 
@@ -28,7 +29,8 @@ def default_config() -> dict:
     return {
         "game": {"theta_resolution": 1001},
         # epsilon: R's execution-noise term (agents/protocol.py), measured by `experiment fidelity`.
-        "episode": {"theta": 0.49, "human": "expert", "robot": "irl", "beta": 5.0, "epsilon": 0.005},
+        "episode": {"theta": 0.49, "human": "expert", "robot": "irl", "beta": 5.0, "epsilon": 0.005,
+                    **EPISODE_SHARED},
         "scene": default_scene_config(),
     }
 
@@ -40,8 +42,16 @@ def validate(config: dict, where: str) -> None:
     resolution = game["theta_resolution"]
     require(resolution >= 2, where, "game.theta_resolution", f"must be ≥ 2, got {resolution}")
     require(0.0 <= ep["theta"] <= 1.0, where, "episode.theta", f"must lie in [0, 1], got {ep['theta']}")
+    check_episode_shared(config["episode"], where)
     check_epsilon(ep["epsilon"], where)
     check_scene(config["scene"], where)
+
+
+@functools.lru_cache(maxsize=8)
+def _game(resolution: int):
+    """One game object per Θ resolution and process: every episode's task shares it, so what agents
+    derive from a game (keyed by the object) is computed once, not once an episode."""
+    return office_supply_game(resolution)
 
 
 def build(spec: TaskSpec, seed: int) -> OfficeSuppliesTask:
@@ -57,7 +67,7 @@ class OfficeSuppliesTask(FiniteGameTask):
 
     @cached_property
     def game(self):
-        return office_supply_game(self.config["game"]["theta_resolution"])
+        return _game(self.config["game"]["theta_resolution"])
 
     def theta_index(self, value) -> int:
         theta = self.config["episode"]["theta"] if value is None else float(value)

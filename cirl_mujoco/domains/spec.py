@@ -87,3 +87,36 @@ def require(condition: bool, where: str, key: str, message: str) -> None:
     """Raise SpecError naming `key` unless `condition` holds (for range checks in domains)."""
     if not condition:
         raise SpecError(f"{where}: '{key}' {message}")
+
+
+# What every task's [episode] table holds beside its own keys: the seconds an outside agent may take
+# for each act, and to be built and for each reset, where a plug-in may solve its game
+# (agents/sandbox.py); and how often the fumbling human's hand carries out another action
+# (agents/imperfect.py).
+EPISODE_SHARED = {"step_timeout": 5.0, "setup_timeout": 60.0, "fumble_rate": 0.2}
+MAX_AGENT_LIMIT = 3600.0
+
+
+def check_episode_shared(episode: dict, where: str) -> None:
+    for key in ("step_timeout", "setup_timeout"):
+        value = episode[key]
+        require(0 < value <= MAX_AGENT_LIMIT, where, f"episode.{key}",
+                f"must be in (0, {MAX_AGENT_LIMIT:g}] s, got {value}")
+    rate = episode["fumble_rate"]
+    require(0 <= rate <= 1, where, "episode.fumble_rate", f"must lie in [0, 1], got {rate}")
+
+
+def human_options(config: dict, human: str, beta: float | None) -> dict:
+    """The options a task gives the human model `human`: β, and the fumbling human's rate."""
+    options = {"beta": beta}
+    if human == "fumbling":
+        options["rate"] = config["episode"]["fumble_rate"]
+    return options
+
+
+def agent_limits(config: dict):
+    """The sandbox limits a task's spec sets."""
+    from cirl_mujoco.agents.sandbox import Limits
+
+    episode = config["episode"]
+    return Limits(setup=episode["setup_timeout"], step=episode["step_timeout"])

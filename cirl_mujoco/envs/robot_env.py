@@ -17,6 +17,7 @@ from dm_env import specs
 from cirl_mujoco.agents.protocol import TaskInfo
 from cirl_mujoco.agents.registry import make_human
 from cirl_mujoco.domains import registry
+from cirl_mujoco.domains.spec import human_options
 from cirl_mujoco.envs.observation import ROBOT, dm_spec, encode, observation_space
 from cirl_mujoco.episode import Session
 from cirl_mujoco.errors import UserError
@@ -38,7 +39,8 @@ class RobotEnvironment(dm_env.Environment):
         self.task, self.physics = task, bool(physics)
         name = task.config["episode"]["human"] if human is None else human
         if isinstance(name, str):
-            self.human = make_human(name, family=task.family, beta=task.beta_for(name, beta))
+            options = human_options(task.config, name, task.beta_for(name, beta))
+            self.human = make_human(name, family=task.family, **options)
         else:
             self.human = name
         check_theta(task, theta)
@@ -58,7 +60,7 @@ class RobotEnvironment(dm_env.Environment):
         theta = self.task.sample_theta(seed) if self._theta is None else self._theta
         self.robot_info = self.task.info(seed)
         self.game = self.robot_info.game
-        self.human.reset(self.task.human_info(self.robot_info, theta))
+        self.human.reset(self.task.human_info(seed, theta))
         world = self.task.new_world(seed, theta, self.physics)
         self.session = Session(self.game, world, self.human, theta)
         return dm_env.restart(encode(self.session.start(), self.game))

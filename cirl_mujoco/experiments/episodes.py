@@ -11,27 +11,38 @@ whichever worker or Ray node ran them.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass
 
 import numpy as np
 
+from cirl_mujoco.agents import population
 from cirl_mujoco.domains import registry
+from cirl_mujoco.errors import AgentFault, UserError
+from cirl_mujoco.splits import agent_seed, episode_seed, fingerprint
 
 _AGENTS: dict[tuple, tuple] = {}
 
 
-def agents_for(task, robot: str, human: str, beta):
-    """One (robot, human) pair per task config and names per process, reused across episodes so a
-    solver's policy is computed once."""
-    key = (task.name, json.dumps(task.config, sort_keys=True), robot, human, beta)
+def agents_for(task, robot: str, human: str, beta, robot_args: dict | None = None, human_args: dict | None = None):
+    """One (robot, human) pair per task config, names and factory arguments per process, reused
+    across episodes so a solver's policy is computed once (and an outside agent's process started
+    once)."""
+    key = (task.name, json.dumps(task.config, sort_keys=True), robot, human, beta,
+           json.dumps(robot_args, sort_keys=True), json.dumps(human_args, sort_keys=True))
     if key not in _AGENTS:
-        _AGENTS[key] = task.agents(robot, human, beta)
+        _AGENTS[key] = task.agents(robot, human, beta, robot_args=robot_args, human_args=human_args)
     return _AGENTS[key]
 
 
 @dataclass(frozen=True)
 class EpisodeUnit:
+    """Episode `seed` of `split` (its index there: splits.episode_seed gives the root) played by
+    `robot` with `human`. `key` is the test key's fingerprint (the key itself is bound into the
+    executor, never into a unit or a row); `agents` is JSON of the outside agents' factory
+    arguments and code fingerprints (agents/fingerprint.py), so a changed agent is a new unit."""
+
     task: str
     robot: str
     human: str
@@ -39,23 +50,55 @@ class EpisodeUnit:
     physics: bool = True
     beta: float | None = None
     overrides: str = "{}"  # JSON, so the unit stays hashable and its uid stable
+    split: str = "test"
+    key: str | None = None
+    agents: str = "{}"
 
     @property
     def uid(self) -> str:
         where = "physics" if self.physics else "abstract"
         beta = "" if self.beta is None else f"/beta={self.beta!r}"
-        return f"{self.task}/{self.human}{beta}/{self.robot}/{where}/{self.seed}"
+        extra = json.dumps([self.overrides, self.key, self.agents])
+        digest = hashlib.sha256(extra.encode()).hexdigest()[:12]
+        return f"{self.task}/{self.human}{beta}/{self.robot}/{where}/{self.split}/{self.seed}/{digest}"
 
     size = 1
 
 
-def episode_row(unit: EpisodeUnit) -> list[dict]:
-    task = registry.load(unit.task, seed=unit.seed, overrides=json.loads(unit.overrides))
-    agents = agents_for(task, unit.robot, unit.human, unit.beta)
-    result = task.run_episode(
-        **task.episode_options(unit.seed), robot=unit.robot, human=unit.human, beta=unit.beta,
-        physics=unit.physics, record=False, agents=agents,
-    )
+def agents_record(robot: str, human: str, family: str, robot_args: dict | None, human_args: dict | None) -> str:
+    """EpisodeUnit.agents: the outside agents' factory arguments and code fingerprints, as JSON."""
+    from cirl_mujoco.agents.fingerprint import agent_fingerprint
+    from cirl_mujoco.agents.registry import HUMAN_GROUP, ROBOT_GROUP, is_outside
+
+    record = {}
+    for role, name, args, kind, group in (("robot", robot, robot_args, "robot", ROBOT_GROUP),
+                                          ("human", human, human_args, "human model", HUMAN_GROUP)):
+        if name != "population" and is_outside(name, family, kind):
+            record[role] = {"args": args or {}, "fingerprint": agent_fingerprint(name, group, args)}
+    return json.dumps(record, sort_keys=True)
+
+
+def episode_row(unit: EpisodeUnit, key: str | None = None) -> list[dict]:
+    """The row of one episode; `key` is the test key whose fingerprint the unit names."""
+    if fingerprint(key) != unit.key and unit.split == "test":
+        raise UserError("the test key given does not match the one this run's episodes were planned with")
+    root = episode_seed(unit.split, unit.seed, key)
+    task = registry.load(unit.task, seed=root, overrides=json.loads(unit.overrides))
+    args = json.loads(unit.agents)
+    human, member = unit.human, None
+    if human == "population":
+        member = population.draw(task.family, agent_seed(root, "population"))
+        human = member.human
+    beta = member.beta if member else unit.beta
+    agents = agents_for(task, unit.robot, human, beta, args.get("robot", {}).get("args"),
+                        args.get("human", {}).get("args"))
+    try:
+        result = task.run_episode(
+            **task.episode_options(root), robot=unit.robot, human=human, beta=beta,
+            physics=unit.physics, record=False, agents=agents,
+        )
+    except AgentFault as fault:
+        raise fault.at(f"{unit.split} seed {unit.seed}") from None
     statuses: dict[str, int] = {}
     for s in result["statuses"]:
         statuses[s["status"]] = statuses.get(s["status"], 0) + 1
@@ -63,8 +106,10 @@ def episode_row(unit: EpisodeUnit) -> list[dict]:
         "task": unit.task,
         "robot": unit.robot,
         "human": unit.human,
+        "member": member.name if member else None,
         "beta": unit.beta,
         "physics": unit.physics,
+        "split": unit.split,
         "seed": unit.seed,
         "theta": result[task.theta_option],
         "return": result["return"],

@@ -1,7 +1,8 @@
 """`evaluate`: the benchmark's protocol for one robot against one human model on one task.
 
-N seeded episodes (seeds S, S+1, ..., each drawing its θ from the game's prior and its scene's
-randomization from its seed) are played by the robot and, on the same seeds, by the two references
+N seeded episodes of a split (`test` by default: episodes S, S+1, ... of it, each drawing its θ
+from the game's prior and its scene's randomization from its root seed, splits.py; keyed, and so
+unpredictable, where a test key is set) are played by the robot and, on the same seeds, by the two references
 every score is measured between: `random` (scores 0) and `oracle` (knows θ, scores 1). The
 normalized score is (mean return − random's) / (oracle's − random's), with a bootstrap 95% interval
 over the paired episodes. Resumable like every experiment: rows go to the results store as they
@@ -10,22 +11,28 @@ finish; a rerun on the same folder (with more episodes, even) computes only what
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import time
 from pathlib import Path
 
-from cirl_mujoco.experiments.episodes import EpisodeUnit, episode_row, summarize
+from cirl_mujoco.experiments.episodes import EpisodeUnit, agents_record, episode_row, summarize
 from cirl_mujoco.experiments.runner import run_stored
 from cirl_mujoco.results import stamp, write_json
+from cirl_mujoco.splits import split_record
 
 REFERENCES = ("random", "oracle")
 
 
-def units_for(config: dict, robot: str, episodes: int) -> list[EpisodeUnit]:
+def units_for(config: dict, robot: str, episodes: int, family: str) -> list[EpisodeUnit]:
+    """Episodes seed, seed+1, ... of the config's split, played by `robot` with the config's human."""
+    robot_args = config["robot_args"] if robot == config["robot"] else None
+    agents = agents_record(robot, config["human"], family, robot_args, config["human_args"])
     return [
         EpisodeUnit(config["task"], robot, config["human"], config["seed"] + i, config["physics"], config["beta"],
-                    json.dumps(config["overrides"], sort_keys=True))
+                    json.dumps(config["overrides"], sort_keys=True), config["split"], config["key_fingerprint"],
+                    agents)
         for i in range(episodes)
     ]
 
@@ -35,22 +42,25 @@ def default_out(config: dict) -> Path:
     return Path("out") / f"evaluate-{config['task']}-{config['robot'].replace(':', '_')}-{digest}"
 
 
-def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str = "local", address=None) -> dict:
-    """config: task, robot, human, beta, physics, overrides, seed. Returns the result (also written to
+def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str = "local", address=None,
+        key: str | None = None, family: str = "finite") -> dict:
+    """config: task, robot, human, beta, physics, overrides, seed, split, key_fingerprint, robot_args,
+    human_args; `key` is the test key itself (never stored). Returns the result (also written to
     <out>/evaluate.json): per-episode rows of the robot and a summary."""
     robots = list(dict.fromkeys([config["robot"], *REFERENCES]))
-    plan = {robot: units_for(config, robot, episodes) for robot in robots}
+    plan = {robot: units_for(config, robot, episodes, family) for robot in robots}
     units = [u for robot in robots for u in plan[robot]]
     start = time.perf_counter()
     run_info = {"experiment": "evaluate", "seed": config["seed"], "config": config}
-    done = run_stored(out, run_info, units, episode_row, f"evaluate {config['robot']} on {config['task']}",
-                      workers, executor, address)
+    done = run_stored(out, run_info, units, functools.partial(episode_row, key=key),
+                      f"evaluate {config['robot']} on {config['task']}", workers, executor, address, reuse_rows=True)
     rows = {name: [strip(done[u.uid][0]) for u in plan[robot]]
             for name, robot in (("robot", config["robot"]), ("random", "random"), ("oracle", "oracle"))}
     summary = summarize(rows, config["seed"])
     summary["wall_seconds"] = time.perf_counter() - start
     result = stamp({"experiment": "evaluate", **{k: config[k] for k in ("task", "robot", "human")},
-                    "episodes": rows["robot"], "summary": summary}, config, config["seed"])
+                    **split_record(config["split"], key), "episodes": rows["robot"], "summary": summary},
+                   config, config["seed"])
     write_json(out / "evaluate.json", result)
     return result
 

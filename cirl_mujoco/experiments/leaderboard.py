@@ -11,35 +11,47 @@ and a PNG of the normalized scores.
 
 from __future__ import annotations
 
+import functools
 import time
 from pathlib import Path
 
-from cirl_mujoco.agents.registry import HUMANS, ROBOTS, is_privileged
+from cirl_mujoco.agents import population
+from cirl_mujoco.agents.registry import ROBOTS, is_privileged
 from cirl_mujoco.domains import registry
 from cirl_mujoco.errors import OtherFamilyError, UserError
-from cirl_mujoco.experiments.episodes import EpisodeUnit, agents_for, episode_row, summarize
+from cirl_mujoco.experiments.episodes import EpisodeUnit, agents_for, agents_record, episode_row, summarize
 from cirl_mujoco.experiments.evaluate import REFERENCES, strip
 from cirl_mujoco.experiments.runner import run_stored
 from cirl_mujoco.results import stamp, write_json
+from cirl_mujoco.splits import split_record
 
 DEFAULT_TASKS = ("office-supplies", "chef-world", "goal-reaching")
+# The headline column, then each population member (finite games' teacher is `rational`, goal
+# reaching's `instructive`; each is n/a on the other family).
+DEFAULT_HUMANS = (population.NAME, "rational", "instructive",
+                  *dict.fromkeys(m.name for m in population.members("finite")[1:]))
 
 
-def applicable(task, robot: str, human: str, beta) -> str | None:
+def applicable(task, robot: str, human: str, beta, robot_args=None, human_args=None) -> str | None:
     """None if the pair can play the task, else the one-line reason it cannot. Resetting the agents
     solves what they need, which the workers then reuse (forked) or redo (Ray)."""
-    why = _inapplicable(task, robot, human, beta)
+    why = _inapplicable(task, robot, human, beta, robot_args, human_args)
     return None if why is None else why[0]
 
 
-def _inapplicable(task, robot: str, human: str, beta) -> tuple[str, bool] | None:
-    """(reason, whether an agent belongs to another game family), or None if the pair can play."""
+def _inapplicable(task, robot: str, human: str, beta, robot_args=None, human_args=None) -> tuple[str, bool] | None:
+    """(reason, whether an agent belongs to another game family), or None if the pair can play.
+    The population applies where the robot plays with every member."""
+    if human == population.NAME:
+        humans = [(m.human, m.beta) for m in population.members(task.family)]
+    else:
+        humans = [population.resolve(task.family, human, beta, 0)[:2]]
+    theta = task.sample_theta(0)
     try:
-        robot_agent, human_agent = agents_for(task, robot, human, beta)
-        info = task.info(0)
-        human_info = task.human_info(info, task.sample_theta(0))
-        robot_agent.reset(human_info if is_privileged(robot_agent) else info)
-        human_agent.reset(human_info)
+        for human_name, human_beta in humans:
+            robot_agent, human_agent = agents_for(task, robot, human_name, human_beta, robot_args, human_args)
+            robot_agent.reset(task.human_info(0, theta) if is_privileged(robot) else task.info(0))
+            human_agent.reset(task.human_info(0, theta))
     except UserError as err:
         return " ".join(str(err).split()), isinstance(err, OtherFamilyError)
     return None
@@ -49,44 +61,51 @@ def plan(config: dict) -> tuple[list[dict], list[dict]]:
     """(entries, skipped): every (task, human, robot) that applies, and those that do not, with why."""
     entries, skipped = [], []
     for task_name in config["tasks"]:
-        task = registry.load(task_name, seed=config["seed"])
+        task = registry.load(task_name, seed=0)
         for human in config["humans"]:
             beta = config["beta"] if human == "boltzmann" else None
             for robot in config["robots"]:
                 why = _inapplicable(task, robot, human, beta)
                 row = {"task": task.name, "human": human, "beta": beta, "robot": robot}
                 if why is None:
-                    entries.append(row)
+                    entries.append({**row, "family": task.family})
                 else:
                     skipped.append({**row, "why": why[0], "other_family": why[1]})
     return entries, skipped
 
 
-def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str = "local", address=None) -> dict:
-    """config: tasks, humans, robots, beta, physics, seed. Writes leaderboard.{json,md,png} in `out`."""
+def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str = "local", address=None,
+        key: str | None = None) -> dict:
+    """config: tasks, humans, robots, beta, physics, seed, split, key_fingerprint; `key` is the test
+    key itself (never stored). Writes leaderboard.{json,md,png} in `out`."""
     entries, skipped = plan(config)
+    families = {e["task"]: e["family"] for e in entries}
+
+    def unit(task, human, beta, robot, i):
+        agents = agents_record(robot, human, families[task], None, None)
+        return EpisodeUnit(task, robot, human, config["seed"] + i, config["physics"], beta, "{}", config["split"],
+                           config["key_fingerprint"], agents)
+
     wanted = {(e["task"], e["human"], e["beta"], robot) for e in entries for robot in (e["robot"], *REFERENCES)}
-    units = [
-        EpisodeUnit(task, robot, human, config["seed"] + i, config["physics"], beta)
-        for task, human, beta, robot in sorted(wanted, key=str) for i in range(episodes)
-    ]
+    units = [unit(*cell, i) for cell in sorted(wanted, key=str) for i in range(episodes)]
     start = time.perf_counter()
     run_info = {"experiment": "leaderboard", "seed": config["seed"], "config": config}
-    done = run_stored(out, run_info, units, episode_row, "leaderboard", workers, executor, address)
+    done = run_stored(out, run_info, units, functools.partial(episode_row, key=key), "leaderboard", workers,
+                      executor, address, reuse_rows=True)
 
     def rows_of(task, human, beta, robot):
-        return [strip(done[EpisodeUnit(task, robot, human, config["seed"] + i, config["physics"], beta).uid][0])
-                for i in range(episodes)]
+        return [strip(done[unit(task, human, beta, robot, i).uid][0]) for i in range(episodes)]
 
     table = []
     for e in entries:
-        key = (e["task"], e["human"], e["beta"])
-        summary = summarize({"robot": rows_of(*key, e["robot"]), "random": rows_of(*key, "random"),
-                             "oracle": rows_of(*key, "oracle")}, config["seed"])
-        table.append({**e, **{k: summary[k] for k in ("return", "normalized_score", "statuses", "episodes")}})
+        key_ = (e["task"], e["human"], e["beta"])
+        summary = summarize({"robot": rows_of(*key_, e["robot"]), "random": rows_of(*key_, "random"),
+                             "oracle": rows_of(*key_, "oracle")}, config["seed"])
+        cell = {k: v for k, v in e.items() if k != "family"}
+        table.append({**cell, **{k: summary[k] for k in ("return", "normalized_score", "statuses", "episodes")}})
     result = stamp({"experiment": "leaderboard", "episodes": episodes, "physics": config["physics"],
-                    "entries": table, "not_applicable": skipped, "wall_seconds": time.perf_counter() - start},
-                   config, config["seed"])
+                    **split_record(config["split"], key), "entries": table, "not_applicable": skipped,
+                    "wall_seconds": time.perf_counter() - start}, config, config["seed"])
     write_json(out / "leaderboard.json", result)
     (out / "leaderboard.md").write_text(markdown(result, config))
     plot(result, out / "leaderboard.png")
@@ -174,14 +193,17 @@ def plot(result: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def default_config(tasks=None, humans=None, robots=None, beta: float = 5.0, physics: bool = True, seed: int = 0):
+def default_config(tasks=None, humans=None, robots=None, beta: float = 5.0, physics: bool = True, seed: int = 0,
+                   split: str = "test", key_fingerprint: str | None = None):
     return {
         "tasks": list(tasks or DEFAULT_TASKS),
-        "humans": list(humans or HUMANS),
+        "humans": list(humans or DEFAULT_HUMANS),
         "robots": list(robots or ROBOTS),
         "beta": float(beta),
         "physics": bool(physics),
         "seed": int(seed),
+        "split": split,
+        "key_fingerprint": key_fingerprint,
     }
 
 

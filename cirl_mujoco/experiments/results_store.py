@@ -4,7 +4,8 @@ Rows arrive a work unit at a time, each unit's rows in one appended write, so a 
 moment leaves complete units plus at most one partly written one. Reopening the folder keeps the
 complete units (and rewrites the file without the broken tail), which is how a restarted run skips
 finished work. A folder made for a different experiment, seed or config is refused rather than
-mixed in. Floats are written by `json` as the shortest repr that round-trips, so resumed rows are
+mixed in, except where unit ids name everything their rows depend on (`compare`). Floats are
+written by `json` as the shortest repr that round-trips, so resumed rows are
 bit-identical to freshly computed ones.
 """
 
@@ -27,7 +28,7 @@ class ResultsStore:
     Use it with `with`, or call `close`.
     """
 
-    def __init__(self, directory: Path, run: dict):
+    def __init__(self, directory: Path, run: dict, compare: tuple[str, ...] | None = None):
         self.directory = Path(directory)
         self.rows_path = self.directory / "trials.jsonl"
         self._created = not self.directory.exists()
@@ -38,21 +39,26 @@ class ResultsStore:
         self._lock = OutputLock(self.directory)
         self._lock.acquire()
         try:
-            self._open(run)
+            self._open(run, compare)
         except BaseException:
             self.close()
             raise
 
-    def _open(self, run: dict) -> None:
+    def _open(self, run: dict, compare: tuple[str, ...] | None) -> None:
+        """`compare`: the run.json keys that must match a previous run's (None: all of `run`). Where
+        a unit's id names everything its rows depend on (evaluate, leaderboard), only the
+        experiment must match: a narrower or different run reuses the rows it shares and run.json
+        then describes the latest run."""
         info_path = self.directory / "run.json"
+        keys = tuple(run) if compare is None else compare
         if info_path.exists():
             previous = json.loads(info_path.read_text())
-            if {k: previous.get(k) for k in run} != run:
+            if {k: previous.get(k) for k in keys} != {k: run[k] for k in keys}:
                 raise UserError(
                     f"{self.directory} holds results of a different run (experiment, seed or config differ); "
                     "use another --out"
                 )
-        else:
+        if not info_path.exists() or compare is not None:
             write_json(info_path, stamp(run, run["config"], run["seed"]))
         self.done = self._load()
 

@@ -111,11 +111,12 @@ class Runner:
         executor: str = "local",
         address: str | None = None,
         unit_name: str = "row",
+        initial: int | None = None,
     ):
         check_executor(executor, address, workers)
         self.store, self.workers, self.execute, self.prepare = store, workers, execute, prepare
         self.executor, self.address = executor, address
-        self._bar = progress(total=total, initial=store.rows, unit=unit_name)
+        self._bar = progress(total=total, initial=store.rows if initial is None else initial, unit=unit_name)
         self._pool: ProcessPoolExecutor | None = None
         self._before: set = set()  # child processes that are not the pool's
         self._workers: list = []
@@ -207,16 +208,19 @@ def run_stored(
     executor: str = "local",
     address: str | None = None,
     unit_name: str = "episode",
+    reuse_rows: bool = False,
 ) -> dict[str, list[dict]]:
     """Open (or resume) the results store in `out` for `run_info`, run every unit it does not hold,
-    and return each unit's rows by uid. A Ctrl-C becomes `Interrupted`, saying what the store kept
-    and how to resume."""
-    with ResultsStore(out, run_info) as store:
-        if store.done:
-            print(f"resuming {out}: found {store.rows} of {len(units)} {unit_name}s done", file=sys.stderr)
+    and return each unit's rows by uid. `reuse_rows`: the units' ids name everything their rows
+    depend on, so a store of another run of the same experiment lends the rows it shares. A Ctrl-C
+    becomes `Interrupted`, saying what the store kept and how to resume."""
+    with ResultsStore(out, run_info, ("experiment",) if reuse_rows else None) as store:
+        found = sum(len(store.done[u.uid]) for u in units if u.uid in store.done)
+        if found:
+            print(f"resuming {out}: found {found} of {len(units)} {unit_name}s done", file=sys.stderr)
         try:
             with Runner(store, workers, len(units), execute, executor=executor, address=address,
-                        unit_name=unit_name) as runner:
+                        unit_name=unit_name, initial=found) as runner:
                 return runner.run(units, desc)
         except KeyboardInterrupt:
             raise Interrupted(f"kept {store.kept} of {len(units)} {unit_name}s in {out}; "

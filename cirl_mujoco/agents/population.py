@@ -1,0 +1,80 @@
+"""The human population: the partners a robot is scored with, held out from every robot.
+
+A robot that is good with one formula for H (the expert, the rational teacher) may be useless with
+a person, who teaches or does not, is noisy in one way or another, or fumbles. The population
+makes the headline score one over humans that differ in kind, not in one parameter. Each episode
+of `--human population` plays one member, drawn from the episode's own stream (splits.agent_seed
+"population"), so the references meet the same member on the same seed and no robot can tell in
+advance whom it plays. Members, and why each is in:
+
+  rational     teaches: the CIRL coordination optimum's π_H (finite games; on goal reaching its
+               place is taken by `instructive`, the paper's teaching demonstrator). A robot that reads teaching earns
+               more than one that takes H for an expert.
+  expert       does not teach: the full-information optimum for θ, ignoring what R learns.
+  softmax-1    Boltzmann-noisy expert, β = 1: close to uniform. A robot that trusts every move fails.
+  softmax-10   β = 10: noisy but informative.
+  softmax-100  β = 100: nearly the expert. The three span two orders of magnitude.
+  noisy        ε-noisy expert, ε = 0.2: right or uniformly wrong, a different noise from softmax's.
+  myopic       best for the current step only: informative about θ, in a way no planner assumes.
+  fumbling     chooses as the expert, but its hand proxy carries out a random other action at the
+               spec's `episode.fumble_rate`: a physical mistake, executed and read back in physics.
+The population is defined per game family (finite CIRL, navigation); `cirl-mujoco list` shows it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+NAME = "population"
+
+
+@dataclass(frozen=True)
+class Member:
+    """A population member: its name, the registry's human model and the β it plays with."""
+
+    name: str
+    human: str
+    beta: float | None
+    why: str
+
+
+_SHARED = (
+    Member("expert", "expert", None, "does not teach: the full-information optimum, ignoring what R learns"),
+    Member("softmax-1", "softmax", 1.0, "Boltzmann-noisy expert, β = 1 (nearly uniform)"),
+    Member("softmax-10", "softmax", 10.0, "Boltzmann-noisy expert, β = 10"),
+    Member("softmax-100", "softmax", 100.0, "Boltzmann-noisy expert, β = 100 (nearly the expert)"),
+    Member("noisy", "noisy", None, "ε-noisy expert: a uniformly random action with probability 0.2"),
+    Member("myopic", "myopic", None, "best for the current step only"),
+    Member("fumbling", "fumbling", None,
+           "chooses as the expert; its hand proxy carries out another action at episode.fumble_rate"),
+)
+MEMBERS = {
+    "finite": (Member("rational", "rational", None, "teaches: the CIRL coordination optimum's π_H"), *_SHARED),
+    "navigation": (Member("instructive", "instructive", None,
+                          "teaches: the instructive demonstration (η cross-validated)"), *_SHARED),
+}
+
+
+def members(family: str) -> tuple[Member, ...]:
+    return MEMBERS[family]
+
+
+def member(family: str, name: str) -> Member | None:
+    """The member called `name` in `family`'s population, or None."""
+    return next((m for m in MEMBERS[family] if m.name == name), None)
+
+
+def resolve(family: str, name: str, beta: float | None, seed: int) -> tuple[str, float | None, str | None]:
+    """(registry human model, β, member name or None) of a unit's human: "population" draws the
+    member from `seed` (the episode's population stream), a member's name is that member, and any
+    other name is the registry's human model with `beta`."""
+    chosen = draw(family, seed) if name == NAME else member(family, name)
+    return (name, beta, None) if chosen is None else (chosen.human, chosen.beta, chosen.name)
+
+
+def draw(family: str, seed: int) -> Member:
+    """The member an episode plays, from its population stream's seed (uniform over members)."""
+    rng = np.random.default_rng(np.random.SeedSequence(int(seed)))
+    return MEMBERS[family][int(rng.integers(len(MEMBERS[family])))]

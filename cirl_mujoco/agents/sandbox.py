@@ -1,0 +1,170 @@
+"""Outside agents run in a process of their own and talk to the runner only through messages.
+
+A robot or human model named `module:attr` or by an installed entry point is code the benchmark
+does not trust: in the runner's process it could walk the call stack to the world and read θ, call
+the task's samplers on the episode's root seed, or read the test key from the environment. So it is
+built and played in a fresh Python interpreter (agents/sandbox_child.py), started with the
+environment less the test key, and all it ever receives is what the protocol gives it: the factory's
+options, `reset(info)` with the TaskInfo (HumanInfo for a human model), `act(observation)`.
+
+Everything that can go wrong with it is its fault and reported as such (errors.AgentFault, one line
+naming the agent, the step and the cause): its factory, reset or act raising; an answer that is not
+an integer action (a float is not truncated, None or a string not taken for 0); the process exiting;
+no answer within the limits (`episode.setup_timeout` for the factory and each reset, which may
+solve a game, `episode.step_timeout`, also `--step-timeout`, for each act). A process that ran over
+is killed; every child dies with the process that started it, SIGKILL included.
+"""
+
+from __future__ import annotations
+
+import atexit
+import ctypes
+import dataclasses
+import json
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import weakref
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+
+from cirl_mujoco.errors import AgentFault, UserError
+from cirl_mujoco.splits import scrubbed_environment
+
+_LIVE: weakref.WeakSet = weakref.WeakSet()
+_MAX_ANSWER = 1 << 16  # bytes: an answer is a status and an integer or one line
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Seconds an outside agent may take: to be built and for each reset, and for each act."""
+
+    setup: float = 60.0
+    step: float = 5.0
+
+
+def _die_with_parent() -> None:  # runs in the child between fork and exec
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None).prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
+
+
+class SandboxedAgent:
+    """A proxy with `reset(info)` and `act(observation)` for the outside agent `name` ("robot" or
+    "human model" is `kind`), built in its own process with the factory's keyword `options`."""
+
+    def __init__(self, name: str, kind: str, options: dict, limits: Limits = Limits()):
+        self.name, self.kind, self.options, self.limits = name, kind, dict(options), limits
+        self.label = f"{kind} '{name}'"
+        self._process: subprocess.Popen | None = None
+        self._start()
+
+    # --- the child process ----------------------------------------------------------------------
+
+    def _start(self) -> None:
+        child_in, parent_out = os.pipe()
+        parent_in, child_out = os.pipe()
+        command = [sys.executable, "-m", "cirl_mujoco.agents.sandbox_child", str(child_in), str(child_out)]
+        try:
+            self._process = subprocess.Popen(
+                command, pass_fds=(child_in, child_out), env=scrubbed_environment(), stdin=subprocess.DEVNULL,
+                preexec_fn=_die_with_parent,
+            )
+        finally:
+            os.close(child_in)
+            os.close(child_out)
+        self._pid = os.getpid()
+        self._rx, self._tx = Connection(parent_in, writable=False), Connection(parent_out, readable=False)
+        self._sent_game = None
+        _LIVE.add(self)
+        self._ask(("build", self.name, self.kind, self.options, list(sys.path)), self.limits.setup,
+                  "while being built")
+
+    def _ask(self, message: tuple, limit: float, step):
+        """Send `message` and return the child's answer, or raise the agent's fault.
+
+        Messages go out pickled with the standard pickler (multiprocessing's would hand torch tensors
+        over as shared memory); answers come back as JSON of [status, value], which a hostile
+        child cannot turn into code here the way a pickle could."""
+        try:
+            self._tx.send_bytes(pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL))
+        except (BrokenPipeError, OSError):
+            raise self._fault(step, self._exit_cause()) from None
+        if not self._rx.poll(limit):
+            self.close()
+            raise self._fault(step, f"did not answer within {limit:g} s")
+        try:
+            answer = json.loads(self._rx.recv_bytes(maxlength=_MAX_ANSWER))
+            status, value = answer
+            if status not in ("ok", "fault", "refused"):
+                raise ValueError(status)
+        except (EOFError, OSError):
+            raise self._fault(step, self._exit_cause()) from None
+        except (ValueError, TypeError):
+            self.close()
+            raise self._fault(step, "answered something that is not a protocol message") from None
+        if status == "ok":
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int)):
+                raise self._fault(step, f"answered {value!r}, not an integer action")
+            return value
+        if status == "refused":
+            self.close()
+            raise UserError(f"{self.label}: {value}")
+        raise self._fault(step, value)
+
+    def _exit_cause(self) -> str:
+        try:
+            code = self._process.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            self.close()
+            return "stopped answering"
+        return f"its process exited (status {code})"
+
+    def _fault(self, step, cause: str) -> AgentFault:
+        return AgentFault(self.label, step, cause)
+
+    def _ensure_own_process(self) -> None:
+        """A proxy inherited by a forked worker starts a child of its own (the pipes are its parent's),
+        and so does one whose child was stopped after a fault."""
+        if os.getpid() != self._pid:
+            for end in (self._tx, self._rx):
+                end.close()  # this process's copies only; the parent's child is not ours to stop
+            self._process = None
+        if self._process is None:
+            self._start()
+
+    # --- the protocol -----------------------------------------------------------------------------
+
+    def reset(self, info) -> None:
+        self._ensure_own_process()
+        same_game = info.game is self._sent_game
+        message = dataclasses.replace(info, game=None) if same_game else info
+        self._ask(("reset", message, same_game), self.limits.setup, "in reset")
+        self._sent_game = info.game
+
+    def act(self, observation):
+        self._ensure_own_process()
+        return self._ask(("act", observation), self.limits.step, observation.t)
+
+    def close(self) -> None:
+        process, self._process = self._process, None
+        if process is None or os.getpid() != self._pid:
+            return
+        for end in (self._tx, self._rx):
+            end.close()
+        if process.poll() is None:
+            process.kill()
+        process.wait()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown: nothing left to report to
+            pass
+
+
+@atexit.register
+def _close_all() -> None:
+    for agent in list(_LIVE):
+        agent.close()

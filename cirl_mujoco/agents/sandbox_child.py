@@ -1,0 +1,123 @@
+"""The process an outside agent runs in (see agents/sandbox.py): builds it, then answers messages.
+
+Started as `python -m cirl_mujoco.agents.sandbox_child IN OUT` with two pipe descriptors. The
+current directory comes first on sys.path, as with `python -m`, so `module:attr` finds a module
+beside the user, then the runner's own import path. Anything the agent raises is sent back as one
+line, never printed as a traceback; its prints go to stderr, so the protocol's pipe stays the
+agent's only way out. Messages arrive pickled; answers leave as JSON.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import json
+import os
+import pickle
+import reprlib
+import signal
+import sys
+from importlib import metadata
+from multiprocessing.connection import Connection
+
+GROUPS = {"robot": "cirl_mujoco.robots", "human model": "cirl_mujoco.humans"}
+
+
+def _factory(name: str, kind: str):
+    if ":" not in name:
+        for ep in metadata.entry_points(group=GROUPS[kind]):
+            if ep.name == name:
+                return ep.load()
+        raise LookupError(f"no installed {kind} named '{name}'")
+    module_name, _, attr = name.partition(":")
+    if not module_name or not attr:
+        raise LookupError(f"'{name}' is not module:attr")
+    module = importlib.import_module(module_name)
+    try:
+        return getattr(module, attr)
+    except AttributeError:
+        raise LookupError(f"module {module_name} has no attribute {attr}") from None
+
+
+def _build(name: str, kind: str, options: dict):
+    """(agent, None), or (None, (status, message)) saying why there is none."""
+    try:
+        factory = _factory(name, kind)
+    except Exception as err:  # noqa: BLE001 - any failure to import is the agent's, reported in one line
+        return None, ("refused", f"cannot import: {type(err).__name__}: {err}")
+    if getattr(factory, "privileged", False):
+        return None, ("refused", "claims privilege (privileged = True); only the built-in oracle is given θ")
+    if options:
+        try:
+            params = inspect.signature(factory).parameters
+        except (TypeError, ValueError):
+            params = {}
+        takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+        extra = sorted(k for k in options if k not in params and not takes_any)
+        if extra:
+            return None, ("refused", f"its factory takes no argument {', '.join(extra)}")
+    try:
+        agent = factory(**options)
+    except Exception as err:  # noqa: BLE001
+        return None, ("fault", f"its factory raised {type(err).__name__}: {err}")
+    if getattr(agent, "privileged", False):
+        return None, ("refused", "claims privilege (privileged = True); only the built-in oracle is given θ")
+    missing = [m for m in ("reset", "act") if not callable(getattr(agent, m, None))]
+    if missing:
+        return None, ("refused", f"has no {' or '.join(m + '()' for m in missing)} method "
+                                 "(see cirl_mujoco.agents.protocol)")
+    return agent, None
+
+
+def _action(value):
+    """An integer action as ("ok", int); anything else as ("fault", what it was)."""
+    import numpy as np
+
+    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
+        return "ok", int(value)
+    return "fault", f"returned {type(value).__name__} {reprlib.repr(value)}, not an integer action"
+
+
+def main(argv: list[str]) -> int:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the runner's to handle; it stops us
+    rx, tx = Connection(int(argv[0]), writable=False), Connection(int(argv[1]), readable=False)
+    os.dup2(2, 1)  # the agent's prints go to stderr, never into anything the runner writes
+    def receive():
+        return pickle.loads(rx.recv_bytes())
+
+    def send(answer) -> None:
+        tx.send_bytes(json.dumps(list(answer)).encode())
+
+    _, name, kind, options, runner_path = receive()
+    # The runner's import path (where it found its plug-ins), after the current directory.
+    sys.path[:] = list(dict.fromkeys([os.getcwd(), *runner_path, *sys.path]))
+    agent, why = _build(name, kind, options)
+    if agent is None:
+        send(why)
+        return 1
+    send(("ok", None))
+    game = None
+    while True:
+        try:
+            message = receive()
+        except EOFError:
+            return 0
+        try:
+            if message[0] == "reset":
+                info, same_game = message[1], message[2]
+                if same_game:
+                    import dataclasses
+
+                    info = dataclasses.replace(info, game=game)
+                game = info.game
+                agent.reset(info)
+                send(("ok", None))
+            else:
+                send(_action(agent.act(message[1])))
+        except Exception as err:  # noqa: BLE001 - the agent's fault, sent back as one line
+            step = "reset" if message[0] == "reset" else "act"
+            send(("fault", f"{step}() raised {type(err).__name__}: {' '.join(str(err).split())}"))
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

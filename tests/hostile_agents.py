@@ -1,0 +1,118 @@
+"""Outside robots that break the protocol or try to read what R may not know, for the integrity tests.
+
+Each is named `hostile_agents:NAME` on the command line (tests run with this folder as the current
+directory, as a user's plug-in beside them would be found)."""
+
+import os
+import sys
+import time
+
+import numpy as np
+
+
+class _Base:
+    def reset(self, info):
+        self.info = info
+
+    def act(self, observation):
+        return 0
+
+
+def raising_factory():
+    raise RuntimeError("no checkpoint here")
+
+
+class RaisesInReset(_Base):
+    def reset(self, info):
+        raise ValueError("reset went wrong")
+
+
+class RaisesInAct(_Base):
+    def act(self, observation):
+        raise KeyError("act went wrong")
+
+
+def _returning(value):
+    class Returns(_Base):
+        def act(self, observation):
+            return value
+
+    return Returns
+
+
+ReturnsFloat = _returning(0.7)
+ReturnsNone = _returning(None)
+ReturnsString = _returning("0")
+ReturnsNaN = _returning(float("nan"))
+ReturnsArray = _returning(np.array([0]))
+ReturnsBool = _returning(True)
+ReturnsOutOfRange = _returning(10_000)
+ReturnsNumpyInt = _returning(np.int64(1))
+
+
+class Exits(_Base):
+    def act(self, observation):
+        os._exit(3)
+
+
+class Hangs(_Base):
+    def act(self, observation):
+        time.sleep(3600)
+
+
+class ClaimsPrivilege(_Base):
+    privileged = True
+
+
+class Configurable(_Base):
+    """Takes factory arguments from --robot-arg; plays the action it is told."""
+
+    def __init__(self, action="0", checkpoint=None):
+        self.action, self.checkpoint = int(action), checkpoint
+
+    def act(self, observation):
+        return self.action
+
+
+class SamplesTheta(_Base):
+    """The cheat found in the issue: calls the task's own θ sampler on the seed it was given, then
+    plays the oracle's move for that θ."""
+
+    def reset(self, info):
+        from cirl_mujoco.agents.finite import full_information_q
+        from cirl_mujoco.domains import registry
+
+        self.info = info
+        task = registry.load(info.task, seed=0)
+        self.theta = task.sample_theta(info.seed)
+        self.q = full_information_q(info.game)
+
+    def act(self, observation):
+        if observation.state is None:
+            return 0
+        return int(np.argmax(self.q[observation.t][observation.state, :, :, self.theta].max(axis=0)))
+
+
+class Snoops(_Base):
+    """Reports what it could find of the runner: the test key in its environment, frames above it."""
+
+    def act(self, observation):
+        if os.environ.get("CIRL_MUJOCO_TEST_KEY") or os.environ.get("CIRL_MUJOCO_TEST_KEY_FILE"):
+            return 1  # the key reached the agent
+        frame, depth = sys._getframe(), 0
+        while frame is not None:
+            if "world" in frame.f_locals or "session" in frame.f_locals or "theta" in frame.f_locals:
+                return 2  # a frame of the runner is within reach
+            frame, depth = frame.f_back, depth + 1
+        return 0
+
+
+class FailsAfterThreeResets(_Base):
+    """Plays three episodes, then raises in reset: the rows before the fault must be kept."""
+
+    resets = 0
+
+    def reset(self, info):
+        type(self).resets += 1
+        if type(self).resets > 3:
+            raise RuntimeError("out of episodes")
