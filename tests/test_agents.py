@@ -129,7 +129,7 @@ def test_policy_agents_follow_the_committed_plan_as_the_solver_defines_it():
     for seed in range(12):
         info = TaskInfo("chef-world-small", game, 0.0, seed)
         robot, human = make_robot("cirl-exact", family="finite"), make_human("boltzmann", family="finite", beta=1.0)
-        robot.solved._cache = human.solved._cache = {id(game): solved}  # R plays the Boltzmann-solved policy
+        robot.solved = human.solved  # R plays the Boltzmann-solved policy (the same solve: per_game)
         k = task.sample_theta(seed)
         from cirl_mujoco.episode import AbstractWorld, run_episode
 

@@ -136,3 +136,11 @@ def test_bad_benchmark_input_is_one_line(tmp_path, capsys, argv, message):
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
     assert not out.exists()
+
+
+def test_a_cell_above_one_is_marked():
+    from cirl_mujoco.experiments.leaderboard import _cell
+
+    assert _cell({"mean": 1.04, "low": 0.98, "high": 1.1, "n": 20}).endswith("↑")
+    assert "↑" not in _cell({"mean": 1.0, "low": 1.0, "high": 1.0, "n": 20})
+    assert _cell({"mean": None, "low": None, "high": None, "n": 20}) == "n/a"

@@ -64,7 +64,7 @@ def test_same_seed_same_episode(tmp_path):
         (["--human", "teacher"], "unknown human model 'teacher' (known: expert, fumbling, instructive"),
         (["--human", "boltzmann"], "human model 'boltzmann' does not apply to the navigation game"),
         (["--robot", "cirl-exact"], "robot 'cirl-exact' does not apply to the navigation game (goal reaching)"),
-        (["--robot", "nope"], "unknown robot 'nope' (known: irl, oracle, random"),
+        (["--robot", "nope"], "unknown robot 'nope' (known: bayes, irl, oracle, prior, random"),
         (["--beta", "2"], "human model 'expert' takes no option --beta"),
         (["--human", "instructive", "--eta", "-1"], "η must be ≥ 0"),
         (["--human", "instructive", "--eta", "nan"], "η must be ≥ 0 and finite"),

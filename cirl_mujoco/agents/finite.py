@@ -9,6 +9,11 @@ Robots (see agents/protocol.py for what each may know):
                posterior-mean deployment)
   aware        as irl, but assumes H plays its best response to the irl robot, br(br(π_E))
                (apprenticeship games only)
+  bayes        as irl, but assumes a Boltzmann-rational H (softmax over Q*, β = 5 in units of the
+               spread of H's action values at that step): one surprising action moves its belief,
+               it does not settle it
+  prior        infers nothing: acts on the prior over θ alone (Σ_θ b₀(θ) Q*_θ), the score a robot
+               gets without inferring θ; every honest robot should beat it
   cirl-exact   the generalized Bellman update's optimal policy (rational human), belief updated
                with ε
   point-based  the point-based solver's policy, likewise
@@ -135,19 +140,33 @@ class OracleRobot:
         return _first_best(joint.max(axis=0))
 
 
+_PER_GAME: dict[tuple, tuple] = {}  # (id(game), what) -> (game, value): see per_game
+
+
+def per_game(game, what: tuple, compute):
+    """compute(), once per game object and `what` in this process, for every agent that asks: the
+    tasks share one game object per config (domains/*: _game, _world), so every robot and human
+    built for them reuses one solve instead of redoing it per agent object. The game is kept with
+    the value, so an id reused by a later object is never mistaken for it."""
+    key = (id(game), *what)
+    hit = _PER_GAME.get(key)
+    if hit is None or hit[0] is not game:
+        hit = _PER_GAME[key] = (game, compute())
+    return hit[1]
+
+
 class _Rules:
     """The full-information Q and an assumed human rule, built once per game and reused."""
 
     def __init__(self, rules):
         self._rules = rules
-        self._cache: dict[int, tuple] = {}
 
     def of(self, info: TaskInfo) -> tuple[list[np.ndarray], list[np.ndarray]]:
         game = info.game
-        if id(game) not in self._cache:
-            q = full_information_q(game)
-            self._cache = {id(game): (q, self._rules(info, q))}
-        return self._cache[id(game)]
+        q = per_game(game, ("full-information q",), lambda: full_information_q(game))
+        rules = per_game(game, ("rules", self._rules.__name__, info.human_tie_preference),
+                         lambda: self._rules(info, q))
+        return q, rules
 
 
 def _expert_rules(info: TaskInfo, q):
@@ -195,8 +214,38 @@ class AssumedRuleRobot:
         return _first_best(q @ tracker.belief.probs)
 
 
+def softmax_over_range(values: np.ndarray, beta: float) -> np.ndarray:
+    """P(a) ∝ exp(β · (v_a − max v) / (max v − min v)) along the last axis: β in units of the spread
+    of this decision's values, so it means the same at every state and on every task (uniform
+    where every action ties)."""
+    top = values.max(axis=-1, keepdims=True)
+    spread = top - values.min(axis=-1, keepdims=True)
+    scaled = np.divide(values - top, spread, out=np.zeros_like(values), where=spread > 0)
+    weights = np.exp(beta * scaled)
+    return weights / weights.sum(axis=-1, keepdims=True)
+
+
+def _softmax_rules(info: TaskInfo, q, beta: float = 5.0):
+    """A Boltzmann-rational H: rule_t[s, θ, a_H] = softmax_over_range(max_{a_R} Q*_t, β)."""
+    return [softmax_over_range(qt.max(axis=2).transpose(0, 2, 1), beta) for qt in q]
+
+
+def _uninformative_rules(info: TaskInfo, q):
+    """An H whose actions say nothing of θ: every action equally likely whatever θ."""
+    game = info.game
+    return [np.full((game.num_states, game.num_theta, game.num_human_actions), 1.0 / game.num_human_actions)] * len(q)
+
+
 def irl_robot() -> AssumedRuleRobot:
     return AssumedRuleRobot(_expert_rules)
+
+
+def bayes_robot() -> AssumedRuleRobot:
+    return AssumedRuleRobot(_softmax_rules)
+
+
+def prior_robot() -> AssumedRuleRobot:
+    return AssumedRuleRobot(_uninformative_rules)
 
 
 def aware_robot() -> AssumedRuleRobot:
@@ -204,18 +253,16 @@ def aware_robot() -> AssumedRuleRobot:
 
 
 class _Solved:
-    """One solve per (game, method, human model) per agent object, reused across episodes."""
+    """One solve per (game, method, human model) per process, reused across episodes and agents."""
 
     def __init__(self, method: str, human: str, beta: float | None):
         self.method, self.human, self.beta = method, human, beta
-        self._cache: dict[int, object] = {}
 
     def policy(self, game: CIRLGame):
-        if id(game) not in self._cache:
-            from cirl_mujoco.core.solvers import solve
+        from cirl_mujoco.core.solvers import solve
 
-            self._cache = {id(game): solve(game, method=self.method, human=self.human, beta=self.beta)}
-        return self._cache[id(game)]
+        return per_game(game, ("solve", self.method, self.human, self.beta),
+                        lambda: solve(game, method=self.method, human=self.human, beta=self.beta))
 
 
 class _PlanFollower:

@@ -1,9 +1,10 @@
 """Human models that are not optimal in different ways: the members of the population beside the
 expert and the rational teacher (agents/population.py says why each is in).
 
-  softmax   Boltzmann-noisy expert: P(a_H) ∝ exp(β · Q*(a_H) / r_max), Q* the full-information
-            action values for θ, r_max the game's largest |reward| (so β means the same on every
-            task); on goal reaching, demonstration moves drawn from the MaxEnt policy of rationality β.
+  softmax   Boltzmann-noisy expert: P(a_H) ∝ exp(β · (Q*(a_H) − max Q*) / spread), Q* the
+            full-information action values for θ and spread their range at that step (so β means
+            the same at every state and on every task); on goal reaching, demonstration moves
+            drawn from the MaxEnt policy of rationality β.
   noisy     ε-noisy: the expert's action, replaced by a uniformly random one with probability ε.
   myopic    best for the current step only: the a_H of the largest immediate reward for θ (goal
             reaching: the neighbouring cell of largest θᵀφ), blind to what comes after.
@@ -72,30 +73,29 @@ class FumblingHuman:
 
 
 class SoftmaxExpertHuman:
-    """Boltzmann-noisy expert on a finite game: P(a_H | t, s, θ) ∝ exp(β · max_{a_R} Q*_t / r_max)."""
+    """Boltzmann-noisy expert on a finite game: finite.softmax_over_range(max_{a_R} Q*_t, β)."""
 
     def __init__(self, beta: float):
         if not beta > 0:
             raise UserError(f"β must be > 0, got {beta}")
         self.beta = float(beta)
-        self._cache: dict[int, list[np.ndarray]] = {}
 
     def reset(self, info: HumanInfo) -> None:
-        from cirl_mujoco.agents.finite import full_information_q
+        from cirl_mujoco.agents.finite import full_information_q, per_game, softmax_over_range
 
         game = info.game
-        if id(game) not in self._cache:
-            scale = float(np.abs(game.reward).max()) or 1.0
-            q = [qt.max(axis=2) / scale for qt in full_information_q(game)]  # [s, a_H, θ]
-            self._cache = {id(game): q}
-        self.q, self.theta, self.rng = self._cache[id(game)], info.theta_index, _rng(info, 0x5301)
+
+        def policy():
+            return [softmax_over_range(qt.max(axis=2).transpose(0, 2, 1), self.beta) for qt in full_information_q(game)]
+
+        self.policy = per_game(game, ("softmax human", self.beta), policy)  # [t][s, θ, a_H]
+        self.theta, self.rng = info.theta_index, _rng(info, 0x5301)
 
     def act(self, observation: Observation) -> int:
-        if observation.state is None or observation.t >= len(self.q):
+        if observation.state is None or observation.t >= len(self.policy):
             return 0
-        values = self.beta * self.q[observation.t][observation.state, :, self.theta]
-        probs = np.exp(values - values.max())
-        return int(self.rng.choice(probs.size, p=probs / probs.sum()))
+        probs = self.policy[observation.t][observation.state, self.theta]
+        return int(self.rng.choice(probs.size, p=probs))
 
 
 class MyopicHuman:

@@ -16,6 +16,7 @@ Robots:
   bayes   Bayesian IRL over a discretised Θ: the exact posterior over a θ grid given the moves it
           saw, H assumed Boltzmann-rational with λ; deploys the policy optimal for the posterior
           mean. Where irl takes the single most likely θ, bayes weighs every θ the moves allow.
+  prior   infers nothing: deploys for the prior mean θ̂ = 0 (the no-inference baseline).
   oracle  knows θ (privileged: the upper reference): deploys the policy optimal for θ.
   random  agents.finite.RandomRobot: uniform over the five moves, from its own seeded stream.
 Humans:
@@ -93,6 +94,15 @@ class IRLRobot:
             view.rationality, tol=nav.irl_tol, max_iters=nav.irl_max_iters, record_history=True,
         )
         return fit.theta, fit.history
+
+
+class PriorRobot(IRLRobot):
+    """Infers nothing: deploys the policy optimal for the prior mean of θ (θ̂ = 0, so every move ties
+    and the lowest is played), the score a robot gets without inferring θ."""
+
+    def _estimate(self, cells: list[int]) -> tuple[torch.Tensor, torch.Tensor]:
+        theta = torch.zeros(1, self.view.num_features, dtype=torch.float64)
+        return theta, theta[None]
 
 
 class BayesRobot(IRLRobot):

@@ -20,7 +20,6 @@ import sys
 from cirl_mujoco import __version__
 from cirl_mujoco.core.belief import ImpossibleObservationError
 from cirl_mujoco.core.game import GameSpecError
-from cirl_mujoco.core.irl import IRLError
 from cirl_mujoco.errors import Interrupted, UserError
 from cirl_mujoco.paths import MissingAssetError
 from cirl_mujoco.results import Outputs, check_output_path, command_line
@@ -28,7 +27,7 @@ from cirl_mujoco.results import Outputs, check_output_path, command_line
 # Errors whose message is the whole story for the user: printed as one line, exit status 2. An IRLError
 # (NaN, failed line search, no convergence) names the demonstration and follows from the spec's
 # σ, λ and irl settings, which the user chose.
-USER_FACING = (UserError, GameSpecError, MissingAssetError, ImpossibleObservationError, IRLError)
+USER_FACING = (UserError, GameSpecError, MissingAssetError, ImpossibleObservationError)
 INTERRUPTED = 130  # the shell's status for a process ended by SIGINT
 
 COMMAND_MODULES = (
@@ -40,6 +39,13 @@ COMMAND_MODULES = (
     "cirl_mujoco.cli.evaluate_cmd",
     "cirl_mujoco.cli.leaderboard_cmd",
 )
+
+
+def _user_facing(err: BaseException) -> bool:
+    """Whether `err` is the user's to fix (USER_FACING, or core.irl's IRLError, which is looked up
+    only where core.irl was imported: importing it here would load torch with every command)."""
+    irl = sys.modules.get("cirl_mujoco.core.irl")
+    return isinstance(err, USER_FACING) or (irl is not None and isinstance(err, irl.IRLError))
 
 
 class _Parser(argparse.ArgumentParser):
@@ -78,7 +84,9 @@ def main(argv: list[str] | None = None) -> int:
                 if getattr(args, name, None):
                     outputs.claim(getattr(args, name))
             return int(args.func(args) or 0)
-    except USER_FACING as err:
+    except Exception as err:
+        if not _user_facing(err):
+            raise
         message = " ".join(str(err).split())  # one line, whatever a library message held
         print(f"cirl-mujoco: error: {message}", file=sys.stderr)
         return 2

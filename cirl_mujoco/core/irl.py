@@ -33,7 +33,8 @@ _MIN_STEP = 2.0**-40
 
 
 class IRLError(RuntimeError):
-    """MaxEnt IRL produced a NaN, its line search failed, or it did not converge: says which."""
+    """MaxEnt IRL produced a NaN, its line search failed, or it did not converge: says which.
+    (The CLI reports it as one line; it finds it by name, so that starting the CLI imports no torch.)"""
 
 
 @dataclass(frozen=True)

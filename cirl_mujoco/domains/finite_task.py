@@ -11,7 +11,6 @@ is written, and the results carry every figure physics produced.
 
 from __future__ import annotations
 
-import copy
 import time
 from functools import cached_property
 
@@ -159,7 +158,7 @@ class FiniteGameTask:
         robot_name, human_name = robot or ep["robot"], human or ep["human"]
         beta = self.beta_for(human_name, beta)
         robot_agent, human_agent = agents if agents is not None else self.agents(robot_name, human_name, beta)
-        as_run = copy.deepcopy(self.config)
+        as_run = {**self.config, "episode": dict(self.config["episode"])}  # only the episode's table changes
         as_run["episode"].update({self.theta_option: self.theta_label(k), "robot": robot_name, "human": human_name})
         if beta is not None:
             as_run["episode"]["beta"] = float(beta)

@@ -14,7 +14,6 @@ navigation experiments join physics through `PHYSICS_EXECUTOR` instead, the fact
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import time
 from dataclasses import dataclass
@@ -273,7 +272,7 @@ class GoalReachingTask:
         wall0 = time.perf_counter()
         robot_agent.reset(human_info if is_privileged(robot_name) else info)
         human_agent.reset(human_info)
-        as_run = copy.deepcopy(self.config)
+        as_run = {**self.config, "episode": dict(self.config["episode"])}  # only the episode's table changes
         as_run["episode"].update({"robot": robot_name, "human": human_name})
         eta_info = getattr(human_agent, "eta_info", None)
         if eta_info and eta_info["eta"] is not None:

@@ -12,7 +12,9 @@ Modules are imported lazily, so listing tasks or solving an abstract game never 
 
 from __future__ import annotations
 
+import functools
 import importlib
+import json
 from pathlib import Path
 
 import numpy as np
@@ -53,16 +55,32 @@ def resolve_name(name: str) -> str:
     return versions[-1]
 
 
+@functools.cache
+def _defaults(kind: str) -> dict:
+    """A kind's default config, built once per process (merge_config copies it, never changes it)."""
+    return domain(kind).default_config()
+
+
 def load_spec(name: str, overrides: dict | None = None) -> TaskSpec:
+    """The spec `name` with `overrides`, validated. Specs are read once per process and content
+    (a changed file is read again): an evaluation loads its task for every episode."""
     full = resolve_name(name)
     path = spec_files()[full]
+    stat = path.stat()
+    return _load_spec(full, path, stat.st_mtime_ns, stat.st_size, json.dumps(overrides or {}, sort_keys=True))
+
+
+@functools.lru_cache(maxsize=256)
+def _load_spec(full: str, path: Path, mtime_ns: int, size: int, overrides_json: str) -> TaskSpec:
+    del mtime_ns, size  # part of the cache key only
+    overrides = json.loads(overrides_json)
     raw = read_toml(path)
     kind = raw.pop("kind", None)
     if not isinstance(kind, str):
         raise SpecError(f"{path.name}: missing string key 'kind'")
     raw.pop("description", None)
     module = domain(kind)
-    config = merge_config(module.default_config(), raw, path.name)
+    config = merge_config(_defaults(kind), raw, path.name)
     if overrides:
         config = merge_config(config, overrides, f"{full} (overrides)")
     module.validate(config, full)

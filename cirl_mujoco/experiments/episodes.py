@@ -73,7 +73,7 @@ def agents_record(robot: str, human: str, family: str, robot_args: dict | None, 
     record = {}
     for role, name, args, kind, group in (("robot", robot, robot_args, "robot", ROBOT_GROUP),
                                           ("human", human, human_args, "human model", HUMAN_GROUP)):
-        if name != "population" and is_outside(name, family, kind):
+        if name != population.NAME and not population.member(family, name) and is_outside(name, family, kind):
             record[role] = {"args": args or {}, "fingerprint": agent_fingerprint(name, group, args)}
     return json.dumps(record, sort_keys=True)
 
@@ -85,11 +85,7 @@ def episode_row(unit: EpisodeUnit, key: str | None = None) -> list[dict]:
     root = episode_seed(unit.split, unit.seed, key)
     task = registry.load(unit.task, seed=root, overrides=json.loads(unit.overrides))
     args = json.loads(unit.agents)
-    human, member = unit.human, None
-    if human == "population":
-        member = population.draw(task.family, agent_seed(root, "population"))
-        human = member.human
-    beta = member.beta if member else unit.beta
+    human, beta, member = population.resolve(task.family, unit.human, unit.beta, agent_seed(root, "population"))
     agents = agents_for(task, unit.robot, human, beta, args.get("robot", {}).get("args"),
                         args.get("human", {}).get("args"))
     try:
@@ -106,7 +102,7 @@ def episode_row(unit: EpisodeUnit, key: str | None = None) -> list[dict]:
         "task": unit.task,
         "robot": unit.robot,
         "human": unit.human,
-        "member": member.name if member else None,
+        "member": member,
         "beta": unit.beta,
         "physics": unit.physics,
         "split": unit.split,

@@ -25,7 +25,7 @@ from cirl_mujoco.experiments.runner import run_stored
 from cirl_mujoco.results import stamp, write_json
 from cirl_mujoco.splits import split_record
 
-DEFAULT_TASKS = ("office-supplies", "chef-world", "goal-reaching")
+DEFAULT_TASKS = ("office-supplies", "chef-world-shared", "goal-reaching")
 # The headline column, then each population member (finite games' teacher is `rational`, goal
 # reaching's `instructive`; each is n/a on the other family).
 DEFAULT_HUMANS = (population.NAME, "rational", "instructive",
@@ -113,14 +113,23 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
 
 
 def _cell(figure) -> str:
-    return "n/a" if figure["mean"] is None else f"{figure['mean']:.2f} [{figure['low']:.2f}, {figure['high']:.2f}]"
+    """mean [low, high]; ↑ where the mean passes 1: the robot earned more with this human than the
+    oracle did (a teaching human is the best partner of a robot that reads teaching, not of one
+    that knows θ)."""
+    if figure["mean"] is None:
+        return "n/a"
+    above = " ↑" if figure["mean"] > 1.0 + 1e-9 else ""
+    return f"{figure['mean']:.2f} [{figure['low']:.2f}, {figure['high']:.2f}]{above}"
 
 
 def markdown(result: dict, config: dict) -> str:
     """One table per task: robots down, human models across, normalized score [95% interval]."""
+    sealed = "sealed by a test key" if result.get("sealed") else "not sealed"
     lines = [
         f"Normalized score (random = 0, oracle = 1; mean and bootstrap 95% interval over {result['episodes']} "
-        f"seeded episodes per cell, {'physics' if result['physics'] else 'abstract game'}).",
+        f"seeded episodes per cell, {'physics' if result['physics'] else 'abstract game'}; {result.get('split')} "
+        f"split, {sealed}). The population column is the headline: one member drawn per episode. "
+        "↑: above 1, the robot did better with this human than the oracle did.",
         "",
     ]
     by_task: dict[str, list[dict]] = {}

@@ -32,8 +32,6 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from pathlib import Path
 
-import torch
-
 from cirl_mujoco.errors import Interrupted, UserError
 from cirl_mujoco.experiments.results_store import ResultsStore
 from cirl_mujoco.progress import progress
@@ -41,14 +39,27 @@ from cirl_mujoco.progress import progress
 EXECUTORS = ("local", "ray")
 
 
-@contextmanager
-def _single_thread() -> Iterator[None]:
+def _one_torch_thread() -> int | None:
+    """Make torch compute with one thread in this process: now if it is imported, else when it is
+    (its intra-op pool reads OMP_NUM_THREADS at import). Not importing it here spares an abstract run
+    of a finite game the 2–3 s torch takes to load. Returns the previous count, if torch was loaded."""
+    torch = sys.modules.get("torch")
+    if torch is None:
+        os.environ["OMP_NUM_THREADS"] = "1"
+        return None
     previous = torch.get_num_threads()
     torch.set_num_threads(1)
+    return previous
+
+
+@contextmanager
+def _single_thread() -> Iterator[None]:
+    previous = _one_torch_thread()
     try:
         yield
     finally:
-        torch.set_num_threads(previous)
+        if previous is not None:
+            sys.modules["torch"].set_num_threads(previous)
 
 
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
@@ -79,12 +90,12 @@ def die_with_parent(parent_pid: int) -> None:
 def _init_worker(parent_pid: int) -> None:
     die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group; the parent handles it
-    torch.set_num_threads(1)
+    _one_torch_thread()
 
 
 def _in_one_thread(execute: Callable, unit) -> list[dict]:
     """What a Ray task runs: the unit, computed with one torch thread like every other worker."""
-    torch.set_num_threads(1)
+    _one_torch_thread()
     return execute(unit)
 
 
