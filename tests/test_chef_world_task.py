@@ -153,3 +153,20 @@ def test_malik_setting_both_move_every_step_in_the_kitchen():
     assert list(physical["pot"].values()) == _executed_adds(physical, 4).tolist()
     assert physical["pot"] == abstract["pot"] and not physical["ruined"]
     assert physical["return"] == pytest.approx(abstract["return"]) and physical["return"] > 0.9
+
+
+def test_trio_episode_in_physics_needs_the_robot_and_pays_what_the_pot_holds():
+    """chef-world-trio: H's two turns cannot complete a three-unit recipe, so a dish that physics
+    completes holds a unit R carried in its fingers; a robot that only waits earns nothing."""
+    task = cirl_mujoco.load("chef-world-trio", seed=0)
+    invariants = GraspInvariants()
+    r = task.run_episode(recipe=0, robot="cirl-exact", human="rational", observer=invariants)
+    assert all(s["status"] == "ok" for s in r["statuses"]) and r["stopped_early"] is None
+    assert list(r["pot"].values()) == _executed_adds(r, 4).tolist()
+    assert r["dish_complete"] and list(r["pot"].values()) == r["recipe_counts"] and r["return"] > 0
+    assert any(s["actor"] == "robot" and s["action"].startswith("add") for s in r["statuses"])
+    assert invariants.active_arm_equalities == 0 and min(invariants.fewest_fingers.values()) >= 2
+    for recipe in range(4):
+        waiting = task.run_episode(recipe=recipe, robot="plugin_agents:FirstActionRobot", human="expert",
+                                   physics=False)
+        assert waiting["return"] == 0.0 and not waiting["dish_complete"]

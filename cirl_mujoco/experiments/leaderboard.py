@@ -25,7 +25,7 @@ from cirl_mujoco.experiments.runner import run_stored
 from cirl_mujoco.results import stamp, write_json
 from cirl_mujoco.splits import split_record
 
-DEFAULT_TASKS = ("office-supplies", "chef-world-shared", "goal-reaching")
+DEFAULT_TASKS = ("office-supplies", "chef-world-shared", "chef-world-trio", "goal-reaching")
 # The headline column, then each population member (finite games' teacher is `rational`, goal
 # reaching's `instructive`; each is n/a on the other family).
 DEFAULT_HUMANS = (population.NAME, "rational", "instructive",
@@ -144,6 +144,9 @@ def markdown(result: dict, config: dict) -> str:
             row = [_cell(cells[(robot, h)]["normalized_score"]) if (robot, h) in cells else "n/a" for h in humans]
             lines.append(f"| {robot}{' (knows θ)' if robot == 'oracle' else ''} | " + " | ".join(row) + " |")
         lines.append("")
+    if any(e["normalized_score"]["mean"] is None for e in result["entries"]):
+        lines += ["n/a in a cell: the references earned the same, so there is no room to score in "
+                  "(a human model with whom no dish can be completed, say).", ""]
     lines += _not_applicable(result["not_applicable"])
     return "\n".join(lines) + "\n"
 
