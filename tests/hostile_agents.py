@@ -116,3 +116,36 @@ class FailsAfterThreeResets(_Base):
         type(self).resets += 1
         if type(self).resets > 3:
             raise RuntimeError("out of episodes")
+
+
+class HalfAnswer(_Base):
+    """Writes the header of a 100-byte answer and one byte of it on the protocol's pipe, then stops:
+    a reader that waits for the rest would hang past any step limit."""
+
+    def act(self, observation):
+        os.write(int(sys.argv[2]), (100).to_bytes(4, "big") + b"[")
+        time.sleep(3600)
+
+
+class DeepAnswer(_Base):
+    """Answers with JSON nested 60,000 deep, which the parser refuses with a RecursionError."""
+
+    def act(self, observation):
+        payload = b"[" * 60_000
+        os.write(int(sys.argv[2]), len(payload).to_bytes(4, "big") + payload)
+        time.sleep(3600)
+
+
+class LeavesAGrandchild(_Base):
+    """Starts a process of its own that would outlive it, and writes its pid to `pidfile`."""
+
+    def __init__(self, pidfile):
+        self.pidfile = pidfile
+
+    def reset(self, info):
+        pid = os.fork()
+        if pid == 0:
+            time.sleep(3600)
+            os._exit(0)
+        with open(self.pidfile, "w") as fh:
+            fh.write(str(pid))

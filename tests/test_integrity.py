@@ -159,6 +159,9 @@ def test_module_attr_resolves_from_the_current_directory_and_takes_arguments(tmp
     (tmp_path / "my_robot.py").write_text((tmp_path / "my_robot.py").read_text() + "\n# edited\n")
     assert cli.main(base) == 0
     assert "found 6 of 9 episodes done" in capsys.readouterr().err
+    (tmp_path / "helper.py").write_text("SCALE = 2\n")  # a module beside it, which it may import
+    assert cli.main(base) == 0
+    assert "found 6 of 9 episodes done" in capsys.readouterr().err
     assert first["summary"]["return"]["n"] == 3
     _one_line_error(capsys, [*base, "--robot-arg", "broken"], "--robot-arg takes KEY=VALUE")
     _one_line_error(capsys, ["evaluate", "chef-world-shared", "--robot", "irl", "--robot-arg", "a=1", "--abstract"],
@@ -190,3 +193,32 @@ def test_population_is_listed_and_drawn_per_episode(tmp_path, capsys):
     for row in rows:
         by_seed.setdefault(row["seed"], set()).add(row["member"])
     assert all(len(m) == 1 for m in by_seed.values())  # the references meet the robot's member
+
+
+@pytest.mark.parametrize("name", ["HalfAnswer", "DeepAnswer"])
+def test_a_malformed_answer_is_the_agents_fault_not_a_hang_or_a_traceback(tmp_path, capsys, name):
+    argv, _ = _evaluate(tmp_path, name, f"hostile_agents:{name}", "--step-timeout", "1")
+    start = time.perf_counter()
+    _one_line_error(capsys, argv, f"robot 'hostile_agents:{name}' failed")
+    assert time.perf_counter() - start < 30
+
+
+def test_closing_an_agent_stops_what_it_started(tmp_path):
+    from cirl_mujoco.agents.registry import make_robot
+
+    pidfile = tmp_path / "pid"
+    robot = make_robot("hostile_agents:LeavesAGrandchild", family="finite", args={"pidfile": str(pidfile)})
+    robot.reset(cirl_mujoco.load("chef-world-small").info(0))
+    pid = int(pidfile.read_text())
+    robot.close()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            state = open(f"/proc/{pid}/status").read().split("State:")[1].split()[0]
+        except FileNotFoundError:
+            break
+        if state == "Z":  # killed, waiting to be reaped by init
+            break
+        time.sleep(0.05)
+    else:
+        raise AssertionError(f"process {pid} outlived the agent that started it")

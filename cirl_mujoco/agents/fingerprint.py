@@ -2,9 +2,10 @@
 
 Rows of an outside agent are keyed by this fingerprint (experiments/episodes.py), so a robot
 retrained or edited under the same name is scored afresh instead of inheriting its old rows. The
-code is found without running it: for `module:attr` the source of the top-level package (every .py
-file under it) or module, looked up from the current directory first, as the sandbox imports it;
-for an entry point the files its distribution installed. A factory argument whose value names an
+code is found without running it, looked up from the current directory first, as the sandbox
+imports it: for `module:attr` in a package, every file under the top-level package (code, data,
+weights shipped with it); for a single module, it and every .py file beside it (the helpers it may
+import); for an entry point the files its distribution installed. A factory argument whose value names an
 existing file or folder (`--robot-arg checkpoint=DIR`) is a checkpoint: its bytes count too.
 Built-in agents have none (their code is the package's, which every result records).
 """
@@ -36,29 +37,31 @@ def _hash_tree(digest, root: Path, suffixes: tuple[str, ...] | None) -> None:
         digest.update(path.read_bytes())
 
 
-def _code_root(name: str, group: str) -> tuple[list[Path], str]:
-    """(the files to hash, how they were found) for an outside agent's name."""
+def _code(name: str, group: str) -> tuple[list[Path], tuple[str, ...] | None]:
+    """(the files or folders to hash, the suffixes that count there: None for all) of an outside
+    agent's name."""
     if ":" not in name:
         for ep in metadata.entry_points(group=group):
             if ep.name == name and ep.dist is not None:
-                files = [Path(ep.dist.locate_file(f)) for f in (ep.dist.files or ()) if str(f).endswith(".py")]
-                return sorted(p for p in files if p.is_file()), f"distribution {ep.dist.name}"
-        return [], "unknown"
+                files = [Path(ep.dist.locate_file(f)) for f in (ep.dist.files or ())]
+                return sorted(p for p in files if p.is_file() and "__pycache__" not in p.parts), None
+        return [], None
     top = name.partition(":")[0].split(".")[0]
     spec = importlib.machinery.PathFinder.find_spec(top, [os.getcwd(), *sys.path])
     if spec is None or spec.origin in (None, "built-in", "frozen"):
-        return [], "unknown"
+        return [], None
     origin = Path(spec.origin)
-    root = origin.parent if spec.submodule_search_locations else origin
-    return [root], str(root)
+    if spec.submodule_search_locations:
+        return [origin.parent], None
+    return sorted(origin.parent.glob("*.py")), (".py",)
 
 
 def agent_fingerprint(name: str, group: str, args: dict | None = None) -> str:
     """16 hex digits naming an outside agent's code and the checkpoints among its `args`."""
     digest = hashlib.sha256(name.encode() + b"\0")
-    files, _ = _code_root(name, group)
-    for path in files:
-        _hash_tree(digest, path, (".py",))
+    paths, suffixes = _code(name, group)
+    for path in paths:
+        _hash_tree(digest, path, suffixes)
     for key, value in sorted((args or {}).items()):
         digest.update(f"{key}={value}\0".encode())
         path = Path(str(value))

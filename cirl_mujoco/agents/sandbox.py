@@ -26,10 +26,11 @@ import pickle
 import signal
 import subprocess
 import sys
+import time
 import weakref
 from dataclasses import dataclass
-from multiprocessing.connection import Connection
 
+from cirl_mujoco.agents.sandbox_child import recv_frame, send_frame
 from cirl_mujoco.errors import AgentFault, UserError
 from cirl_mujoco.splits import scrubbed_environment
 
@@ -50,6 +51,15 @@ def _die_with_parent() -> None:  # runs in the child between fork and exec
         ctypes.CDLL(None).prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
 
 
+def _keep_out_of_this_process() -> None:
+    """Make this (the runner's) process non-dumpable before it starts an agent: a process of the same
+    user can then no longer read its memory or environment through /proc, nor ptrace it (the test key
+    is in both). It does not stop an agent running as root, which may read anything: run entrants as
+    a user of their own."""
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None).prctl(4, 0, 0, 0, 0)  # PR_SET_DUMPABLE
+
+
 class SandboxedAgent:
     """A proxy with `reset(info)` and `act(observation)` for the outside agent `name` ("robot" or
     "human model" is `kind`), built in its own process with the factory's keyword `options`."""
@@ -63,19 +73,21 @@ class SandboxedAgent:
     # --- the child process ----------------------------------------------------------------------
 
     def _start(self) -> None:
+        _keep_out_of_this_process()
         child_in, parent_out = os.pipe()
         parent_in, child_out = os.pipe()
         command = [sys.executable, "-m", "cirl_mujoco.agents.sandbox_child", str(child_in), str(child_out)]
         try:
+            # A session of its own, so that closing it stops whatever the agent started too.
             self._process = subprocess.Popen(
                 command, pass_fds=(child_in, child_out), env=scrubbed_environment(), stdin=subprocess.DEVNULL,
-                preexec_fn=_die_with_parent,
+                preexec_fn=_die_with_parent, start_new_session=True,
             )
         finally:
             os.close(child_in)
             os.close(child_out)
         self._pid = os.getpid()
-        self._rx, self._tx = Connection(parent_in, writable=False), Connection(parent_out, readable=False)
+        self._rx, self._tx = parent_in, parent_out
         self._sent_game = None
         _LIVE.add(self)
         self._ask(("build", self.name, self.kind, self.options, list(sys.path)), self.limits.setup,
@@ -88,20 +100,24 @@ class SandboxedAgent:
         over as shared memory); answers come back as JSON of [status, value], which a hostile
         child cannot turn into code here the way a pickle could."""
         try:
-            self._tx.send_bytes(pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL))
-        except (BrokenPipeError, OSError):
+            send_frame(self._tx, pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL))
+        except OSError:
             raise self._fault(step, self._exit_cause()) from None
-        if not self._rx.poll(limit):
-            self.close()
-            raise self._fault(step, f"did not answer within {limit:g} s")
         try:
-            answer = json.loads(self._rx.recv_bytes(maxlength=_MAX_ANSWER))
-            status, value = answer
-            if status not in ("ok", "fault", "refused"):
-                raise ValueError(status)
+            raw = recv_frame(self._rx, time.monotonic() + limit, _MAX_ANSWER)
+        except TimeoutError:
+            self.close()
+            raise self._fault(step, f"did not answer within {limit:g} s") from None
         except (EOFError, OSError):
             raise self._fault(step, self._exit_cause()) from None
-        except (ValueError, TypeError):
+        except ValueError:
+            self.close()
+            raise self._fault(step, "answered something that is not a protocol message") from None
+        try:
+            status, value = json.loads(raw)
+            if status not in ("ok", "fault", "refused"):
+                raise ValueError(status)
+        except (ValueError, TypeError, RecursionError):
             self.close()
             raise self._fault(step, "answered something that is not a protocol message") from None
         if status == "ok":
@@ -129,7 +145,7 @@ class SandboxedAgent:
         and so does one whose child was stopped after a fault."""
         if os.getpid() != self._pid:
             for end in (self._tx, self._rx):
-                end.close()  # this process's copies only; the parent's child is not ours to stop
+                os.close(end)  # this process's copies only; the parent's child is not ours to stop
             self._process = None
         if self._process is None:
             self._start()
@@ -152,9 +168,11 @@ class SandboxedAgent:
         if process is None or os.getpid() != self._pid:
             return
         for end in (self._tx, self._rx):
-            end.close()
-        if process.poll() is None:
-            process.kill()
+            os.close(end)
+        try:
+            os.killpg(process.pid, signal.SIGKILL)  # the agent and anything it started in its session
+        except ProcessLookupError:
+            pass
         process.wait()
 
     def __del__(self):

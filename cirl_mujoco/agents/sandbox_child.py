@@ -15,12 +15,47 @@ import json
 import os
 import pickle
 import reprlib
+import select
 import signal
+import struct
 import sys
+import time
 from importlib import metadata
-from multiprocessing.connection import Connection
 
 GROUPS = {"robot": "cirl_mujoco.robots", "human model": "cirl_mujoco.humans"}
+_HEADER = struct.Struct("!I")
+
+
+def send_frame(fd: int, payload: bytes) -> None:
+    """One message: its length (4 bytes, big-endian), then its bytes."""
+    data = memoryview(_HEADER.pack(len(payload)) + payload)
+    while data:
+        data = data[os.write(fd, data):]
+
+
+def recv_frame(fd: int, deadline: float | None = None, limit: int | None = None) -> bytes:
+    """One whole message, read as it arrives. TimeoutError when `deadline` (time.monotonic) passes
+    before all of it has (a sender that writes half a message and stops cannot hang the reader),
+    EOFError when the other end closed, ValueError when it announces more than `limit` bytes."""
+
+    def read(count: int) -> bytes:
+        chunks, left = [], count
+        while left:
+            if deadline is not None:
+                wait = deadline - time.monotonic()
+                if wait <= 0 or not select.select([fd], [], [], wait)[0]:
+                    raise TimeoutError
+            chunk = os.read(fd, min(left, 1 << 20))
+            if not chunk:
+                raise EOFError
+            chunks.append(chunk)
+            left -= len(chunk)
+        return b"".join(chunks)
+
+    (length,) = _HEADER.unpack(read(_HEADER.size))
+    if limit is not None and length > limit:
+        raise ValueError(f"a message of {length} bytes")
+    return read(length)
 
 
 def _factory(name: str, kind: str):
@@ -80,13 +115,14 @@ def _action(value):
 
 def main(argv: list[str]) -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the runner's to handle; it stops us
-    rx, tx = Connection(int(argv[0]), writable=False), Connection(int(argv[1]), readable=False)
+    rx, tx = int(argv[0]), int(argv[1])
     os.dup2(2, 1)  # the agent's prints go to stderr, never into anything the runner writes
+
     def receive():
-        return pickle.loads(rx.recv_bytes())
+        return pickle.loads(recv_frame(rx))
 
     def send(answer) -> None:
-        tx.send_bytes(json.dumps(list(answer)).encode())
+        send_frame(tx, json.dumps(list(answer)).encode())
 
     _, name, kind, options, runner_path = receive()
     # The runner's import path (where it found its plug-ins), after the current directory.

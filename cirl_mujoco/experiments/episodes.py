@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cirl_mujoco import __version__
 from cirl_mujoco.agents import population
 from cirl_mujoco.domains import registry
 from cirl_mujoco.errors import AgentFault, UserError
@@ -58,7 +59,7 @@ class EpisodeUnit:
     def uid(self) -> str:
         where = "physics" if self.physics else "abstract"
         beta = "" if self.beta is None else f"/beta={self.beta!r}"
-        extra = json.dumps([self.overrides, self.key, self.agents])
+        extra = json.dumps([self.overrides, self.key, self.agents, __version__])  # new code, new rows
         digest = hashlib.sha256(extra.encode()).hexdigest()[:12]
         return f"{self.task}/{self.human}{beta}/{self.robot}/{where}/{self.split}/{self.seed}/{digest}"
 
