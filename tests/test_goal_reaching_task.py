@@ -108,3 +108,16 @@ def test_the_cross_validated_eta_is_cached_and_says_so(tmp_path, monkeypatch):
     result = task.run_episode(human="instructive", features=2)
     assert result["eta"]["source"] == "cross-validation" and result["eta"]["cached"] is True
     assert result["eta"]["eta"] == first["eta"]
+
+
+def test_physical_episode_with_ten_features_and_the_bayes_robot():
+    """goal-reaching-k10 (a default leaderboard task) in physics: ten RBF markers in the reach scene,
+    the bayes robot deploying on its posterior mean, every move read back where it was planned."""
+    task = cirl_mujoco.load("goal-reaching-k10", seed=2)
+    r = task.run_episode(robot="bayes", human="expert")
+    assert len(r["theta"]) == len(r["theta_hat"]) == 10
+    assert [s["status"] for s in r["statuses"]] == ["ok"] * 18 and r["stopped_early"] is None
+    assert r["demonstration"]["realized"] == r["demonstration"]["planned"] == r["demonstration"]["observed"]
+    assert r["deployment"]["realized"] == r["deployment"]["planned"]
+    assert r["rewards"][:8] == [0.0] * 8 and r["return"] == pytest.approx(sum(r["rewards"][8:]))
+    assert np.all(np.abs(r["theta_hat"]) <= 1.0)

@@ -107,13 +107,13 @@ class PriorRobot(IRLRobot):
 
 class BayesRobot(IRLRobot):
     """Bayesian IRL over a discretised Θ: the exact posterior over a grid of θ in [−1, 1]^k
-    (`points` per coordinate; where that grid would pass MAX_CANDIDATES points, as many uniform
+    (`points` per coordinate; where that grid would pass MAX_CANDIDATES = 2,048 points, as many uniform
     draws from R's own seed), each weighted by the likelihood of the moves R saw under the MaxEnt
     policy of rationality λ for it (a Boltzmann-rational H, not an optimal one); then it deploys the
     policy optimal for the posterior mean, which is optimal for the posterior because the reward
     is linear in θ. `posterior` holds the weights, `candidates` the θ grid."""
 
-    MAX_CANDIDATES = 4096
+    MAX_CANDIDATES = 2048
 
     def __init__(self, points: int = 5):
         self.points = int(points)
