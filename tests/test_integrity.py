@@ -48,6 +48,18 @@ def test_a_robot_cannot_compute_theta_from_its_seed():
         assert len({robot, human, r}) == 3 and robot == agent_seed(r, "robot")
 
 
+def test_what_a_finite_game_robot_is_told_is_the_same_in_every_episode_but_its_seed():
+    """Nothing episode-specific rides in TaskInfo on a finite game: pickled without its seed, R's
+    info is the same bytes for any two episodes, so no field can carry θ or the root."""
+    import dataclasses
+    import pickle
+
+    for name in ("office-supplies", "chef-world-shared"):
+        task = cirl_mujoco.load(name)
+        told = {pickle.dumps(dataclasses.replace(task.info(episode_seed("test", i)), seed=0)) for i in range(5)}
+        assert len(told) == 1
+
+
 def test_the_theta_sampler_cheat_scores_like_a_guess(tmp_path, capsys):
     argv, out = _evaluate(tmp_path, "cheat", "hostile_agents:SamplesTheta", episodes=12)
     assert cli.main(argv) == 0

@@ -24,6 +24,7 @@ from importlib import metadata
 
 GROUPS = {"robot": "cirl_mujoco.robots", "human model": "cirl_mujoco.humans"}
 _HEADER = struct.Struct("!I")
+_CLAIMS_PRIVILEGE = "claims privilege (privileged = True); only the built-in oracle is given θ"
 
 
 def send_frame(fd: int, payload: bytes) -> None:
@@ -81,7 +82,7 @@ def _build(name: str, kind: str, options: dict):
     except Exception as err:  # noqa: BLE001 - any failure to import is the agent's, reported in one line
         return None, ("refused", f"cannot import: {type(err).__name__}: {err}")
     if getattr(factory, "privileged", False):
-        return None, ("refused", "claims privilege (privileged = True); only the built-in oracle is given θ")
+        return None, ("refused", _CLAIMS_PRIVILEGE)
     if options:
         try:
             params = inspect.signature(factory).parameters
@@ -96,7 +97,7 @@ def _build(name: str, kind: str, options: dict):
     except Exception as err:  # noqa: BLE001
         return None, ("fault", f"its factory raised {type(err).__name__}: {err}")
     if getattr(agent, "privileged", False):
-        return None, ("refused", "claims privilege (privileged = True); only the built-in oracle is given θ")
+        return None, ("refused", _CLAIMS_PRIVILEGE)
     missing = [m for m in ("reset", "act") if not callable(getattr(agent, m, None))]
     if missing:
         return None, ("refused", f"has no {' or '.join(m + '()' for m in missing)} method "
