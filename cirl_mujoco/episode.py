@@ -17,7 +17,7 @@ from typing import Protocol
 
 import numpy as np
 
-from cirl_mujoco.agents.protocol import Human, Observation, Robot
+from cirl_mujoco.agents.protocol import Human, Observation, Robot, is_action_index
 from cirl_mujoco.core.game import CIRLGame
 from cirl_mujoco.errors import AgentFault
 
@@ -217,7 +217,7 @@ def agent_label(agent, kind: str) -> str:
 def checked_action(value, count: int, agent: str, t: int) -> int:
     """`value` as an action index, or the agent's fault: an integer (numpy's too, never a bool) in
     0..count-1. A float is not truncated, None or a string not taken for 0."""
-    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)) and 0 <= value < count:
+    if is_action_index(value) and 0 <= value < count:
         return int(value)
     what = f"{type(value).__name__} {reprlib.repr(value)}"
     raise AgentFault(agent, t, f"returned {what}, not an action in 0..{count - 1}")

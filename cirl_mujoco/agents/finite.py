@@ -120,26 +120,6 @@ class RandomRobot:
         return int(self.rng.integers(self.actions))
 
 
-class OracleRobot:
-    """Knows θ: plays its part of the full-information team optimum at (t, s) (ties: lowest a_R).
-    Privileged, so it is an upper reference, not an entrant."""
-
-    def __init__(self):
-        self._q: dict[int, list[np.ndarray]] = {}
-
-    def reset(self, info: HumanInfo) -> None:
-        game = info.game
-        if id(game) not in self._q:
-            self._q = {id(game): full_information_q(game)}
-        self.q, self.theta = self._q[id(game)], info.theta_index
-
-    def act(self, observation: Observation) -> int:
-        if observation.state is None or observation.t >= len(self.q):
-            return 0
-        joint = self.q[observation.t][observation.state, :, :, self.theta]
-        return _first_best(joint.max(axis=0))
-
-
 _PER_GAME: dict[tuple, tuple] = {}  # (id(game), what) -> (game, value): see per_game
 
 
@@ -155,6 +135,25 @@ def per_game(game, what: tuple, compute):
     return hit[1]
 
 
+def shared_full_information_q(game: CIRLGame) -> list[np.ndarray]:
+    """full_information_q(game), once per game object in this process (per_game)."""
+    return per_game(game, ("full-information q",), lambda: full_information_q(game))
+
+
+class OracleRobot:
+    """Knows θ: plays its part of the full-information team optimum at (t, s) (ties: lowest a_R).
+    Privileged, so it is an upper reference, not an entrant."""
+
+    def reset(self, info: HumanInfo) -> None:
+        self.q, self.theta = shared_full_information_q(info.game), info.theta_index
+
+    def act(self, observation: Observation) -> int:
+        if observation.state is None or observation.t >= len(self.q):
+            return 0
+        joint = self.q[observation.t][observation.state, :, :, self.theta]
+        return _first_best(joint.max(axis=0))
+
+
 class _Rules:
     """The full-information Q and an assumed human rule, built once per game and reused."""
 
@@ -163,7 +162,7 @@ class _Rules:
 
     def of(self, info: TaskInfo) -> tuple[list[np.ndarray], list[np.ndarray]]:
         game = info.game
-        q = per_game(game, ("full-information q",), lambda: full_information_q(game))
+        q = shared_full_information_q(game)
         rules = per_game(game, ("rules", self._rules.__name__, info.human_tie_preference),
                          lambda: self._rules(info, q))
         return q, rules
@@ -225,9 +224,20 @@ def softmax_over_range(values: np.ndarray, beta: float) -> np.ndarray:
     return weights / weights.sum(axis=-1, keepdims=True)
 
 
+def softmax_policy(game: CIRLGame, beta: float) -> list[np.ndarray]:
+    """A Boltzmann-rational H's policy [t][s, θ, a_H] = softmax_over_range(max_{a_R} Q*_t, β), once
+    per game and β in this process: the bayes robot's likelihood and the softmax human's play."""
+
+    def compute():
+        return [softmax_over_range(qt.max(axis=2).transpose(0, 2, 1), beta) for qt in shared_full_information_q(game)]
+
+    return per_game(game, ("softmax policy", beta), compute)
+
+
 def _softmax_rules(info: TaskInfo, q, beta: float = 5.0):
-    """A Boltzmann-rational H: rule_t[s, θ, a_H] = softmax_over_range(max_{a_R} Q*_t, β)."""
-    return [softmax_over_range(qt.max(axis=2).transpose(0, 2, 1), beta) for qt in q]
+    """A Boltzmann-rational H (the bayes robot's model of H)."""
+    del q  # the same Q*, shared: softmax_policy
+    return softmax_policy(info.game, beta)
 
 
 def _uninformative_rules(info: TaskInfo, q):

@@ -73,7 +73,7 @@ class FumblingHuman:
 
 
 class SoftmaxExpertHuman:
-    """Boltzmann-noisy expert on a finite game: finite.softmax_over_range(max_{a_R} Q*_t, β)."""
+    """Boltzmann-noisy expert on a finite game: plays finite.softmax_policy(game, β)."""
 
     def __init__(self, beta: float):
         if not beta > 0:
@@ -81,14 +81,9 @@ class SoftmaxExpertHuman:
         self.beta = float(beta)
 
     def reset(self, info: HumanInfo) -> None:
-        from cirl_mujoco.agents.finite import full_information_q, per_game, softmax_over_range
+        from cirl_mujoco.agents.finite import softmax_policy
 
-        game = info.game
-
-        def policy():
-            return [softmax_over_range(qt.max(axis=2).transpose(0, 2, 1), self.beta) for qt in full_information_q(game)]
-
-        self.policy = per_game(game, ("softmax human", self.beta), policy)  # [t][s, θ, a_H]
+        self.policy = softmax_policy(info.game, self.beta)  # [t][s, θ, a_H]
         self.theta, self.rng = info.theta_index, _rng(info, 0x5301)
 
     def act(self, observation: Observation) -> int:

@@ -83,6 +83,13 @@ class Human(Protocol):
     def act(self, observation: Observation) -> int: ...
 
 
+def is_action_index(value) -> bool:
+    """Whether an agent's answer is an integer (Python's or numpy's, never a bool): what `act` must
+    return. Checked where the runner takes it (episode.checked_action) and where the sandbox sends
+    it (agents/sandbox_child.py); a float is never truncated into one."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
 def noisy_likelihood(likelihood: np.ndarray, epsilon: float, num_actions: int) -> np.ndarray:
     """P(observed a_H | θ) when, with probability ε, execution replaces H's action by a uniformly
     random one: (1 − ε)·P(a_H | θ) + ε / |A_H|. With ε > 0 no observation is impossible, so an

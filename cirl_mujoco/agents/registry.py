@@ -19,14 +19,14 @@ KEY=VALUE pairs; only the registry's PRIVILEGED robots (the built-in oracle) are
 from __future__ import annotations
 
 import importlib
-import inspect
 from importlib import metadata
 
 from cirl_mujoco.agents import finite, imperfect
 from cirl_mujoco.agents.sandbox import Limits
+from cirl_mujoco.agents.sandbox_child import GROUPS, options_not_taken
 from cirl_mujoco.errors import OtherFamilyError, UnknownNameError, UserError
 
-ROBOT_GROUP, HUMAN_GROUP = "cirl_mujoco.robots", "cirl_mujoco.humans"
+ROBOT_GROUP, HUMAN_GROUP = GROUPS["robot"], GROUPS["human model"]
 FAMILIES = {
     "finite": "finite CIRL games (office supplies, ChefWorld)",
     "navigation": "the navigation game (goal reaching)",
@@ -108,9 +108,10 @@ def _entry_points(group: str) -> dict:
     return {ep.name: ep for ep in metadata.entry_points(group=group)}
 
 
-def is_outside(name: str, family: str, kind: str) -> bool:
-    """Whether `name` is an outside agent (an entry point or module:attr), played in a sandbox."""
-    return name not in FACTORIES[kind][family] and not any(name in t for t in FACTORIES[kind].values())
+def is_outside(name: str, kind: str) -> bool:
+    """Whether `name` is an outside agent (an entry point or module:attr), played in a sandbox: a
+    built-in of any game family is not."""
+    return not any(name in table for table in FACTORIES[kind].values())
 
 
 def _resolve(name: str, family: str, kind: str, group: str):
@@ -150,12 +151,9 @@ def _build(factory, name: str, kind: str, options: dict, args: dict | None, limi
     if args:
         flag = "--robot-arg" if kind == "robot" else "--human-arg"
         raise UserError(f"{kind} '{name}' is built in and takes no {flag} (its options are flags such as --beta)")
-    if given:
-        params = inspect.signature(factory).parameters
-        takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
-        extra = sorted(k for k in given if k not in params and not takes_any)
-        if extra:
-            raise UserError(f"{kind} '{name}' takes no option {', '.join('--' + k for k in extra)}")
+    extra = options_not_taken(factory, given)
+    if extra:
+        raise UserError(f"{kind} '{name}' takes no option {', '.join('--' + k for k in extra)}")
     return factory(**given)
 
 

@@ -22,6 +22,7 @@ import sys
 import time
 from importlib import metadata
 
+# The entry-point groups outside agents are registered under (agents/registry.py reads them here).
 GROUPS = {"robot": "cirl_mujoco.robots", "human model": "cirl_mujoco.humans"}
 _HEADER = struct.Struct("!I")
 _CLAIMS_PRIVILEGE = "claims privilege (privileged = True); only the built-in oracle is given θ"
@@ -75,6 +76,18 @@ def _factory(name: str, kind: str):
         raise LookupError(f"module {module_name} has no attribute {attr}") from None
 
 
+def options_not_taken(factory, names) -> list[str]:
+    """The names among `names` that `factory` takes no keyword argument for (sorted); none where it
+    takes **kwargs or its signature cannot be read. The registry's check for built-ins too."""
+    try:
+        params = inspect.signature(factory).parameters
+    except (TypeError, ValueError):
+        return []
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return []
+    return sorted(k for k in names if k not in params)
+
+
 def _build(name: str, kind: str, options: dict):
     """(agent, None), or (None, (status, message)) saying why there is none."""
     try:
@@ -83,15 +96,9 @@ def _build(name: str, kind: str, options: dict):
         return None, ("refused", f"cannot import: {type(err).__name__}: {err}")
     if getattr(factory, "privileged", False):
         return None, ("refused", _CLAIMS_PRIVILEGE)
-    if options:
-        try:
-            params = inspect.signature(factory).parameters
-        except (TypeError, ValueError):
-            params = {}
-        takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
-        extra = sorted(k for k in options if k not in params and not takes_any)
-        if extra:
-            return None, ("refused", f"its factory takes no argument {', '.join(extra)}")
+    extra = options_not_taken(factory, options)
+    if extra:
+        return None, ("refused", f"its factory takes no argument {', '.join(extra)}")
     try:
         agent = factory(**options)
     except Exception as err:  # noqa: BLE001
@@ -107,9 +114,9 @@ def _build(name: str, kind: str, options: dict):
 
 def _action(value):
     """An integer action as ("ok", int); anything else as ("fault", what it was)."""
-    import numpy as np
+    from cirl_mujoco.agents.protocol import is_action_index
 
-    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
+    if is_action_index(value):
         return "ok", int(value)
     return "fault", f"returned {type(value).__name__} {reprlib.repr(value)}, not an integer action"
 

@@ -74,7 +74,7 @@ def agents_record(robot: str, human: str, family: str, robot_args: dict | None, 
     record = {}
     for role, name, args, kind, group in (("robot", robot, robot_args, "robot", ROBOT_GROUP),
                                           ("human", human, human_args, "human model", HUMAN_GROUP)):
-        if name != population.NAME and not population.member(family, name) and is_outside(name, family, kind):
+        if name != population.NAME and not population.member(family, name) and is_outside(name, kind):
             record[role] = {"args": args or {}, "fingerprint": agent_fingerprint(name, group, args)}
     return json.dumps(record, sort_keys=True)
 

@@ -81,10 +81,13 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     entries, skipped = plan(config)
     families = {e["task"]: e["family"] for e in entries}
 
+    @functools.cache
+    def agents(task, human, robot):  # an outside agent's code is fingerprinted once a cell, not an episode
+        return agents_record(robot, human, families[task], None, None)
+
     def unit(task, human, beta, robot, i):
-        agents = agents_record(robot, human, families[task], None, None)
         return EpisodeUnit(task, robot, human, config["seed"] + i, config["physics"], beta, "{}", config["split"],
-                           config["key_fingerprint"], agents)
+                           config["key_fingerprint"], agents(task, human, robot))
 
     wanted = {(e["task"], e["human"], e["beta"], robot) for e in entries for robot in (e["robot"], *REFERENCES)}
     units = [unit(*cell, i) for cell in sorted(wanted, key=str) for i in range(episodes)]
