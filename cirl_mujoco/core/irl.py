@@ -208,8 +208,11 @@ def _newton_direction(theta, grad, hessian, projected, bound):
         free[:, None, :], 1e-10 * scale, torch.ones_like(hessian)
     )
     rhs = torch.where(free, grad, torch.zeros_like(grad))
-    newton = -torch.linalg.solve(reduced, rhs[..., None])[..., 0]
-    return torch.where(free, newton, -grad), pinned
+    solution, info = torch.linalg.solve_ex(reduced, rhs[..., None])
+    if bool((info != 0).any()) or not bool(torch.isfinite(solution).all()):
+        raise IRLError("MaxEnt IRL: the Newton system is singular or not finite (the rationality λ or the "
+                       "rewards are too large for float64)")
+    return torch.where(free, -solution[..., 0], -grad), pinned
 
 
 def _line_search(objective, idx, theta, f, grad, direction, pinned, bound, it):
