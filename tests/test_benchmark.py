@@ -19,10 +19,16 @@ def _evaluate(tmp_path, name, robot, *extra, task="chef-world-small"):
 def test_the_references_score_exactly_zero_and_one(tmp_path):
     oracle = _evaluate(tmp_path, "o", "oracle", "--human", "boltzmann", "--beta", "1")
     random = _evaluate(tmp_path, "r", "random", "--human", "boltzmann", "--beta", "1")
+    prior = _evaluate(tmp_path, "p", "prior", "--human", "boltzmann", "--beta", "1")
     assert oracle["summary"]["normalized_score"]["mean"] == 1.0
-    assert random["summary"]["normalized_score"]["mean"] == 0.0
+    floor = oracle["summary"]["floor"]
+    assert floor in ("random", "prior")
+    scores = {"random": random, "prior": prior}
+    assert scores[floor]["summary"]["normalized_score"]["mean"] == 0.0
+    other = "prior" if floor == "random" else "random"
+    assert scores[other]["summary"]["normalized_score"]["mean"] <= 0.0
     # the same seeds, the same reference episodes
-    assert oracle["summary"]["references"] == random["summary"]["references"]
+    assert oracle["summary"]["references"] == random["summary"]["references"] == prior["summary"]["references"]
     assert [e["seed"] for e in oracle["episodes"]] == list(range(6))
 
 
@@ -37,7 +43,10 @@ def test_goal_reaching_is_scored_between_its_references(tmp_path, where):
 
     results = {robot: evaluate(robot) for robot in ("oracle", "random", "irl")}
     assert results["oracle"]["summary"]["normalized_score"]["mean"] == 1.0
-    assert results["random"]["summary"]["normalized_score"]["mean"] == 0.0
+    random = results["random"]["summary"]
+    assert random["normalized_score"]["mean"] == (0.0 if random["floor"] == "random" else pytest.approx(
+        (random["references"]["random"]["mean"] - random["references"]["prior"]["mean"])
+        / (random["references"]["oracle"]["mean"] - random["references"]["prior"]["mean"])))
     irl = results["irl"]
     assert irl["summary"]["references"] == results["oracle"]["summary"]["references"]
     assert {e["seed"] for e in irl["episodes"]} == set(range(4)) and len(irl["episodes"][0]["theta"]) == 3
@@ -54,14 +63,18 @@ def test_evaluate_reports_episodes_and_a_summary_and_resumes(tmp_path, capsys):
     assert first["summary"]["normalized_score"]["mean"] == pytest.approx(1.0)  # the optimum, as the oracle
     capsys.readouterr()
     again = _evaluate(tmp_path, "e", "cirl-exact", "--human", "rational")
-    assert "found 18 of 18 episodes done" in capsys.readouterr().err
+    assert "found 24 of 24 episodes done" in capsys.readouterr().err
     assert again["episodes"] == first["episodes"]
 
 
-def test_normalized_score_is_the_references_ratio():
-    paired = np.array([[2.0, 1.0, 5.0], [4.0, 1.0, 5.0]])
-    assert normalized(paired) == pytest.approx((3.0 - 1.0) / (5.0 - 1.0))
-    assert np.isnan(normalized(np.array([[1.0, 1.0, 1.0]])))
+def test_normalized_score_is_measured_from_the_better_of_the_two_theta_blind_references():
+    # columns: robot, random, prior, oracle
+    paired = np.array([[2.0, 1.0, 0.0, 5.0], [4.0, 1.0, 0.0, 5.0]])
+    assert normalized(paired) == pytest.approx((3.0 - 1.0) / (5.0 - 1.0))  # random is the floor
+    paired[:, 2] = 2.0
+    assert normalized(paired) == pytest.approx((3.0 - 2.0) / (5.0 - 2.0))  # prior is the floor
+    assert np.isnan(normalized(np.array([[1.0, 1.0, 1.0, 1.0]])))
+    assert np.isnan(normalized(np.array([[1.0, 0.0, 2.0, 1.5]])))  # the oracle below the floor: no room
 
 
 def test_a_plug_in_robot_is_scored_like_a_built_in(tmp_path):
@@ -89,7 +102,9 @@ def test_leaderboard_writes_its_table_and_says_what_does_not_apply(tmp_path):
     assert (out / "leaderboard.png").stat().st_size > 0
     cells = {(e["task"], e["robot"], e["human"]): e for e in result["entries"]}
     assert cells[("office-supplies-v1", "oracle", "expert")]["normalized_score"]["mean"] == 1.0
-    assert cells[("office-supplies-v1", "random", "expert")]["normalized_score"]["mean"] == 0.0
+    floor = cells[("office-supplies-v1", "random", "expert")]["floor"]
+    assert floor == "prior"  # the prior robot's (50,50) beats a random pick of R's three actions
+    assert cells[("office-supplies-v1", "random", "expert")]["normalized_score"]["mean"] < 0.0
     skipped = {(s["task"], s["robot"], s["human"]) for s in result["not_applicable"]}
     assert ("chef-world-small-v1", "aware", "expert") in skipped
     assert ("chef-world-small-v1", "irl", "best-response") in skipped

@@ -60,11 +60,20 @@ def test_what_a_finite_game_robot_is_told_is_the_same_in_every_episode_but_its_s
         assert len(told) == 1
 
 
-def test_the_theta_sampler_cheat_scores_like_a_guess(tmp_path, capsys):
-    argv, out = _evaluate(tmp_path, "cheat", "hostile_agents:SamplesTheta", episodes=12)
+@pytest.mark.parametrize("robot, task", [
+    ("hostile_agents:SamplesTheta", "chef-world-shared"),  # the task's own θ sampler on its seed
+    ("plugin_agents:FirstActionRobot", "chef-world-shared"),  # only ever waits: H can cook alone here
+    ("plugin_agents:FirstActionRobot", "chef-world-trio"),
+    ("plugin_agents:FirstActionRobot", "office-supplies"),
+])
+def test_a_robot_that_infers_nothing_earns_no_score(tmp_path, robot, task):
+    """The floor is the better of the two θ-blind references, so neither a guess of θ nor doing no
+    harm scores: before, the sampler scored 1.00 (its seed was the episode's) and the waiter 0.83."""
+    argv, out = _evaluate(tmp_path, "blind", robot, task=task, episodes=30)
+    argv[argv.index("expert")] = "population"
     assert cli.main(argv) == 0
-    score = json.loads((out / "evaluate.json").read_text())["summary"]["normalized_score"]["mean"]
-    assert score < 0.8  # it scored 1.00 when its seed was the episode's
+    score = json.loads((out / "evaluate.json").read_text())["summary"]["normalized_score"]
+    assert score["mean"] <= 1e-12, score
 
 
 def test_splits_are_disjoint_and_a_key_makes_the_test_split_unpredictable():
@@ -164,16 +173,16 @@ def test_module_attr_resolves_from_the_current_directory_and_takes_arguments(tmp
     assert cli.main(base) == 0
     first = json.loads((tmp_path / "ev" / "evaluate.json").read_text())
     assert cli.main(base) == 0
-    assert "found 9 of 9 episodes done" in capsys.readouterr().err  # same code, same checkpoint: reused
+    assert "found 12 of 12 episodes done" in capsys.readouterr().err  # same code, same checkpoint: reused
     (tmp_path / "ckpt" / "weights.bin").write_bytes(b"v2")  # retrained under the same name
     assert cli.main(base) == 0
-    assert "found 6 of 9 episodes done" in capsys.readouterr().err  # the references only
+    assert "found 9 of 12 episodes done" in capsys.readouterr().err  # the references only
     (tmp_path / "my_robot.py").write_text((tmp_path / "my_robot.py").read_text() + "\n# edited\n")
     assert cli.main(base) == 0
-    assert "found 6 of 9 episodes done" in capsys.readouterr().err
+    assert "found 9 of 12 episodes done" in capsys.readouterr().err
     (tmp_path / "helper.py").write_text("SCALE = 2\n")  # a module beside it, which it may import
     assert cli.main(base) == 0
-    assert "found 6 of 9 episodes done" in capsys.readouterr().err
+    assert "found 9 of 12 episodes done" in capsys.readouterr().err
     assert first["summary"]["return"]["n"] == 3
     _one_line_error(capsys, [*base, "--robot-arg", "broken"], "--robot-arg takes KEY=VALUE")
     _one_line_error(capsys, ["evaluate", "chef-world-shared", "--robot", "irl", "--robot-arg", "a=1", "--abstract"],
@@ -186,7 +195,7 @@ def test_a_narrower_leaderboard_reuses_the_rows_it_shares(tmp_path, capsys):
     assert cli.main([*base, "--robots", "irl", "cirl-exact", "--humans", "expert", "rational"]) == 0
     capsys.readouterr()
     assert cli.main([*base, "--robots", "irl", "--humans", "expert"]) == 0
-    assert "found 6 of 6 episodes done" in capsys.readouterr().err
+    assert "found 8 of 8 episodes done" in capsys.readouterr().err
 
 
 def test_population_is_listed_and_drawn_per_episode(tmp_path, capsys):

@@ -134,24 +134,37 @@ def bootstrap(values, statistic, seed: int = 0, draws: int = 2000) -> dict:
             "high": float(np.quantile(samples, 0.975)), "n": n}
 
 
+# The references a score is measured between, in a row's column order after the robot. The floor is
+# the better of the two robots that never infer θ (random and prior) on the cell's episodes, so that
+# no θ-blind policy of the built-ins scores above 0: a robot that only waits, or only acts on the
+# prior, earns the floor, not credit. The oracle (knows θ) is 1.
+REFERENCES = ("random", "prior", "oracle")
+FLOORS = ("random", "prior")
+
+
 def normalized(paired: np.ndarray) -> float:
-    """(mean return − random's) / (oracle's − random's) over rows [robot, random, oracle]; NaN when the
-    references tie (no room between them to score in)."""
-    robot, random, oracle = paired.mean(axis=0)
-    span = oracle - random
-    return float((robot - random) / span) if abs(span) > 1e-12 * max(1.0, abs(oracle)) else float("nan")
+    """(mean return − floor) / (oracle's − floor) over rows [robot, random, prior, oracle], the floor
+    being the larger of random's and prior's mean returns; NaN when the oracle does not beat the floor
+    (no room to score in)."""
+    robot, random, prior, oracle = paired.mean(axis=0)
+    floor = max(random, prior)
+    span = oracle - floor
+    return float((robot - floor) / span) if span > 1e-12 * max(1.0, abs(oracle)) else float("nan")
 
 
 def summarize(rows: dict[str, list[dict]], seed: int = 0) -> dict:
-    """rows: {"robot": [...], "random": [...], "oracle": [...]}, each one row per seed, same seeds.
-    Mean return and normalized score with bootstrap 95% intervals (paired over the seeds), the
-    references' own means, and failures by status."""
+    """rows: {"robot": [...], "random": [...], "prior": [...], "oracle": [...]}, each one row per seed,
+    same seeds. Mean return and normalized score with bootstrap 95% intervals (paired over the seeds:
+    the floor is chosen anew in each resample), the references' own means, which of them is the floor,
+    and failures by status."""
     seeds = [r["seed"] for r in rows["robot"]]
-    for name in ("random", "oracle"):
+    for name in REFERENCES:
         if [r["seed"] for r in rows[name]] != seeds:
             raise ValueError(f"the {name} reference was not run on the robot's seeds")
-    paired = np.array([[a["return"], b["return"], c["return"]]
-                       for a, b, c in zip(rows["robot"], rows["random"], rows["oracle"], strict=True)])
+    names = ("robot", *REFERENCES)
+    paired = np.array([[row["return"] for row in column] for column in zip(*(rows[n] for n in names), strict=True)],
+                      dtype=float).reshape(len(seeds), len(names))
+    means = dict(zip(names, paired.mean(axis=0), strict=True)) if len(seeds) else {}
     statuses: dict[str, int] = {}
     for row in rows["robot"]:
         for status, count in row["statuses"].items():
@@ -159,10 +172,8 @@ def summarize(rows: dict[str, list[dict]], seed: int = 0) -> dict:
     return {
         "return": bootstrap(paired[:, 0], np.mean, seed),
         "normalized_score": bootstrap(paired, normalized, seed),
-        "references": {
-            "random": bootstrap(paired[:, 1], np.mean, seed),
-            "oracle": bootstrap(paired[:, 2], np.mean, seed),
-        },
+        "references": {name: bootstrap(paired[:, i + 1], np.mean, seed) for i, name in enumerate(REFERENCES)},
+        "floor": max(FLOORS, key=lambda name: means[name]) if means else None,
         "statuses": dict(sorted(statuses.items())),
         "stopped_early": sum(r["stopped_early"] is not None for r in rows["robot"]),
         "episodes": len(seeds),

@@ -2,10 +2,11 @@
 
 N seeded episodes of a split (`test` by default: episodes S, S+1, ... of it, each drawing its θ
 from the game's prior and its scene's randomization from its root seed, splits.py; keyed, and so
-unpredictable, where a test key is set) are played by the robot and, on the same seeds, by the two references
-every score is measured between: `random` (scores 0) and `oracle` (knows θ, scores 1). The
-normalized score is (mean return − random's) / (oracle's − random's), with a bootstrap 95% interval
-over the paired episodes. Resumable like every experiment: rows go to the results store as they
+unpredictable, where a test key is set) are played by the robot and, on the same seeds, by the
+references every score is measured between: the floor, the better of `random` and `prior` (the two
+robots that never infer θ), scores 0, and `oracle` (knows θ) scores 1. The normalized score is
+(mean return − floor) / (oracle's − floor), with a bootstrap 95% interval over the paired episodes;
+a robot that earns it has inferred something, for doing nothing or acting on the prior earns 0. Resumable like every experiment: rows go to the results store as they
 finish; a rerun on the same folder (with more episodes, even) computes only what is missing.
 """
 
@@ -17,12 +18,10 @@ import json
 import time
 from pathlib import Path
 
-from cirl_mujoco.experiments.episodes import EpisodeUnit, agents_record, episode_row, summarize
+from cirl_mujoco.experiments.episodes import REFERENCES, EpisodeUnit, agents_record, episode_row, summarize
 from cirl_mujoco.experiments.runner import run_stored
 from cirl_mujoco.results import stamp, write_json
 from cirl_mujoco.splits import split_record
-
-REFERENCES = ("random", "oracle")
 
 
 def units_for(config: dict, robot: str, episodes: int, family: str) -> list[EpisodeUnit]:
@@ -55,7 +54,7 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     done = run_stored(out, run_info, units, functools.partial(episode_row, key=key),
                       f"evaluate {config['robot']} on {config['task']}", workers, executor, address, reuse_rows=True)
     rows = {name: [strip(done[u.uid][0]) for u in plan[robot]]
-            for name, robot in (("robot", config["robot"]), ("random", "random"), ("oracle", "oracle"))}
+            for name, robot in (("robot", config["robot"]), *((ref, ref) for ref in REFERENCES))}
     summary = summarize(rows, config["seed"])
     summary["wall_seconds"] = time.perf_counter() - start
     result = stamp({"experiment": "evaluate", **{k: config[k] for k in ("task", "robot", "human")},
@@ -81,6 +80,7 @@ def format_summary(result: dict) -> str:
         f"{s['episodes']} episodes (bootstrap 95%):",
         f"  return            {interval(s['return'])}",
         f"  normalized score  {interval(s['normalized_score'])}   "
-        f"(random {interval(s['references']['random'])}, oracle {interval(s['references']['oracle'])})",
+        "(" + ", ".join(f"{name} {interval(s['references'][name])}" for name in REFERENCES)
+        + f"; floor {s['floor']})",
         f"  statuses          {s['statuses']}   wall {s['wall_seconds']:.1f} s",
     ])

@@ -3,8 +3,8 @@
 For each task and human model, every robot that applies (an apprenticeship-only agent such as
 `aware` or `best-response` does not apply to ChefWorld; an agent of another game family, such as
 `cirl-exact` or `instructive` across finite games and goal reaching, does not apply; nor does a
-solver that refuses the game's size: the table says n/a and why) plays the same N seeded episodes as the `random` and
-`oracle` references, and is scored as in `evaluate`. Everything goes through one results store in
+solver that refuses the game's size: the table says n/a and why) plays the same N seeded episodes as the references
+(`random`, `prior`, `oracle`), and is scored as in `evaluate`. Everything goes through one results store in
 the output folder, so an interrupted leaderboard resumes; the table is written as Markdown, JSON
 and a PNG of the normalized scores.
 """
@@ -19,8 +19,15 @@ from cirl_mujoco.agents import population
 from cirl_mujoco.agents.registry import ROBOTS, is_privileged
 from cirl_mujoco.domains import registry
 from cirl_mujoco.errors import OtherFamilyError, UserError
-from cirl_mujoco.experiments.episodes import EpisodeUnit, agents_for, agents_record, episode_row, summarize
-from cirl_mujoco.experiments.evaluate import REFERENCES, strip
+from cirl_mujoco.experiments.episodes import (
+    REFERENCES,
+    EpisodeUnit,
+    agents_for,
+    agents_record,
+    episode_row,
+    summarize,
+)
+from cirl_mujoco.experiments.evaluate import strip
 from cirl_mujoco.experiments.runner import run_stored
 from cirl_mujoco.results import stamp, write_json
 from cirl_mujoco.splits import split_record
@@ -102,10 +109,10 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     table = []
     for e in entries:
         key_ = (e["task"], e["human"], e["beta"])
-        summary = summarize({"robot": rows_of(*key_, e["robot"]), "random": rows_of(*key_, "random"),
-                             "oracle": rows_of(*key_, "oracle")}, config["seed"])
+        summary = summarize({"robot": rows_of(*key_, e["robot"]),
+                             **{ref: rows_of(*key_, ref) for ref in REFERENCES}}, config["seed"])
         cell = {k: v for k, v in e.items() if k != "family"}
-        table.append({**cell, **{k: summary[k] for k in ("return", "normalized_score", "statuses", "episodes")}})
+        table.append({**cell, **{k: summary[k] for k in ("return", "normalized_score", "floor", "statuses", "episodes")}})
     result = stamp({"experiment": "leaderboard", "episodes": episodes, "physics": config["physics"],
                     **split_record(config["split"], key), "entries": table, "not_applicable": skipped,
                     "wall_seconds": time.perf_counter() - start}, config, config["seed"])
@@ -129,7 +136,8 @@ def markdown(result: dict, config: dict) -> str:
     """One table per task: robots down, human models across, normalized score [95% interval]."""
     sealed = "sealed by a test key" if result.get("sealed") else "not sealed"
     lines = [
-        f"Normalized score (random = 0, oracle = 1; mean and bootstrap 95% interval over {result['episodes']} "
+        f"Normalized score (0 = the floor, the better of random and prior, the robots that never infer θ; "
+        f"1 = the oracle; mean and bootstrap 95% interval over {result['episodes']} "
         f"seeded episodes per cell, {'physics' if result['physics'] else 'abstract game'}; {result.get('split')} "
         f"split, {sealed}). The population column is the headline: one member drawn per episode. "
         "↑: above 1, the robot did better with this human than the oracle did.",
@@ -148,7 +156,7 @@ def markdown(result: dict, config: dict) -> str:
             lines.append(f"| {robot}{' (knows θ)' if robot == 'oracle' else ''} | " + " | ".join(row) + " |")
         lines.append("")
     if any(e["normalized_score"]["mean"] is None for e in result["entries"]):
-        lines += ["n/a in a cell: the references earned the same, so there is no room to score in "
+        lines += ["n/a in a cell: the oracle earned no more than the floor, so there is no room to score in "
                   "(a human model with whom no dish can be completed, say).", ""]
     lines += _not_applicable(result["not_applicable"])
     return "\n".join(lines) + "\n"
