@@ -7,8 +7,15 @@ environment (importing the package also registers every such task with Gymnasium
 `cirl_mujoco/<Task>-v<N>`).
 """
 
+import os
+
 # Set before any submodule is imported: results.py stamps it into every results JSON.
 __version__ = "0.1.0"
+
+# Rendering is headless (EGL) unless the user chose otherwise or a display exists; it must be set
+# before mujoco is first imported, which no module of this package does at import.
+if "DISPLAY" not in os.environ:
+    os.environ.setdefault("MUJOCO_GL", "egl")
 
 from cirl_mujoco.domains.registry import load  # noqa: E402
 from cirl_mujoco.envs import make  # noqa: E402

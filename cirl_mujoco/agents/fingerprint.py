@@ -40,6 +40,12 @@ def _hash_tree(digest, root: Path, suffixes: tuple[str, ...] | None) -> None:
 def _code(name: str, group: str) -> tuple[list[Path], tuple[str, ...] | None]:
     """(the files or folders to hash, the suffixes that count there: None for all) of an outside
     agent's name."""
+    from cirl_mujoco.agents import learned
+
+    folder = learned.checkpoint_of(name)
+    if folder is not None:  # ppo:DIR: the code that plays it, and the whole folder
+        here = Path(learned.__file__).parent.parent
+        return [Path(learned.__file__), here / "envs" / "history.py", here / "envs" / "masks.py", Path(folder)], None
     if ":" not in name:
         for ep in metadata.entry_points(group=group):
             if ep.name == name and ep.dist is not None:

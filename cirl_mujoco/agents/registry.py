@@ -8,6 +8,7 @@ resolves, in this order, to
   UserError saying where it applies (the leaderboard turns it into "n/a");
 - an agent a pip-installed package registers under the entry-point group `cirl_mujoco.robots` or
   `cirl_mujoco.humans` (the entry point's name is the agent's name), for every family;
+- `ppo:DIR`, a policy that `cirl-mujoco train` wrote to DIR (agents/learned.py), for every family;
 - `module:attr`, an importable factory: a class or function called with the options, returning an
   object with `reset(info)` and `act(observation)` (agents/protocol.py), for every family.
 Options (e.g. Boltzmann β, the instructive human's η) are keyword arguments of the factory; a
@@ -21,7 +22,7 @@ from __future__ import annotations
 import importlib
 from importlib import metadata
 
-from cirl_mujoco.agents import finite, imperfect
+from cirl_mujoco.agents import finite, imperfect, learned
 from cirl_mujoco.agents.sandbox import Limits
 from cirl_mujoco.agents.sandbox_child import GROUPS, options_not_taken
 from cirl_mujoco.errors import OtherFamilyError, UnknownNameError, UserError
@@ -127,6 +128,13 @@ def _resolve(name: str, family: str, kind: str, group: str):
         raise OtherFamilyError(
             f"{kind} '{name}' does not apply to {FAMILIES[family]}; it plays {' and '.join(elsewhere)}")
     if name in _entry_points(group):
+        return None
+    folder = learned.checkpoint_of(name) if kind == "robot" else None
+    if folder is not None:  # ppo:DIR: played in a sandbox, as any outside agent (agents/learned.py)
+        try:
+            learned.check_checkpoint(folder)
+        except ValueError as err:
+            raise UserError(f"robot '{name}': {err}") from None
         return None
     module_name, sep, attr = name.partition(":")
     if sep and module_name and attr and all(part.isidentifier() for part in (*module_name.split("."), attr)):

@@ -9,6 +9,7 @@ agent's only way out. Messages arrive pickled; answers leave as JSON.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import inspect
 import json
@@ -61,6 +62,12 @@ def recv_frame(fd: int, deadline: float | None = None, limit: int | None = None)
 
 
 def _factory(name: str, kind: str):
+    from cirl_mujoco.agents import learned
+
+    folder = learned.checkpoint_of(name) if kind == "robot" else None
+    if folder is not None:  # ppo:DIR, a model `cirl-mujoco train` wrote
+        learned.check_checkpoint(folder)
+        return functools.partial(learned.PPORobot, folder)
     if ":" not in name:
         for ep in metadata.entry_points(group=GROUPS[kind]):
             if ep.name == name:

@@ -2,34 +2,68 @@
 
 `register_all` runs when cirl_mujoco.envs is imported, which `import cirl_mujoco` does (Gymnasium
 1.x loads no plug-ins by itself). Ids are the task specs' names in CamelCase: office-supplies-v1 ->
-cirl_mujoco/OfficeSupplies-v1. Keyword arguments of gymnasium.make go to `CIRLGymEnv`: human,
-physics, beta, overrides.
+cirl_mujoco/OfficeSupplies-v1, registered with `max_episode_steps` = the game's horizon. Keyword
+arguments of gymnasium.make go to `CIRLGymEnv`: physics (True by default: the MuJoCo scene at about
+0.5 steps/s; `physics=False` is the abstract game, thousands of steps/s), human, beta, overrides,
+split, render_mode.
+
+What a learner gets, and why:
+- observations are envs.history.History's arrays: everything R may know so far (its step, the state
+  read back, every move of H's that physics showed and every one of its own), non-negative, so that
+  every Stable-Baselines3 policy and FlattenObservation take them; θ is never in them;
+- `action_masks()` (as sb3-contrib's MaskablePPO reads it) and `info["action_mask"]`: the actions
+  that are not ruinous (envs/masks.py);
+- `info["statuses"]`: how each plan of the step went ("ok" on the abstraction); at the episode's
+  end also `info["return"]` (the discounted return) and `info["physics_failed"]` (a plan that did
+  not come out as meant, or physics that stopped the episode). θ never appears in `info`;
+- seeds: episode i after `reset(seed=S)` is index S·2³² + i of the split (train by default,
+  splits.py), so each copy of a vector environment (make_vec and SB3 seed copy k with S + k) plays
+  its own episodes, disjoint from every other copy's; with no seed the stream is drawn at random,
+  as Gymnasium's environments do;
+- a step after the episode ended is a clear error (reset first);
+- `render_mode="rgb_array"` renders the MuJoCo scene as physics left it; on the abstraction, which
+  moves nothing, the episode's scene as it was built. In goal reaching the scene's markers show θ:
+  a render is for people watching, never an observation.
 """
 
 from __future__ import annotations
 
 import gymnasium
+import numpy as np
 from gymnasium import spaces
 
-from cirl_mujoco.envs.observation import ROBOT, observation_space
+from cirl_mujoco.envs.history import History
+from cirl_mujoco.envs.masks import robot_action_mask
 from cirl_mujoco.envs.robot_env import make
+from cirl_mujoco.errors import UserError
+from cirl_mujoco.splits import MAX_INDEX, check_split
 
 NAMESPACE = "cirl_mujoco"
+STREAM_EPISODES = 2**32  # episodes a seed's stream holds before it would run into the next seed's
+MAX_STREAM_SEED = MAX_INDEX // STREAM_EPISODES
+RENDER_SIZE = (360, 480)
 
 
 class CIRLGymEnv(gymnasium.Env):
-    """A Gymnasium Env over envs.robot_env.RobotEnvironment: observations are dicts of integers (the
-    step, the state read back, H's last action as physics showed it, R's last action; -1 for none;
-    in goal reaching also the RBF centres, a Box), actions R's abstract actions. `reset(seed=S)`
-    restarts the episode sequence at seed S."""
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
 
-    metadata = {"render_modes": []}
-
-    def __init__(self, task: str, human=None, physics: bool = True, beta=None, overrides=None):
-        self._env = make(task, human=human, physics=physics, seed=0, overrides=overrides, beta=beta)
-        game = self._env.game
-        self.observation_space = observation_space(game, ROBOT)
-        self.action_space = spaces.Discrete(game.num_robot_actions)
+    def __init__(self, task: str, human=None, physics: bool = True, beta=None, overrides=None,
+                 split: str = "train", render_mode: str | None = None):
+        if render_mode == "human":
+            raise UserError("render_mode 'human' is not offered: cirl-mujoco runs headless (no display); "
+                            "use render_mode='rgb_array' or the Rerun log")
+        if render_mode not in (None, "rgb_array"):
+            raise UserError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
+        self.split = check_split(split)
+        self._env = make(task, human=human, physics=physics, seed=0, overrides=overrides, beta=beta, split=split)
+        self.history = History(self._env.game)
+        self.observation_space = self.history.space
+        self.action_space = spaces.Discrete(self._env.game.num_robot_actions)
+        self._stream: int | None = None
+        self._renderer = None
+        self._shown = None  # (session, world) of the latest render: the abstraction's scene is built once an episode
+        _learn_horizon(self._env.task.name, self._env.game.horizon)
 
     @property
     def task_info(self):
@@ -39,16 +73,88 @@ class CIRLGymEnv(gymnasium.Env):
     def reset(self, *, seed: int | None = None, options=None):
         super().reset(seed=seed)
         if seed is not None:
-            self._env.reseed(seed)
-        return self._observation(self._env.reset()), {}
+            if not 0 <= seed < MAX_STREAM_SEED:
+                raise UserError(f"seed must lie in 0..{MAX_STREAM_SEED - 1}, got {seed}")
+            self._stream = int(seed)
+            self._env.reseed(self._stream * STREAM_EPISODES)
+        elif self._stream is None:
+            self._stream = int(self.np_random.integers(MAX_STREAM_SEED))
+            self._env.reseed(self._stream * STREAM_EPISODES)
+        self._env.reset()
+        return self.history.observe(self._env.session.observation), self._info([])
 
     def step(self, action):
+        session = self._env.session
+        if session is None or session.done:
+            raise RuntimeError("the episode is over (or not started): call reset() before step()")
+        if not self.action_space.contains(action):
+            raise ValueError(f"action {action!r} is not in {self.action_space}")
+        done_before = len(session.trace.executions)
         ts = self._env.step(int(action))
-        return self._observation(ts), float(ts.reward), ts.last(), False, {}
+        executions = session.trace.executions[done_before:]
+        self.history.observe(session.observation)
+        info = self._info(executions)
+        if ts.last():
+            trace = session.trace
+            info["return"] = trace.discounted_return
+            info["physics_failed"] = trace.stopped_early is not None or any(
+                e.status != "ok" for e in trace.executions)
+        return self.history.arrays(), float(ts.reward), ts.last(), False, info
 
-    @staticmethod
-    def _observation(ts) -> dict:
-        return dict(ts.observation)
+    def _info(self, executions) -> dict:
+        return {"statuses": [e.status for e in executions], "action_mask": self.action_masks()}
+
+    def action_masks(self) -> np.ndarray:
+        """[A_R] bool: the actions worth considering now (envs/masks.py), for MaskablePPO."""
+        return robot_action_mask(self._env.game, self.history.current_state)
+
+    def render(self):
+        if self.render_mode != "rgb_array" or self._env.session is None:
+            return None
+        import mujoco
+
+        session = self._env.session
+        if self._shown is None or self._shown[0] is not session:
+            self._shown = (session, self._env.physical_world())
+        scene = _scene_of(self._shown[1])
+        if self._renderer is None or self._renderer.model is not scene.model:
+            self.close()
+            self._renderer = mujoco.Renderer(scene.model, *RENDER_SIZE)
+        camera = mujoco.MjvCamera()
+        camera.lookat[:], camera.distance, camera.azimuth, camera.elevation = [0.5, 0.0, 0.05], 1.6, 200, -40
+        self._renderer.update_scene(scene.data, camera)
+        return self._renderer.render()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def make_gym_env(task: str, **kwargs) -> CIRLGymEnv:
+    """The registered entry point. A function, not the class: gymnasium.make reads a class's
+    metadata and would wrap render_mode="human" in a pygame window that fails on its first frame;
+    through a function the mode reaches CIRLGymEnv, which refuses it in one line."""
+    return CIRLGymEnv(task, **kwargs)
+
+
+def _learn_horizon(spec_name: str, horizon: int) -> None:
+    """Give the registered id its max_episode_steps, the game's horizon. It is known only once the
+    task is loaded (registering every id at import must not build every game), and gymnasium.make
+    reads the registered spec after it built the environment, so the first make wraps the
+    environment in a TimeLimit of the horizon, as every later one does."""
+    spec = gymnasium.registry.get(gym_id(spec_name))
+    if spec is not None and spec.max_episode_steps is None:
+        spec.max_episode_steps = int(horizon)
+
+
+def _scene_of(world):
+    """The MuJoCo scene of an episode's physical world (the office's and kitchen's own, goal
+    reaching's through its arm)."""
+    scene = getattr(world, "scene", None) or getattr(getattr(world, "arm", None), "scene", None)
+    if scene is None:
+        raise RuntimeError("this world has no MuJoCo scene to render")
+    return scene
 
 
 def gym_id(spec_name: str) -> str:
@@ -64,5 +170,5 @@ def register_all() -> None:
     rows, _ = describe_all()
     for row in rows:
         if gym_id(row["name"]) not in gymnasium.registry:
-            gymnasium.register(id=gym_id(row["name"]), entry_point=CIRLGymEnv, kwargs={"task": row["name"]})
+            gymnasium.register(id=gym_id(row["name"]), entry_point=make_gym_env, kwargs={"task": row["name"]})
 

@@ -1,7 +1,8 @@
 """The robot's view of a task as a dm_env.Environment, with the human model inside.
 
-Each reset starts a new episode: its seed is the environment's seed plus the number of episodes
-begun so far (so a fresh environment replays the same episodes), θ is drawn with that seed (from a
+Each reset starts a new episode: its index in the split (train by default, splits.py) is the
+environment's seed plus the number of episodes begun so far (so a fresh environment replays the
+same episodes), its root seed is that index's in the split, θ is drawn with the root (from a
 finite game's prior, or with goal reaching's trial; a finite game's θ may be fixed by `theta`), the
 human model is reset with θ, and a fresh world is built (the physical scene with its seeded
 randomization, or the abstract game). A step takes R's abstract action; the reward is H's reward as
@@ -14,6 +15,7 @@ import dm_env
 import numpy as np
 from dm_env import specs
 
+from cirl_mujoco.agents import population
 from cirl_mujoco.agents.protocol import TaskInfo
 from cirl_mujoco.agents.registry import make_human
 from cirl_mujoco.domains import registry
@@ -21,6 +23,7 @@ from cirl_mujoco.domains.spec import human_options
 from cirl_mujoco.envs.observation import ROBOT, dm_spec, encode, observation_space
 from cirl_mujoco.episode import Session
 from cirl_mujoco.errors import UserError
+from cirl_mujoco.splits import agent_seed, check_index, check_split, episode_seed
 
 
 def check_theta(task, theta: int | None) -> None:
@@ -35,14 +38,13 @@ def check_theta(task, theta: int | None) -> None:
 
 class RobotEnvironment(dm_env.Environment):
     def __init__(self, task, human: str | object | None = None, physics: bool = True, seed: int = 0,
-                 beta: float | None = None, theta: int | None = None):
-        self.task, self.physics = task, bool(physics)
+                 beta: float | None = None, theta: int | None = None, split: str = "train"):
+        self.task, self.physics, self.split = task, bool(physics), check_split(split)
         name = task.config["episode"]["human"] if human is None else human
-        if isinstance(name, str):
-            options = human_options(task.config, name, task.beta_for(name, beta))
-            self.human = make_human(name, family=task.family, **options)
-        else:
-            self.human = name
+        self._beta, self._humans = beta, {}
+        # "population": each episode plays the member its own population stream draws, as evaluate does
+        self.population = name == population.NAME
+        self.human = None if self.population else self._human(name) if isinstance(name, str) else name
         check_theta(task, theta)
         self._seed, self._theta, self._episodes = int(seed), theta, 0
         self.session: Session | None = None
@@ -50,16 +52,28 @@ class RobotEnvironment(dm_env.Environment):
         # The game as R sees it before any episode (every episode's has the same shape and spaces).
         self.game = task.info(self._seed).game
 
+    def _human(self, name: str, beta=None):
+        """The registry's human model `name` (one object per name and β, reset every episode)."""
+        beta = self._beta if beta is None else beta
+        if (name, beta) not in self._humans:
+            options = human_options(self.task.config, name, self.task.beta_for(name, beta))
+            self._humans[(name, beta)] = make_human(name, family=self.task.family, **options)
+        return self._humans[(name, beta)]
+
     def reseed(self, seed: int) -> None:
         """Start the episode sequence again from `seed`."""
         self._seed, self._episodes = int(seed), 0
 
     def reset(self) -> dm_env.TimeStep:
-        seed = self._seed + self._episodes
+        seed = episode_seed(self.split, check_index(self._seed + self._episodes))
         self._episodes += 1
         theta = self.task.sample_theta(seed) if self._theta is None else self._theta
+        self._root, self._episode_theta = seed, theta  # for a render of the abstraction's scene only
         self.robot_info = self.task.info(seed)
         self.game = self.robot_info.game
+        if self.population:
+            name, beta, _ = population.resolve(self.task.family, population.NAME, None, agent_seed(seed, "population"))
+            self.human = self._human(name, beta)
         self.human.reset(self.task.human_info(seed, theta))
         world = self.task.new_world(seed, theta, self.physics)
         self.session = Session(self.game, world, self.human, theta)
@@ -73,6 +87,13 @@ class RobotEnvironment(dm_env.Environment):
             return dm_env.termination(reward, encode(observation, self.game))
         return dm_env.transition(reward, encode(observation, self.game), discount=self.game.discount)
 
+    def physical_world(self):
+        """The current episode's world in physics: the session's own, or on the abstraction one built
+        for the episode's seed and θ as it starts (what a render of the abstraction shows)."""
+        if self.physics:
+            return self.session.world
+        return self.task.new_world(self._root, self._episode_theta, physics=True)
+
     def observation_spec(self):
         return {name: dm_spec(space, name) for name, space in observation_space(self.game, ROBOT).items()}
 
@@ -81,8 +102,12 @@ class RobotEnvironment(dm_env.Environment):
 
 
 def make(task: str, human: str | object | None = None, physics: bool = True, seed: int = 0,
-         overrides: dict | None = None, beta: float | None = None, theta: int | None = None) -> RobotEnvironment:
+         overrides: dict | None = None, beta: float | None = None, theta: int | None = None,
+         split: str = "train") -> RobotEnvironment:
     """The robot's view of `task` (a spec name, as `cirl-mujoco list` shows) as a dm_env.Environment,
-    with the human model `human` (a registry name or an object; default: the spec's) inside it.
-    `physics=False` steps the abstract game instead of the MuJoCo scene."""
-    return RobotEnvironment(registry.load(task, seed=seed, overrides=overrides), human, physics, seed, beta, theta)
+    with the human model `human` (a registry name, "population" for a member drawn per episode as
+    evaluate draws it, or an object; default: the spec's) inside it.
+    `physics=False` steps the abstract game instead of the MuJoCo scene; `split` is the seed split
+    the episodes come from (splits.py: train, validation, or test without its key)."""
+    return RobotEnvironment(registry.load(task, seed=seed, overrides=overrides), human, physics, seed, beta, theta,
+                            split)
