@@ -112,7 +112,8 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
         summary = summarize({"robot": rows_of(*key_, e["robot"]),
                              **{ref: rows_of(*key_, ref) for ref in REFERENCES}}, config["seed"])
         cell = {k: v for k, v in e.items() if k != "family"}
-        table.append({**cell, **{k: summary[k] for k in ("return", "normalized_score", "floor", "statuses", "episodes")}})
+        figures = ("return", "normalized_score", "floor", "statuses", "episodes")
+        table.append({**cell, **{k: summary[k] for k in figures}})
     result = stamp({"experiment": "leaderboard", "episodes": episodes, "physics": config["physics"],
                     **split_record(config["split"], key), "entries": table, "not_applicable": skipped,
                     "wall_seconds": time.perf_counter() - start}, config, config["seed"])

@@ -29,6 +29,7 @@ import numpy as np
 from cirl_mujoco.agents.learned import MODEL_FILE, RECORD_FILE
 from cirl_mujoco.errors import Interrupted, UserError
 
+LEARNER_PACKAGES = ("stable-baselines3", "sb3-contrib", "gymnasium")
 MAX_STEPS = 50_000_000
 MAX_ENVS = 16
 MAX_RESUMES = 4  # stream seed·64 + 16·r + k: r < 4, k < 16
@@ -113,13 +114,10 @@ def train(task: str, human: str, steps: int, seed: int, out: Path, physics: bool
           beta: float | None = None, overrides: dict | None = None, device: str = "cpu",
           checkpoint_every: int | None = None) -> dict:
     """Train (or resume) a MaskablePPO robot; returns the run record also written to DIR/train.json."""
-    import sb3_contrib
-    import stable_baselines3
     import torch
     from sb3_contrib import MaskablePPO
     from stable_baselines3.common.logger import configure
 
-    from cirl_mujoco import __version__
     from cirl_mujoco.domains import registry
 
     if not 1 <= steps <= MAX_STEPS:
@@ -156,13 +154,10 @@ def train(task: str, human: str, steps: int, seed: int, out: Path, physics: bool
         model.set_logger(configure(str(out), ["csv"]))
         every = checkpoint_every or max(steps // 10, HYPERPARAMETERS["n_steps"] * envs)
         recorder = _Recorder(out, every, steps, model.num_timesteps)
-        versions = {"cirl_mujoco": __version__, "stable_baselines3": stable_baselines3.__version__,
-                    "sb3_contrib": sb3_contrib.__version__, "torch": torch.__version__}
-
         def save(m) -> None:
             m.save(out / MODEL_FILE)
             _write_record(record_path, config, int(m.num_timesteps), resumes, previous,
-                          time.perf_counter() - start, versions)
+                          time.perf_counter() - start)
 
         recorder.save = save
         try:
@@ -181,13 +176,14 @@ def train(task: str, human: str, steps: int, seed: int, out: Path, physics: bool
     return record
 
 
-def _write_record(path: Path, config: dict, done: int, resumes: int, previous, wall: float, versions: dict) -> None:
-    from cirl_mujoco.results import stamp, write_json
+def _write_record(path: Path, config: dict, done: int, resumes: int, previous, wall: float) -> None:
+    from cirl_mujoco.results import package_versions, stamp, write_json
 
     wall_total = (previous["wall_seconds"] if previous else 0.0) + wall
-    write_json(path, stamp({"experiment": "train", "task": config["task"], "config": config, "steps_done": done,
-                            "resumes": resumes, "wall_seconds": wall_total, "versions": versions},
-                           config, config["seed"]))
+    record = stamp({"experiment": "train", "task": config["task"], "steps_done": done, "resumes": resumes,
+                    "wall_seconds": wall_total}, config, config["seed"])
+    record["versions"] = package_versions(LEARNER_PACKAGES)
+    write_json(path, record)
 
 
 def plot_curve(out: Path) -> None:
