@@ -23,7 +23,7 @@ def register(subparsers) -> None:
     p.add_argument("--steps", type=int, default=100_000, help="environment steps in all (default 100,000)")
     p.add_argument("--envs", type=int, default=4, help="environment copies stepped together (default 4)")
     p.add_argument("--seed", type=int, default=0, help="the run's seed: the learner's and its episode streams'")
-    p.add_argument("--physics", action="store_true", help="train in physics (about 0.5 steps/s), not on the abstraction")
+    p.add_argument("--physics", action="store_true", help="train in physics (0.5 steps/s), not the abstraction")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a spec value")
     p.add_argument("--out", metavar="DIR", required=True, help="where the model and its logs go; rerunning resumes")
     p.add_argument("--json", metavar="PATH", help="also write the run record here")

@@ -7,7 +7,8 @@ references every score is measured between: the floor, the better of `random` an
 robots that never infer θ), scores 0, and `oracle` (knows θ) scores 1. The normalized score is
 (mean return − floor) / (oracle's − floor), with a bootstrap 95% interval over the paired episodes;
 a robot that earns it has inferred something, for doing nothing or acting on the prior earns 0.
-Resumable like every experiment: rows go to the results store as they finish; a rerun on the same folder (with more episodes, even) computes only what is missing.
+Resumable like every experiment: rows go to the results store as they finish; a rerun on the same
+folder (with more episodes, even) computes only what is missing.
 """
 
 from __future__ import annotations
