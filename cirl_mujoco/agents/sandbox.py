@@ -76,7 +76,10 @@ class SandboxedAgent:
         _keep_out_of_this_process()
         child_in, parent_out = os.pipe()
         parent_in, child_out = os.pipe()
-        command = [sys.executable, "-m", "cirl_mujoco.agents.sandbox_child", str(child_in), str(child_out)]
+        # -c, not -m: importing the package imports sandbox_child before runpy would run it as
+        # __main__, which warns on every start. Both put the current directory first on sys.path.
+        code = "import sys; from cirl_mujoco.agents.sandbox_child import main; sys.exit(main(sys.argv[1:]))"
+        command = [sys.executable, "-c", code, str(child_in), str(child_out)]
         try:
             # A session of its own, so that closing it stops whatever the agent started too.
             self._process = subprocess.Popen(

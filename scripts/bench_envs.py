@@ -1,0 +1,108 @@
+"""Environment throughput a learner gets: steps per second on the abstraction, random legal actions.
+
+For each task, one process and one thread (torch and BLAS held to one), the Gymnasium environment
+(`physics=False`, its default human model, or `--human`) is stepped with uniformly random unmasked
+actions for `--seconds`, resets included; the figure is steps/s. The baseline in the same run is
+the same loop over a trivial Gymnasium environment with the same spaces' cost (a Discrete(5)
+observation and action, one reset every 6 steps), so a slow machine shows as a lower baseline, not
+as a slower benchmark. Overcooked-AI is compared where it is installed (`pip install overcooked-ai`;
+it is not a dependency): its Python environment stepped with random joint actions on cramped_room.
+
+    .venv/bin/python scripts/bench_envs.py [--seconds 3] [--human rational] [--json out/bench_envs.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import gymnasium  # noqa: E402
+import numpy as np  # noqa: E402
+
+TASKS = ("office-supplies", "chef-world", "chef-world-shared", "chef-world-trio", "goal-reaching", "goal-reaching-k10")
+
+
+class _Trivial(gymnasium.Env):
+    observation_space = gymnasium.spaces.Discrete(5)
+    action_space = gymnasium.spaces.Discrete(5)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.t = 0
+        return 0, {}
+
+    def step(self, action):
+        self.t += 1
+        return int(action), 0.0, self.t >= 6, False, {}
+
+
+def rate(env, seconds: float, masked: bool) -> float:
+    rng = np.random.default_rng(0)
+    _, info = env.reset(seed=0)
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        if masked:
+            action = int(rng.choice(np.flatnonzero(info["action_mask"])))
+        else:
+            action = int(rng.integers(env.action_space.n))
+        _, _, terminated, truncated, info = env.step(action)
+        steps += 1
+        if terminated or truncated:
+            _, info = env.reset()
+    return steps / (time.perf_counter() - start)
+
+
+def overcooked(seconds: float) -> float | None:
+    try:
+        from overcooked_ai_py.mdp.overcooked_env import OvercookedEnv
+        from overcooked_ai_py.mdp.overcooked_mdp import OvercookedGridworld
+    except ImportError:
+        return None
+    mdp = OvercookedGridworld.from_layout_name("cramped_room")
+    env = OvercookedEnv.from_mdp(mdp, horizon=400)
+    rng = np.random.default_rng(0)
+    actions = mdp.get_actions(env.state)[0]
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        joint = (actions[rng.integers(len(actions))], actions[rng.integers(len(actions))])
+        _, _, done, _ = env.step(joint)
+        steps += 1
+        if done:
+            env.reset()
+    return steps / (time.perf_counter() - start)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=3.0)
+    parser.add_argument("--human", help="human model (default: each spec's)")
+    parser.add_argument("--json")
+    args = parser.parse_args(argv)
+    from threadpoolctl import threadpool_limits
+
+    import cirl_mujoco
+    from cirl_mujoco.envs.gym_env import gym_id
+
+    figures = {"baseline (trivial env)": rate(_Trivial(), args.seconds, masked=False)}
+    with threadpool_limits(1):
+        for task in TASKS:
+            kwargs = {"physics": False} | ({"human": args.human} if args.human else {})
+            env = gymnasium.make(gym_id(cirl_mujoco.load(task).name), **kwargs)
+            figures[task] = rate(env, args.seconds, masked=True)
+    figures["overcooked-ai cramped_room"] = overcooked(args.seconds)
+    base = figures["baseline (trivial env)"]
+    for name, value in figures.items():
+        shown = "not installed" if value is None else f"{value:10,.0f} steps/s  ({value / base:.3f} of the baseline)"
+        print(f"{name:32s} {shown}")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(figures, fh, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
