@@ -12,6 +12,7 @@ physics or against an abstract world.
 from __future__ import annotations
 
 import reprlib
+import time
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -92,7 +93,11 @@ class EpisodeTrace:
     """One episode: θ as the task names it (an index into a finite Θ, or goal reaching's θ vector);
     per step the state R acted in, both actions, what R saw of H, whether the state read back after
     the step matched physics exactly, the reward and (for a robot that exposes one) R's belief when
-    it acted; the executions in order; the discounted return; and why it stopped early, if it did."""
+    it acted; the executions in order; the discounted return; and why it stopped early, if it did.
+    For the play record (play/record.py) also: what H's hand carried out (a fumble differs from the
+    choice), how many executions each step made, the wall-clock time (seconds since the epoch) the
+    episode started and each step's actions were all in, and the state read back after the last
+    step."""
 
     theta: object
     states: list = field(default_factory=list)
@@ -105,6 +110,11 @@ class EpisodeTrace:
     beliefs: list = field(default_factory=list)
     stopped_early: str | None = None
     discount: float = 1.0
+    executed_human_actions: list = field(default_factory=list)
+    execution_counts: list = field(default_factory=list)
+    started_at: float | None = None
+    wall_times: list = field(default_factory=list)
+    final_state: int | None = None
 
     @property
     def discounted_return(self) -> float:
@@ -143,6 +153,7 @@ class Session:
         self.sim_time = 0.0
 
     def start(self) -> Observation:
+        self.trace.started_at = time.time()
         self.observation = Observation(t=0, state=self.world.start(), human_action=None, robot_action=None)
         return self.observation
 
@@ -156,6 +167,7 @@ class Session:
         a_r = checked_action(robot_action, game.num_robot_actions, self.robot_label, t)
         a_h = checked_action(self.human.act(observation) if human_action is None else human_action,
                              game.num_human_actions, self.human_label, t)
+        trace.wall_times.append(time.time())
         trace.states.append(observation.state)
         trace.human_actions.append(a_h)
         trace.robot_actions.append(a_r)
@@ -170,6 +182,9 @@ class Session:
             log.decision(t, self.sim_time, f"t={t}: H's hand fumbles and carries out "
                                            f"{game.human_action_names[executed]}")
         outcome = self.world.step(executed, a_r)
+        trace.executed_human_actions.append(executed)
+        trace.execution_counts.append(len(outcome.executions))
+        trace.final_state = outcome.state
         trace.executions.extend(outcome.executions)
         if outcome.executions:
             self.sim_time = outcome.executions[-1].sim_time

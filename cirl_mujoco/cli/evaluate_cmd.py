@@ -38,6 +38,25 @@ def add_agent_options(p) -> None:
                    help="seconds an outside agent may take per act (spec key episode.step_timeout, default 5)")
 
 
+def add_play_options(p) -> None:
+    """--record-play and --participant: keep the episodes as play records (play/record.py)."""
+    p.add_argument("--record-play", metavar="FILE",
+                   help="write each episode as a play record, one JSON line (docs/play-format.md)")
+    p.add_argument("--participant", metavar="NAME",
+                   help="with --record-play: the participant id the records carry (default: the human model's name)")
+
+
+def play_participant(args) -> str | None:
+    """The checked --participant (None: the human model's name), claiming --record-play's file."""
+    from cirl_mujoco.play.record import check_participant
+
+    if args.participant is not None and not args.record_play:
+        raise UserError("--participant names whose play --record-play keeps; give --record-play FILE too")
+    if args.record_play:
+        args.outputs.claim(args.record_play)
+    return None if args.participant is None else check_participant(args.participant)
+
+
 def agent_args(items: list[str], flag: str) -> dict[str, str] | None:
     """["k=v", ...] as {k: v} (values stay strings: the factory parses them), None when empty."""
     args = {}
@@ -82,6 +101,7 @@ def register(subparsers) -> None:
     add_runner_options(p)
     p.add_argument("--out", metavar="DIR", help="results folder; rerunning into it resumes")
     p.add_argument("--json", metavar="PATH", help="also write the result JSON here")
+    add_play_options(p)
     p.set_defaults(func=run)
 
 
@@ -106,6 +126,7 @@ def run(args) -> int:
 
     check_runs(args, args.episodes)
     split, key = split_and_key(args)
+    participant = play_participant(args)
     overrides = with_step_timeout(parse_overrides(args.set), args.step_timeout)
     robot_args, human_args = agent_args(args.robot_arg, "--robot-arg"), agent_args(args.human_arg, "--human-arg")
     task = registry.load(args.task, seed=0, overrides=overrides)
@@ -120,9 +141,17 @@ def run(args) -> int:
               "key_fingerprint": fingerprint(key), "robot_args": robot_args, "human_args": human_args}
     out = Path(args.out) if args.out else evaluate.default_out(config)
     check_output_path(out, directory=True)
-    result = evaluate.run(config, args.episodes, out, args.workers, args.executor, args.address, key, task.family)
+    plays = [] if args.record_play else None
+    result = evaluate.run(config, args.episodes, out, args.workers, args.executor, args.address, key, task.family,
+                          plays)
     if args.json:
         write_json(args.json, result)
+    if plays is not None:
+        from cirl_mujoco.play.record import with_participant, write_play
+
+        write_play(args.record_play, [with_participant(r, participant) for r in plays])
     print(evaluate.format_summary(result))
     print(f"results: {out}/evaluate.json (rows: {out}/trials.jsonl)")
+    if plays is not None:
+        print(f"play records: {args.record_play} ({len(plays)} episodes of {args.robot} with the {human} human)")
     return 0

@@ -10,7 +10,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cirl_mujoco.cli.evaluate_cmd import add_agent_options, agent_args, split_and_key, with_step_timeout
+from cirl_mujoco.cli.evaluate_cmd import (
+    add_agent_options,
+    add_play_options,
+    agent_args,
+    play_participant,
+    split_and_key,
+    with_step_timeout,
+)
 from cirl_mujoco.domains import registry
 from cirl_mujoco.errors import AgentFault
 from cirl_mujoco.splits import episode_seed
@@ -37,6 +44,7 @@ def register(subparsers) -> None:
     p.add_argument("--rrd", metavar="PATH", help="write the Rerun recording here")
     p.add_argument("--json", metavar="PATH", help="write the episode's results here")
     p.add_argument("--out", metavar="DIR", help="directory for <task>.rrd and <task>.json when not given")
+    add_play_options(p)
     p.set_defaults(func=run)
 
 
@@ -47,6 +55,7 @@ def run(args) -> int:
     from cirl_mujoco.cli.experiment_cmd import parse_overrides
 
     split, key = split_and_key(args)
+    participant = play_participant(args)
     root = episode_seed(split, args.seed, key)
     overrides = with_step_timeout(parse_overrides(args.set), args.step_timeout)
     task = registry.load(args.task, seed=root, overrides=overrides)
@@ -60,13 +69,27 @@ def run(args) -> int:
     out = Path(args.out) if args.out else None
     rrd = args.rrd or (args.outputs.claim(out / f"{task.name}.rrd") if out else None)
     json_path = args.json or (args.outputs.claim(out / f"{task.name}.json") if out else None)
+    capture = None
+    if args.record_play:
+        from cirl_mujoco.play.record import PlayCapture
+        from cirl_mujoco.splits import split_record
+
+        human = options.get("human") or task.config["episode"]["human"]
+        capture = options["play"] = PlayCapture(split, args.seed, split_record(split, key)["sealed"], overrides,
+                                                human, task.beta_for(human, args.beta), participant=participant)
     try:
         result = task.run_episode(rrd=rrd, json_path=json_path, **options)
     except AgentFault as fault:
         raise fault.at(f"{split} seed {args.seed}") from None
+    if capture is not None:
+        from cirl_mujoco.play.record import write_play
+
+        write_play(args.record_play, capture.records)
     print(task.format_result(result))
     if rrd:
         print(f"Rerun recording: {rrd}  (open with: rerun {rrd})")
     if json_path:
         print(f"results JSON:    {json_path}")
+    if capture is not None:
+        print(f"play record:     {args.record_play}  (participant {capture.records[0]['participant']})")
     return 0

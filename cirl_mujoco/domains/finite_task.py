@@ -143,6 +143,7 @@ class FiniteGameTask:
         record=None,
         observer=None,
         agents=None,
+        play=None,
         **options,
     ) -> dict:
         """One episode with this task's seed; returns the results dict (and writes the .rrd / JSON).
@@ -150,7 +151,8 @@ class FiniteGameTask:
         robot / human are registry names (default: the spec's), or `agents` gives ready objects
         (robot, human) to reuse across episodes; `physics=False` plays the abstract game instead of
         the scene; `record` forces frame recording on or off (default: on when an .rrd is asked
-        for); `observer(executor)` is called after every control update (tests)."""
+        for); `observer(executor)` is called after every control update (tests); `play(task, game,
+        trace, result)` is called once the episode is over (play/record.PlayCapture)."""
         theta_value = options.pop(self.theta_option, None)
         reject_unknown_options(self.name, options)
         ep = self.config["episode"]
@@ -186,6 +188,8 @@ class FiniteGameTask:
         result = self._result(trace, world, k, robot_name, human_name, beta, physics)
         result["wall_seconds"] = time.perf_counter() - wall0
         result["logging_seconds"] = recording.seconds if recording else 0.0
+        if play is not None:
+            play(self, self.game, trace, result)
         return finish(result, as_run, json_path)
 
     def _result(self, trace, world, k: int, robot: str, human: str, beta, physics: bool) -> dict:

@@ -250,18 +250,20 @@ class GoalReachingTask:
         return GoalReachingTask(dataclasses.replace(self.spec, config=config), self.seed)
 
     def run_episode(self, rrd=None, json_path=None, robot=None, human=None, features=None, eta=None, beta=None,
-                    physics: bool = True, record=None, observer=None, agents=None, **other) -> dict:
+                    physics: bool = True, record=None, observer=None, agents=None, play=None,
+                    **other) -> dict:
         """One episode with this task's seed; returns the results dict (and writes the .rrd / JSON).
 
         robot / human are registry names (default: the spec's), or `agents` gives ready objects
         (robot, human) to reuse across episodes; `features` sets k, `eta` the instructive human's η
         (default: cross-validated); `physics=False` plays the abstraction; `record` forces frame
         recording on or off (default: on when an .rrd is asked for); `observer(executor)` is called
-        after every control update (tests)."""
+        after every control update (tests); `play(task, game, trace, result)` is called once the
+        episode is over (play/record.PlayCapture)."""
         reject_unknown_options(self.name, other)
         if features is not None:
             return self.with_features(features).run_episode(
-                rrd, json_path, robot, human, None, eta, beta, physics, record, observer, agents)
+                rrd, json_path, robot, human, None, eta, beta, physics, record, observer, agents, play)
         from cirl_mujoco.domains import goal_reaching_episode
 
         ep = self.config["episode"]
@@ -308,6 +310,8 @@ class GoalReachingTask:
                 recording.close()
         result["wall_seconds"] = time.perf_counter() - wall0
         result["logging_seconds"] = recording.seconds if recording else 0.0
+        if play is not None:
+            play(self, info.game, trace, result)
         return finish(result, as_run, json_path)
 
     @staticmethod

@@ -21,7 +21,7 @@ from cirl_mujoco import __version__
 from cirl_mujoco.agents import population
 from cirl_mujoco.domains import registry
 from cirl_mujoco.errors import AgentFault, UserError
-from cirl_mujoco.splits import agent_seed, episode_seed, fingerprint
+from cirl_mujoco.splits import agent_seed, episode_seed, fingerprint, split_record
 
 _AGENTS: dict[tuple, tuple] = {}
 
@@ -42,7 +42,9 @@ class EpisodeUnit:
     """Episode `seed` of `split` (its index there: splits.episode_seed gives the root) played by
     `robot` with `human`. `key` is the test key's fingerprint (the key itself is bound into the
     executor, never into a unit or a row); `agents` is JSON of the outside agents' factory
-    arguments and code fingerprints (agents/fingerprint.py), so a changed agent is a new unit."""
+    arguments and code fingerprints (agents/fingerprint.py), so a changed agent is a new unit.
+    `play`: the row also carries the episode's play record (play/record.py) under "play", a unit
+    of its own (its uid ends in /play), so rows kept without one are never taken for it."""
 
     task: str
     robot: str
@@ -54,6 +56,7 @@ class EpisodeUnit:
     split: str = "test"
     key: str | None = None
     agents: str = "{}"
+    play: bool = False
 
     @property
     def uid(self) -> str:
@@ -61,7 +64,8 @@ class EpisodeUnit:
         beta = "" if self.beta is None else f"/beta={self.beta!r}"
         extra = json.dumps([self.overrides, self.key, self.agents, __version__])  # new code, new rows
         digest = hashlib.sha256(extra.encode()).hexdigest()[:12]
-        return f"{self.task}/{self.human}{beta}/{self.robot}/{where}/{self.split}/{self.seed}/{digest}"
+        play = "/play" if self.play else ""
+        return f"{self.task}/{self.human}{beta}/{self.robot}/{where}/{self.split}/{self.seed}/{digest}{play}"
 
     size = 1
 
@@ -89,10 +93,16 @@ def episode_row(unit: EpisodeUnit, key: str | None = None) -> list[dict]:
     human, beta, member = population.resolve(task.family, unit.human, unit.beta, agent_seed(root, "population"))
     agents = agents_for(task, unit.robot, human, beta, args.get("robot", {}).get("args"),
                         args.get("human", {}).get("args"))
+    capture = None
+    if unit.play:
+        from cirl_mujoco.play.record import PlayCapture
+
+        capture = PlayCapture(unit.split, unit.seed, split_record(unit.split, key)["sealed"],
+                              json.loads(unit.overrides), human, beta, member)
     try:
         result = task.run_episode(
             **task.episode_options(root), robot=unit.robot, human=human, beta=beta,
-            physics=unit.physics, record=False, agents=agents,
+            physics=unit.physics, record=False, agents=agents, play=capture,
         )
     except AgentFault as fault:
         raise fault.at(f"{unit.split} seed {unit.seed}") from None
@@ -114,6 +124,7 @@ def episode_row(unit: EpisodeUnit, key: str | None = None) -> list[dict]:
         "failed_primitives": [p["kind"] for p in result.get("primitives", []) if not p["success"]],
         "stopped_early": result["stopped_early"],
         "sim_seconds": result.get("sim_seconds", 0.0),
+        **({"play": capture.records[0]} if capture else {}),
     }]
 
 

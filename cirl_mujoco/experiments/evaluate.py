@@ -25,14 +25,15 @@ from cirl_mujoco.splits import split_record
 REFERENCES = ("random", "oracle")
 
 
-def units_for(config: dict, robot: str, episodes: int, family: str) -> list[EpisodeUnit]:
-    """Episodes seed, seed+1, ... of the config's split, played by `robot` with the config's human."""
+def units_for(config: dict, robot: str, episodes: int, family: str, play: bool = False) -> list[EpisodeUnit]:
+    """Episodes seed, seed+1, ... of the config's split, played by `robot` with the config's human
+    (`play`: rows that carry the episode's play record)."""
     robot_args = config["robot_args"] if robot == config["robot"] else None
     agents = agents_record(robot, config["human"], family, robot_args, config["human_args"])
     return [
         EpisodeUnit(config["task"], robot, config["human"], config["seed"] + i, config["physics"], config["beta"],
                     json.dumps(config["overrides"], sort_keys=True), config["split"], config["key_fingerprint"],
-                    agents)
+                    agents, play)
         for i in range(episodes)
     ]
 
@@ -43,12 +44,14 @@ def default_out(config: dict) -> Path:
 
 
 def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str = "local", address=None,
-        key: str | None = None, family: str = "finite") -> dict:
+        key: str | None = None, family: str = "finite", plays: list | None = None) -> dict:
     """config: task, robot, human, beta, physics, overrides, seed, split, key_fingerprint, robot_args,
     human_args; `key` is the test key itself (never stored). Returns the result (also written to
-    <out>/evaluate.json): per-episode rows of the robot and a summary."""
+    <out>/evaluate.json): per-episode rows of the robot and a summary. With `plays` (a list), the
+    robot's episodes' play records are appended to it in seed order (play/record.py)."""
     robots = list(dict.fromkeys([config["robot"], *REFERENCES]))
-    plan = {robot: units_for(config, robot, episodes, family) for robot in robots}
+    plan = {robot: units_for(config, robot, episodes, family, plays is not None and robot == config["robot"])
+            for robot in robots}
     units = [u for robot in robots for u in plan[robot]]
     start = time.perf_counter()
     run_info = {"experiment": "evaluate", "seed": config["seed"], "config": config}
@@ -56,6 +59,8 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
                       f"evaluate {config['robot']} on {config['task']}", workers, executor, address, reuse_rows=True)
     rows = {name: [strip(done[u.uid][0]) for u in plan[robot]]
             for name, robot in (("robot", config["robot"]), ("random", "random"), ("oracle", "oracle"))}
+    if plays is not None:
+        plays.extend(done[u.uid][0]["play"] for u in plan[config["robot"]])
     summary = summarize(rows, config["seed"])
     summary["wall_seconds"] = time.perf_counter() - start
     result = stamp({"experiment": "evaluate", **{k: config[k] for k in ("task", "robot", "human")},
@@ -67,7 +72,7 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
 
 def strip(row: dict) -> dict:
     """A store row without the store's own bookkeeping."""
-    return {k: v for k, v in row.items() if k not in ("unit", "unit_size")}
+    return {k: v for k, v in row.items() if k not in ("unit", "unit_size", "play")}
 
 
 def format_summary(result: dict) -> str:
