@@ -360,9 +360,14 @@ class RuleHuman:
         self.theta = info.theta_index
 
     def act(self, observation: Observation) -> int:
+        return int(np.argmax(self.distribution(observation)))
+
+    def distribution(self, observation: Observation) -> np.ndarray:
+        """P(a_H) at this step: one-hot on the rule's action (on 0 where no state was read back),
+        what a fit scores this model by (play/models.py)."""
         if observation.state is None:
-            return 0
-        return int(np.argmax(self.rule[observation.t][observation.state, self.theta]))
+            return np.eye(self.rule[0].shape[2])[0]
+        return self.rule[observation.t][observation.state, self.theta]
 
 
 def expert_human() -> RuleHuman:
@@ -384,12 +389,23 @@ class PolicyHuman:
     def reset(self, info: HumanInfo) -> None:
         self.policy = self.solved.policy(info.game).policy
         self.follower = _PlanFollower(info, self.policy)
-        self.theta = info.theta_index
+        self.theta, self.info_actions = info.theta_index, info.game.num_human_actions
         self.rng = np.random.default_rng(np.random.SeedSequence(info.seed, spawn_key=(0x48,)))
 
     def act(self, observation: Observation) -> int:
-        def choose(t, s, b):
-            probs = self.policy.human_distribution(t, s, b, self.theta)
-            return int(np.argmax(probs)) if probs.max() == 1.0 else int(self.rng.choice(probs.size, p=probs))
+        probs = self.distribution(observation)
+        return int(np.argmax(probs)) if probs.max() == 1.0 else int(self.rng.choice(probs.size, p=probs))
 
-        return self.follower.step(observation, choose)
+    def distribution(self, observation: Observation) -> np.ndarray:
+        """π_H at this step, tracking R's belief and plan from the observation as `act` does (so
+        call one or the other once a step): one-hot on 0 where the policy never reached the state,
+        which is what `act` plays there. What a fit scores this model by (play/models.py)."""
+        probs = None
+
+        def choose(t, s, b):
+            nonlocal probs
+            probs = self.policy.human_distribution(t, s, b, self.theta)
+            return 0
+
+        self.follower.step(observation, choose)
+        return np.eye(self.info_actions)[0] if probs is None else probs

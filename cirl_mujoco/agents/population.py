@@ -19,6 +19,8 @@ advance whom it plays. Members, and why each is in:
   fumbling     chooses as the expert, but its hand proxy carries out a random other action at the
                spec's `episode.fumble_rate`: a physical mistake, executed and read back in physics.
 The population is defined per game family (finite CIRL, navigation); `cirl-mujoco list` shows it.
+Human models fitted from play join it by name: `population+fitted:OUT[+fitted:OUT2...]` is the
+population with each fit (agents/fitted.py; finite games) as one more member, drawn like the others.
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from cirl_mujoco.errors import UserError
 
 NAME = "population"
 
@@ -57,8 +61,28 @@ MEMBERS = {
 }
 
 
-def members(family: str) -> tuple[Member, ...]:
-    return MEMBERS[family]
+def joined(name: str) -> tuple[str, ...] | None:
+    """The fitted models a population name adds: () for "population", ("fitted:A", "fitted:B") for
+    "population+fitted:A+fitted:B", None for a name that is no population. Anything but a fitted
+    model after the "+" is a UserError."""
+    from cirl_mujoco.agents.fitted import is_fitted
+
+    if name == NAME:
+        return ()
+    if not name.startswith(NAME + "+"):
+        return None
+    extra = tuple(name[len(NAME) + 1:].split("+"))
+    wrong = [e for e in extra if not is_fitted(e) or e == "fitted:"]
+    if wrong:
+        raise UserError(f"'{name}': only fitted human models (fitted:OUT) join the population, not "
+                        f"{', '.join(repr(w) for w in wrong)}")
+    return extra
+
+
+def members(family: str, name: str = NAME) -> tuple[Member, ...]:
+    """The members of population `name` (see `joined`) in `family`."""
+    extra = joined(name) or ()
+    return MEMBERS[family] + tuple(Member(e, e, None, "fitted from play (fit-human)") for e in extra)
 
 
 def member(family: str, name: str) -> Member | None:
@@ -67,14 +91,15 @@ def member(family: str, name: str) -> Member | None:
 
 
 def resolve(family: str, name: str, beta: float | None, seed: int) -> tuple[str, float | None, str | None]:
-    """(registry human model, β, member name or None) of a unit's human: "population" draws the
-    member from `seed` (the episode's population stream), a member's name is that member, and any
-    other name is the registry's human model with `beta`."""
-    chosen = draw(family, seed) if name == NAME else member(family, name)
+    """(registry human model, β, member name or None) of a unit's human: a population name draws
+    the member from `seed` (the episode's population stream), a member's name is that member, and
+    any other name is the registry's human model with `beta`."""
+    chosen = draw(family, seed, name) if joined(name) is not None else member(family, name)
     return (name, beta, None) if chosen is None else (chosen.human, chosen.beta, chosen.name)
 
 
-def draw(family: str, seed: int) -> Member:
+def draw(family: str, seed: int, name: str = NAME) -> Member:
     """The member an episode plays, from its population stream's seed (uniform over members)."""
+    pool = members(family, name)
     rng = np.random.default_rng(np.random.SeedSequence(int(seed)))
-    return MEMBERS[family][int(rng.integers(len(MEMBERS[family])))]
+    return pool[int(rng.integers(len(pool)))]

@@ -9,7 +9,9 @@ resolves, in this order, to
 - an agent a pip-installed package registers under the entry-point group `cirl_mujoco.robots` or
   `cirl_mujoco.humans` (the entry point's name is the agent's name), for every family;
 - `module:attr`, an importable factory: a class or function called with the options, returning an
-  object with `reset(info)` and `act(observation)` (agents/protocol.py), for every family.
+  object with `reset(info)` and `act(observation)` (agents/protocol.py), for every family;
+- `fitted:OUT`, a human model fit-human fitted from play (agents/fitted.py), for finite games: data,
+  not code, so it plays in this process.
 Options (e.g. Boltzmann β, the instructive human's η) are keyword arguments of the factory; a
 factory that does not take one is told so in one line. An outside agent is built and played in a
 process of its own (agents/sandbox.py), its factory also given the `--robot-arg`/`--human-arg`
@@ -18,10 +20,11 @@ KEY=VALUE pairs; only the registry's PRIVILEGED robots (the built-in oracle) are
 
 from __future__ import annotations
 
+import functools
 import importlib
 from importlib import metadata
 
-from cirl_mujoco.agents import finite, imperfect
+from cirl_mujoco.agents import finite, fitted, imperfect
 from cirl_mujoco.agents.sandbox import Limits
 from cirl_mujoco.agents.sandbox_child import GROUPS, options_not_taken
 from cirl_mujoco.errors import OtherFamilyError, UnknownNameError, UserError
@@ -110,8 +113,8 @@ def _entry_points(group: str) -> dict:
 
 def is_outside(name: str, kind: str) -> bool:
     """Whether `name` is an outside agent (an entry point or module:attr), played in a sandbox: a
-    built-in of any game family is not."""
-    return not any(name in table for table in FACTORIES[kind].values())
+    built-in of any game family is not, nor a fitted human model (data: agents/fitted.py)."""
+    return not any(name in table for table in FACTORIES[kind].values()) and not fitted.is_fitted(name)
 
 
 def _resolve(name: str, family: str, kind: str, group: str):
@@ -122,6 +125,11 @@ def _resolve(name: str, family: str, kind: str, group: str):
     if name in builtins[family]:
         factory = builtins[family][name]
         return _imported(factory, kind) if isinstance(factory, str) else factory
+    if kind == "human model" and fitted.is_fitted(name):
+        if family != "finite":
+            raise OtherFamilyError(f"{kind} '{name}' does not apply to {FAMILIES[family]}; fitted human models "
+                                   f"play {FAMILIES['finite']}")
+        return functools.partial(fitted.fitted_human, name)
     elsewhere = [FAMILIES[f] for f, table in builtins.items() if name in table]
     if elsewhere:
         raise OtherFamilyError(

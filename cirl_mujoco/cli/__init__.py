@@ -38,6 +38,7 @@ COMMAND_MODULES = (
     "cirl_mujoco.cli.experiment_cmd",
     "cirl_mujoco.cli.evaluate_cmd",
     "cirl_mujoco.cli.leaderboard_cmd",
+    "cirl_mujoco.cli.fit_human_cmd",
 )
 
 

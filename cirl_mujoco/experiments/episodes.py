@@ -71,14 +71,21 @@ class EpisodeUnit:
 
 
 def agents_record(robot: str, human: str, family: str, robot_args: dict | None, human_args: dict | None) -> str:
-    """EpisodeUnit.agents: the outside agents' factory arguments and code fingerprints, as JSON."""
+    """EpisodeUnit.agents: the outside agents' factory arguments and code fingerprints, and the
+    fitted human models' file hashes (a population's joined ones too), as JSON."""
+    from cirl_mujoco.agents import fitted
     from cirl_mujoco.agents.fingerprint import agent_fingerprint
     from cirl_mujoco.agents.registry import HUMAN_GROUP, ROBOT_GROUP, is_outside
 
     record = {}
     for role, name, args, kind, group in (("robot", robot, robot_args, "robot", ROBOT_GROUP),
                                           ("human", human, human_args, "human model", HUMAN_GROUP)):
-        if name != population.NAME and not population.member(family, name) and is_outside(name, kind):
+        joined = population.joined(name) if role == "human" else None
+        if joined:
+            record[role] = {"fitted": {f: fitted.fingerprint(f) for f in joined}}
+        elif role == "human" and fitted.is_fitted(name):
+            record[role] = {"fitted": {name: fitted.fingerprint(name)}}
+        elif joined is None and not population.member(family, name) and is_outside(name, kind):
             record[role] = {"args": args or {}, "fingerprint": agent_fingerprint(name, group, args)}
     return json.dumps(record, sort_keys=True)
 

@@ -42,12 +42,12 @@ def applicable(task, robot: str, human: str, beta, robot_args=None, human_args=N
 def _inapplicable(task, robot: str, human: str, beta, robot_args=None, human_args=None) -> tuple[str, bool] | None:
     """(reason, whether an agent belongs to another game family), or None if the pair can play.
     The population applies where the robot plays with every member."""
-    if human == population.NAME:
-        humans = [(m.human, m.beta) for m in population.members(task.family)]
-    else:
-        humans = [population.resolve(task.family, human, beta, 0)[:2]]
     theta = task.sample_theta(0)
     try:
+        if population.joined(human) is not None:
+            humans = [(m.human, m.beta) for m in population.members(task.family, human)]
+        else:
+            humans = [population.resolve(task.family, human, beta, 0)[:2]]
         for human_name, human_beta in humans:
             robot_agent, human_agent = agents_for(task, robot, human_name, human_beta, robot_args, human_args)
             robot_agent.reset(task.human_info(0, theta) if is_privileged(robot) else task.info(0))
