@@ -39,6 +39,7 @@ COMMAND_MODULES = (
     "cirl_mujoco.cli.evaluate_cmd",
     "cirl_mujoco.cli.leaderboard_cmd",
     "cirl_mujoco.cli.train_cmd",
+    "cirl_mujoco.cli.fit_human_cmd",
 )
 
 
