@@ -82,6 +82,49 @@ def test_the_jaco_reaches_every_units_grasp_height_at_the_hard_levels_extreme_dr
             assert result.status == "ok", (round(x, 3), round(y, 3), result.detail)
 
 
+def _containers_touching(scene) -> set[tuple[str, str]]:
+    """Pairs of containers whose geoms touch (contacts from an awake forward pass: sleeping bodies
+    are not collided)."""
+    import mujoco
+
+    m = scene.model
+    awake = mujoco.MjData(m)
+    awake.qpos[:] = scene.data.qpos
+    m.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    try:
+        mujoco.mj_forward(m, awake)
+    finally:
+        m.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+    owner = {g: name for name, c in scene.containers.items() for g in c.geoms}
+    return {
+        tuple(sorted((owner[c.geom1], owner[c.geom2])))
+        for c in awake.contact[: awake.ncon]
+        if c.geom1 in owner and c.geom2 in owner and owner[c.geom1] != owner[c.geom2]
+    }
+
+
+def test_no_two_containers_touch_in_100_hard_scenes():
+    """Bins drawn overlapping at the hard level rested one on another and never settled (81 of 100
+    hard scenes before bins were redrawn): in none of 100 hard scenes, as built and settled, does a
+    geom of one container touch another's."""
+    config = _config("hard")
+    touching = {}
+    for seed in range(100):
+        pairs = _containers_touching(build_kitchen_scene(config, 4, seed=seed))
+        if pairs:
+            touching[seed] = pairs
+    assert touching == {}
+
+
+def test_bins_that_cannot_be_placed_apart_are_one_clear_error():
+    from cirl_mujoco.errors import UserError
+
+    config = _config("hard")
+    config["layout"]["bin_pitch"] = 0.05
+    with pytest.raises(UserError, match="bins cannot be placed apart"):
+        build_kitchen_scene(config, 4, seed=0)
+
+
 def test_missing_asset_is_reported(monkeypatch, tmp_path):
     monkeypatch.setattr(cirl_mujoco.paths, "data_dir", lambda name: tmp_path)
     with pytest.raises(MissingAssetError, match="common/workspace.xml"):

@@ -26,7 +26,16 @@ import numpy as np
 
 from cirl_mujoco.sim.controllers import grasp_yaw
 from cirl_mujoco.sim.executor import MoveArmHome, MoveHand, Plan, PlanError, Primitive, Settle, pick_and_place
-from cirl_mujoco.sim.randomization import HandNoise, Perception, Ranges, default_randomization, draw_layout, stream
+from cirl_mujoco.errors import UserError
+from cirl_mujoco.sim.randomization import (
+    HandNoise,
+    Perception,
+    Ranges,
+    default_randomization,
+    draw_container,
+    draw_layout,
+    stream,
+)
 from cirl_mujoco.sim.readback import placements
 from cirl_mujoco.sim.scene import (
     ContainerSpec,
@@ -57,6 +66,11 @@ INGREDIENTS = (
 _TEMPLATE = "kitchen/ingredient.xml"
 _FLOOR = 0.005
 POT_DEPTH, BIN_DEPTH = 0.10, 0.06
+# The pot's footprint (half extents to the outside of its walls, assets/kitchen/pot.xml), the gap
+# kept between any two containers' footprints, and how many redraws a board gets to find room.
+POT_HALF = (0.1, 0.1)
+CONTAINER_GAP = 0.005
+MAX_REDRAWS = 1000
 
 
 def default_kitchen_config() -> dict:
@@ -147,8 +161,7 @@ def _add_bin(root, index: int, xy, yaw: float, layout: dict) -> None:
     """Bin `index`: a free board, 5 mm thick, under the row of units plus a margin. No walls: the
     Jaco's fingers sweep about 10 cm to either side of a unit as they close, low along the board,
     and a wall there stops a finger (measured: docs/physics.md)."""
-    hx = layout["units_per_bin"] * layout["item_pitch"] / 2 + 0.01
-    hy = float(layout["bin_half_width"])
+    hx, hy = _board_half(layout)
     name = f"bin_{index}"
     root.asset.add("material", name=name, rgba=_rgba(index, 0.55))
     body = root.worldbody.add("body", name=name, pos=[xy[0], xy[1], 0.0], quat=yaw_quat(yaw))
@@ -157,6 +170,58 @@ def _add_bin(root, index: int, xy, yaw: float, layout: dict) -> None:
         "geom", name=f"{name}_floor", type="box", material=name, condim=3, friction=[0.8, 0.005, 0.0001],
         pos=[0, 0, _FLOOR / 2], size=[hx, hy, _FLOOR / 2], mass=0.6,
     )
+
+
+def _board_half(layout: dict) -> tuple[float, float]:
+    """Half extents (x, y) of a bin's board: the row of units plus a margin, by bin_half_width."""
+    return layout["units_per_bin"] * layout["item_pitch"] / 2 + 0.01, float(layout["bin_half_width"])
+
+
+def _corners(xy, yaw: float, half) -> np.ndarray:
+    """The four corners (4, 2) of a rectangle of half extents `half` at `xy`, turned by `yaw`."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    local = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]], dtype=float) * half
+    return np.asarray(xy, dtype=float) + local @ np.array([[c, s], [-s, c]])
+
+
+def footprints_apart(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
+    """Whether two convex footprints (corners (n, 2)) are at least `gap` apart along some edge
+    normal of either (the separating-axis test; a gap of 0 means they do not overlap)."""
+    for poly in (a, b):
+        for i in range(len(poly)):
+            edge = poly[(i + 1) % len(poly)] - poly[i]
+            normal = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)
+            pa, pb = a @ normal, b @ normal
+            if pa.min() - pb.max() >= gap or pb.min() - pa.max() >= gap:
+                return True
+    return False
+
+
+def _place_bins(layout: dict, num_ingredients: int, draws: dict, ranges: Ranges, rng) -> dict:
+    """The container draws with every bin's redrawn (from the layout stream, in bin order) until its
+    board stands CONTAINER_GAP clear of the pot and of every board before it. Boards drawn
+    overlapping rested one on another and never came to rest (81 of 100 hard scenes had two boards
+    touching). UserError when the ranges leave no room (MAX_REDRAWS draws of one board failed)."""
+    pot = draws[POT]
+    placed = [_corners(np.add(layout["pot_xy"], (pot.dx, pot.dy)), pot.dyaw, POT_HALF)]
+    half = _board_half(layout)
+    draws = dict(draws)
+    for i, centre in enumerate(bin_centres(layout, num_ingredients)):
+        key = f"bin_{i}"
+        for _ in range(MAX_REDRAWS):
+            d = draws[key]
+            board = _corners(np.add(centre, (d.dx, d.dy)), d.dyaw, half)
+            if all(footprints_apart(board, other, CONTAINER_GAP) for other in placed):
+                break
+            draws[key] = draw_container(ranges, rng)
+        else:
+            raise UserError(
+                f"the kitchen's bins cannot be placed apart: {MAX_REDRAWS} draws of bin {i} touched another "
+                f"container (scene.layout.bin_pitch {layout['bin_pitch']} is too small for the boards and "
+                f"the randomization's container ranges)"
+            )
+        placed.append(board)
+    return draws
 
 
 def _check(layout: dict, num_ingredients: int) -> None:
@@ -187,7 +252,9 @@ def build_kitchen_scene(config: dict | None = None, num_ingredients: int = 4, se
     unit_names = [f"{name}_{u}" for name in names for u in range(units)]
     containers = [POT] + [f"bin_{i}" for i in range(num_ingredients)]
     ranges = Ranges.of(config["randomization"])
-    item_draws, container_draws = draw_layout(ranges, stream(seed, "layout"), unit_names, containers)
+    rng = stream(seed, "layout")
+    item_draws, container_draws = draw_layout(ranges, rng, unit_names, containers)
+    container_draws = _place_bins(layout, num_ingredients, container_draws, ranges, rng)
 
     root = load_root("common/workspace.xml")
     root.model = "kitchen"

@@ -166,11 +166,18 @@ def draw_layout(ranges: Ranges, rng: np.random.Generator, items: list[str], cont
                        log_uniform(ranges.mass_scale), linear(ranges.friction_scale))
         for name in items
     }
-    container_draws = {
-        name: ContainerDraw(uniform(ranges.container_xy), uniform(ranges.container_xy), uniform(ranges.container_yaw))
-        for name in containers
-    }
+    container_draws = {name: draw_container(ranges, rng) for name in containers}
     return item_draws, container_draws
+
+
+def draw_container(ranges: Ranges, rng: np.random.Generator) -> ContainerDraw:
+    """One container's perturbation (uniform ± container_xy per axis, ± container_yaw); a scene
+    whose draws collide redraws with this from the same stream (kitchen_scene's bins)."""
+
+    def uniform(half: float) -> float:
+        return float(rng.uniform(-half, half)) if half > 0 else 0.0
+
+    return ContainerDraw(uniform(ranges.container_xy), uniform(ranges.container_xy), uniform(ranges.container_yaw))
 
 
 class HandNoise:
