@@ -1,5 +1,6 @@
 """The physical office scene: finger grasps, Cartesian motion, statuses and counts from the read-back."""
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -205,6 +206,33 @@ def test_impossible_physics_fails_honestly(items):
     assert result.status in ("missed", "dropped")
     assert not any(o.success for o in result.outcomes if o.kind == "pick")
     assert tray_counts(ex.scene) == {"paperclips": 0, "staples": 0}  # what physics left
+    # The fingers closed on the crate before it slipped: its carry is counted, and is a count of
+    # finger geoms (a missed pick once reported the sentinel 1073741824).
+    assert result.carry_contacts and all(0 <= c <= 6 for c in result.carry_contacts.values())
+
+
+def test_carry_contacts_count_the_whole_carry_from_the_grip_closing():
+    """Right after the grip closes a finger can lose contact for a control update or two (seed 1,
+    nominal: the second crate is touched by one finger geom during its lift). carry_contacts is the
+    fewest over the whole carry, the lift included; it once counted the place phase only."""
+    scene = build_office_scene(_config("nominal"), 1)
+    seen = {}
+
+    def observe(executor):
+        held = executor.carried.get("arm")
+        if held is not None:
+            seen.setdefault(held.item.name, []).append((executor.phase, executor._finger_contacts(held.item)))
+
+    ex = Executor(scene, observer=observe)
+    _, perception = _noise(scene, 1)
+    result = ex.run(robot_plan(scene, (90, 0), perception))
+    assert result.status == "ok", result.detail
+    assert set(result.carry_contacts) == set(seen)
+    least = {name: min(c for _, c in log) for name, log in seen.items()}
+    assert all(result.carry_contacts[name] <= least[name] for name in seen)
+    dipped = [name for name, log in seen.items() if min(c for phase, c in log if phase == "pick") < 2]
+    assert dipped, "no lift in this run loses a finger contact: the test no longer exercises the lift"
+    assert all(result.carry_contacts[name] == least[name] for name in dipped)
 
 
 def test_recorder_frames_match_physics(ex):
@@ -248,3 +276,84 @@ def test_randomization_moves_items_and_trays_within_their_ranges():
     assert any(abs(d["dyaw"]) > 0.01 for d in draws["items"].values())
     assert any(abs(d["dx"]) > 0.001 for d in draws["trays"].values())
     assert all(d["dx"] == 0 and d["dyaw"] == 0 for d in plain.extra.draws["items"].values())
+
+
+def _awake_office():
+    """An office scene with island sleeping off, so bodies the tests set in motion are integrated."""
+    config = _config()
+    config["physics"]["sleep"] = False
+    return Executor(build_office_scene(config))
+
+
+def _set_body(scene, body: str, pos, quat=(1.0, 0.0, 0.0, 0.0)) -> None:
+    model, data = scene.model, scene.data
+    joint = model.body_jntadr[model.body(body).id]
+    qadr, vadr = model.jnt_qposadr[joint], model.jnt_dofadr[joint]
+    data.qpos[qadr : qadr + 7] = [*pos, *quat]
+    data.qvel[vadr : vadr + 6] = 0.0
+    mujoco.mj_forward(model, data)
+
+
+def test_a_crate_that_has_just_begun_to_tip_off_a_rim_is_not_at_rest():
+    """A crate set on the tray's outer wall with its centre of mass 2 mm inside it tips into the tray.
+    16 ms in it barely moves (the read-back once counted it then, from its speed at that instant);
+    watched over the rest window it is moving. Once settled it counts where it came to rest."""
+    ex = _awake_office()
+    scene = ex.scene
+    tray = scene.containers["paperclip"]
+    wall_top = 0.036
+    rim = tray.to_world(scene.data, (0.148, 0.0))
+    _set_body(scene, "paperclip_crate_50/", (rim[0], rim[1], wall_top + 0.02 + 1e-4))
+    mujoco.mj_step(scene.model, scene.data, nstep=4)  # 16 ms
+    assert placements(scene)["paperclip_crate_50"].reason == "moving"
+    result = ex.run(Plan("robot", (Primitive("settle", (Settle(),)),)))
+    assert result.status == "misplaced" and "moved from no container to paperclip" in result.detail
+    assert placements(scene)["paperclip_crate_50"].container == "paperclip"
+
+
+def test_a_tray_lying_upside_down_on_a_crate_holds_nothing():
+    ex = _awake_office()
+    scene = ex.scene
+    centre = scene.containers["paperclip"].to_world(scene.data, (0.0, 0.0))
+    _set_body(scene, "paperclip_crate_50/", (centre[0], centre[1], 0.02))
+    # Turned over about x, its floor's (now downward) face resting on the crate's top.
+    _set_body(scene, "paperclip_tray", (centre[0], centre[1], 0.04 + 0.005 + 1e-4), (0.0, 1.0, 0.0, 0.0))
+    ex.run(Plan("robot", (Primitive("settle", (Settle(),)),)))
+    assert placements(scene)["paperclip_crate_50"].container is None
+    assert tray_counts(scene)["paperclips"] == 0
+    floor = scene.containers["paperclip"].floor_geom
+    assert scene.data.geom_xmat[floor].reshape(3, 3)[2, 2] < -0.9  # it still lies upside down
+
+
+def test_a_settle_judges_displacement_not_a_sampled_speed():
+    """Kicked every control update, a crate on the table reads 0.039 rad/s at every update (a rate
+    that once kept settles going, judged against the 0.02 m/s speed limit, till they timed out) but
+    friction stops each kick within a step: it turns microradians. It is at rest, and the settle ends
+    after its minimum time."""
+    ex = _awake_office()
+    scene = ex.scene
+    crate = scene.item("staple_crate_50")
+
+    def kick(executor):
+        scene.data.qvel[crate.dof_adr + 5] = 0.039
+
+    ex.observer = kick
+    yaw0 = scene.item_yaw(crate)
+    result = ex.run(Plan("robot", (Primitive("settle", (Settle(),)),)))
+    assert result.status == "ok", result.detail
+    assert result.sim_seconds < 0.5
+    assert abs(scene.item_yaw(crate) - yaw0) < 1e-3
+
+
+def test_the_rest_rule_measures_turns_and_moves_and_calls_045_rad_s_moving():
+    from cirl_mujoco.sim.rest import Poses, RestRule, rates
+
+    angle = 0.045  # 0.45 rad/s over 0.1 s
+    q = [np.cos(angle / 2), 0.0, 0.0, np.sin(angle / 2)]
+    before = Poses(0.0, np.zeros((2, 3)), np.array([[1.0, 0, 0, 0], [1.0, 0, 0, 0]]))
+    after = Poses(0.1, np.array([[0.0, 0.0, 0.0], [0.0005, 0.0, 0.0]]), np.array([q, [1.0, 0, 0, 0]]))
+    linear, angular = rates(before, after)
+    assert np.allclose(linear, [0.0, 0.005]) and np.allclose(angular, [0.45, 0.0])
+    rule = RestRule.of(default_scene_config())
+    assert rule.window >= 0.1
+    assert rule.resting(before, after).tolist() == [False, True]

@@ -12,6 +12,7 @@ import math
 
 from cirl_mujoco.domains.spec import require
 from cirl_mujoco.sim.randomization import check_randomization
+from cirl_mujoco.sim.rest import MIN_WINDOW
 from cirl_mujoco.sim.scene import CONES
 
 # MuJoCo timesteps a scene may use: above 5 ms the Jaco's stiff contacts (solref 0.01) go unstable,
@@ -66,6 +67,15 @@ def check_scene(scene: dict, where: str) -> None:
                 require(1 <= value <= 6, where, f"scene.{section}.{key}", f"must be in [1, 6], got {value}")
             else:
                 require(_positive(value), where, f"scene.{section}.{key}", f"must be > 0 and finite, got {value}")
+    readback = scene.get("readback")
+    if readback is not None:
+        window = readback["rest_window"]
+        require(
+            MIN_WINDOW <= window <= 1.0, where, "scene.readback.rest_window",
+            f"must lie in [{MIN_WINDOW}, 1] s (shorter windows alias with contact vibration), got {window}",
+        )
+        tilt = readback["upright_tilt_deg"]
+        require(0 < tilt < 90, where, "scene.readback.upright_tilt_deg", f"must lie in (0, 90) degrees, got {tilt}")
     items = scene.get("items")
     if items is None:
         return

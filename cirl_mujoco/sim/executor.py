@@ -29,6 +29,7 @@ settles, so what is read back is wherever things came to rest. Status, in the or
 from __future__ import annotations
 
 import time
+from collections import deque
 from dataclasses import dataclass, field
 
 import mujoco
@@ -37,6 +38,7 @@ import numpy as np
 from cirl_mujoco.sim.controllers import CartesianArm, Fingers, HandProxy, PlacementIK
 from cirl_mujoco.sim.readback import Placement, placements
 from cirl_mujoco.sim.recorder import FrameRecorder
+from cirl_mujoco.sim.rest import Poses, RestRule
 from cirl_mujoco.sim.scene import Item, Scene
 
 _UNSTABLE_WARNINGS = (
@@ -197,7 +199,9 @@ class ExecutionResult:
     per primitive that started (the ones after a failure did not); placements is the read-back after
     the plan; max_deviation is the largest distance (m) of the tool point from its straight segment;
     carry_contacts maps each item the Jaco carried to the fewest finger geoms that touched it at any
-    control update of the carry (after the pick's lift was checked, until the fingers open)."""
+    control update of the carry, from the grip closing (the lift included) until the fingers open,
+    whether the carry succeeded or not; an item whose grasp closed on too few fingers was never
+    carried and has no entry."""
 
     status: str
     detail: str
@@ -224,11 +228,12 @@ class _Failure(Exception):
 @dataclass
 class _Held:
     """An item in a carrier: where it sat relative to the carrier when taken, and (arm) the fewest
-    finger geoms seen touching it since."""
+    finger geoms seen touching it since the grip closed (None for the hand proxy, which has no
+    fingers)."""
 
     item: Item
     offset: np.ndarray
-    min_contacts: int = 1 << 30
+    min_contacts: int | None = None
 
 
 # --- the executor -------------------------------------------------------------------------------
@@ -256,12 +261,11 @@ class Executor:
         self.phase: str | None = None
         self._cfg = cfg
         self._speeds = {name: float(cfg["arm"][f"{name}_speed"]) for name in SPEEDS}
-        # Every free body's dofs (items and containers): settling waits for all of them.
+        # Every free body (items and containers): settling waits for all of them, by the read-back's
+        # rule of rest (sim/rest.py).
         free = [j for j in range(scene.model.njnt) if scene.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
-        self._free_dofs = np.array(
-            [dof for j in free for dof in range(scene.model.jnt_dofadr[j], scene.model.jnt_dofadr[j] + 6)],
-            dtype=np.int64,
-        )
+        self._free_bodies = np.array([scene.model.jnt_bodyid[j] for j in free], dtype=np.int64)
+        self._rest = RestRule.of(cfg)
         self._finger_lookup = np.zeros(scene.model.ngeom, dtype=bool)
         self._finger_lookup[list(scene.finger_geoms)] = True
         self._owner_lookup = np.full(scene.model.ngeom, -1, dtype=np.int64)
@@ -436,6 +440,8 @@ class Executor:
             contacts = self._finger_contacts(item)
             if contacts < self._cfg["grasp"]["min_finger_contacts"]:
                 raise _Failure("missed", f"fingers closed on {item.name} with {contacts} finger geoms touching it")
+            self.carried[step.carrier] = _Held(item, self._offset_in(step.carrier, item), contacts)
+            return
         self.carried[step.carrier] = _Held(item, self._offset_in(step.carrier, item))
 
     def _attach_hand(self, item: Item) -> None:
@@ -465,9 +471,8 @@ class Executor:
         if carrier == "hand":
             self.scene.data.eq_active[self.scene.hand_welds[held.item.name]] = 0
         else:
-            self._carry_contacts[held.item.name] = min(
-                self._carry_contacts.get(held.item.name, 1 << 30), held.min_contacts
-            )
+            earlier = self._carry_contacts.get(held.item.name, held.min_contacts)
+            self._carry_contacts[held.item.name] = min(earlier, held.min_contacts)
             self._move_fingers(self._cfg["fingers"]["open"], kind)
 
     def _move_fingers(self, command: float, kind: str) -> None:
@@ -507,18 +512,25 @@ class Executor:
                 raise _Failure("missed", f"{held.item.name} touched by {contacts} finger geoms after the lift")
 
     def _settle(self, kind: str) -> None:
-        d, cfg = self.scene.data, self._cfg["executor"]
+        """Run until settle_time has passed and every free body rested over the last rest window
+        (its displacement and rotation since the control update a window ago, sim/rest.py)."""
+        d, cfg, rule = self.scene.data, self._cfg["executor"], self._rest
         start = d.time
+        history: deque[Poses] = deque()
         while True:
-            speeds = d.qvel[self._free_dofs]
-            resting = speeds.size == 0 or float(np.max(np.abs(speeds))) < cfg["settle_speed"]
-            if d.time - start >= cfg["settle_time"] and resting:
+            now = Poses.of(d, self._free_bodies)
+            history.append(now)
+            while len(history) > 1 and now.time - history[1].time >= rule.window - 1e-9:
+                history.popleft()
+            before = history[0]
+            windowed = now.time - before.time >= rule.window - 1e-9
+            if windowed and d.time - start >= cfg["settle_time"] and rule.resting(before, now).all():
                 return
-            if d.time - start >= cfg["max_settle_time"]:
-                fastest = int(np.argmax(np.abs(speeds)))
-                body = self.scene.model.body(self.scene.model.dof_bodyid[self._free_dofs[fastest]]).name
+            if d.time - start >= cfg["max_settle_time"] and windowed:
+                worst = rule.worst(before, now)
+                body = self.scene.model.body(self._free_bodies[worst]).name.rstrip("/")
                 raise _Failure("timeout", f"items still moving after {cfg['max_settle_time']} s "
-                                          f"(fastest: {body.rstrip('/')}, {abs(speeds[fastest]):.3f} m/s or rad/s)")
+                                          f"(fastest: {body}, {rule.describe(before, now, worst)})")
             self._tick(kind)
 
     def _recover(self, status: str, detail: str) -> tuple[str, str]:
@@ -580,7 +592,7 @@ class Executor:
             raise _Failure("unstable", f"MuJoCo reported instability at t={d.time:.3f} s")
         tolerance = self._cfg["grasp"]["carry_tolerance"]
         for carrier, held in self.carried.items():
-            if carrier == "arm" and kind == "place":
+            if carrier == "arm":
                 held.min_contacts = min(held.min_contacts, self._finger_contacts(held.item))
             moved = float(np.linalg.norm(self._offset_in(carrier, held.item) - held.offset))
             if moved > tolerance:

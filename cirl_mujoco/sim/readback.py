@@ -3,7 +3,11 @@
 An item counts in a container only when all of these hold, each read from the state now:
 - it lies above that container's inner floor, in the container's frame as the container stands now
   (a pushed or randomised tray is read where it is);
-- it rests: its linear and angular speeds are below `readback.rest_speed` / `rest_angular_speed`;
+- its container stands upright: the floor's normal within `readback.upright_tilt_deg` of vertical
+  (a tray lying upside down on an item holds nothing);
+- it rests: watched over `readback.rest_window` on a copy of the state, it moves and turns slower
+  than `readback.rest_speed` and `rest_angular_speed` (sim/rest.py: the executor's settle uses the
+  same rule, so a settled scene reads at rest and a crate that has just begun to tip does not);
 - no carrier holds it: no Jaco geom and no hand-proxy geom touches it, and no attachment weld is on;
 - it is supported by the container: it touches the container's geoms, or touches an item that is
   itself supported by the container (a stack in the pot counts, a unit balanced on the rim does not
@@ -13,7 +17,7 @@ counts for every task: the executor's statuses and the abstract state read back 
 
 Contacts come from MuJoCo's own collision pass. With island sleeping on, bodies asleep are not
 collided (their contacts vanish from mjData), so the read-back then evaluates the contacts on an
-awake copy of the state; the simulation itself is not touched.
+awake copy of the state; the simulation itself is not touched (the watch runs on a copy too).
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from cirl_mujoco.sim.rest import RestRule, watch
 from cirl_mujoco.sim.scene import Item, Scene
 
 HELD, MOVING, UNSUPPORTED, OUTSIDE = "held", "moving", "unsupported", "outside"
@@ -76,20 +81,19 @@ def placements(scene: Scene) -> dict[str, Placement]:
             elif b in container_of_geom:
                 touching[name].add("container:" + container_of_geom[b])
 
+    upright = np.cos(np.radians(cfg["upright_tilt_deg"]))
+    standing = {name: c for name, c in scene.containers.items() if c.normal(d)[2] >= upright}
+    rule = RestRule.of(scene.config)
+    bodies = np.array([item.body_id for item in scene.items], dtype=np.int64)
+    resting = rule.resting(*watch(m, d, bodies, rule)) if bodies.size else np.zeros(0, dtype=bool)
     candidate: dict[str, Placement] = {}
-    for item in scene.items:
-        inside = [
-            name for name, c in scene.containers.items() if c.holds_point(d, d.xpos[item.body_id])
-        ]
-        velocity = np.zeros(6)
-        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, item.body_id, velocity, 0)
+    for index, item in enumerate(scene.items):
+        inside = [name for name, c in standing.items() if c.holds_point(d, d.xpos[item.body_id])]
         if item.name in held:
             candidate[item.name] = Placement(None, HELD)
         elif not inside:
             candidate[item.name] = Placement(None, OUTSIDE)
-        elif np.linalg.norm(velocity[3:]) > cfg["rest_speed"] or np.linalg.norm(velocity[:3]) > cfg[
-            "rest_angular_speed"
-        ]:
+        elif not resting[index]:
             candidate[item.name] = Placement(None, MOVING)
         else:
             candidate[item.name] = Placement(inside[0], UNSUPPORTED)

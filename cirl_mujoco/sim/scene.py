@@ -134,8 +134,9 @@ def common_config() -> dict:
             "carry_tolerance": 0.02,
         },
         "executor": {
+            # A settle lasts at least settle_time and ends once every free body has rested over the
+            # read-back's window (sim/rest.py); a timeout after max_settle_time.
             "settle_time": 0.3,
-            "settle_speed": 0.02,
             "max_settle_time": 2.0,
             # After a failed step the hand opens and the arm retreats to this height (m) before home.
             "retreat_height": 0.15,
@@ -143,9 +144,15 @@ def common_config() -> dict:
             "record_every": 10,
         },
         "readback": {
-            # An item is at rest when its linear (m/s) and angular (rad/s) speeds are below these.
-            "rest_speed": 0.02,
-            "rest_angular_speed": 0.5,
+            # A body is at rest when, over rest_window (s, at least 0.1: five control updates, so
+            # a vibration at the control period cannot alias), it moved slower than rest_speed
+            # (m/s) and turned slower than rest_angular_speed (rad/s): under 1 mm and 0.6 degrees
+            # in 0.1 s (sim/rest.py). The executor's settle and the read-back share these.
+            "rest_speed": 0.01,
+            "rest_angular_speed": 0.1,
+            "rest_window": 0.1,
+            # A container whose floor tilts more than this from level holds nothing.
+            "upright_tilt_deg": 30.0,
         },
         "items": {
             # Sliding friction of every item's surfaces (items have contact priority, so this is the
@@ -253,6 +260,10 @@ class Container:
             & (p[..., 2] >= hz - 0.005)
             & (p[..., 2] <= hz + self.depth)
         )
+
+    def normal(self, data: mujoco.MjData) -> np.ndarray:
+        """The floor's up axis in the world (3,): (0, 0, 1) for a container standing level."""
+        return data.geom_xmat[self.floor_geom].reshape(3, 3)[:, 2].copy()
 
     def floor_top(self, data: mujoco.MjData) -> float:
         """World height of the floor's top face at its centre."""
