@@ -34,6 +34,20 @@ def test_summary_counts_an_ok_whose_read_back_disagrees():
     assert figures["pick_success"]["n"] == 3 and figures["pick_success"]["rate"] == pytest.approx(2 / 3)
     assert figures["outcome_agreement"]["rate"] == pytest.approx(2 / 3)
     assert figures["return_gap"]["mean"] == pytest.approx(-1 / 3) and figures["statuses"] == {"missed": 1, "ok": 2}
+    assert figures["human_success"]["n"] == 0
+
+
+def test_human_success_counts_the_hands_actions_that_meant_to_move_something():
+    human = [
+        {"actor": "human", "status": "ok", "effect": {"pot": 1}, "intended": {"pot": 1}},
+        {"actor": "human", "status": "dropped", "effect": {}, "intended": {"pot": 1}},
+        {"actor": "human", "status": "missed", "effect": {}, "intended": {"pot": 1}},
+        {"actor": "human", "status": "ok", "effect": {}, "intended": {}},  # a wait
+    ]
+    rows = [{**_row(0, {"pot": 1}, {"pot": 1}), "actions": human}]
+    figure = summarize(rows)["human_success"]
+    assert figure["n"] == 3 and figure["rate"] == pytest.approx(1 / 3)
+    assert figure == wilson(1, 3)
 
 
 def _fidelity(tmp_path, name, episodes, *extra):
@@ -45,7 +59,7 @@ def _fidelity(tmp_path, name, episodes, *extra):
 
 def test_fidelity_runs_resumes_and_reports_every_figure(tmp_path, capsys):
     out, first = _fidelity(tmp_path, "f", 2, "--level", "hard")
-    for key in ("pick_success", "outcome_agreement", "ok_but_wrong"):
+    for key in ("pick_success", "human_success", "outcome_agreement", "ok_but_wrong"):
         assert set(first[key]) == {"rate", "low", "high", "n"}
     assert first["ok_but_wrong"]["rate"] == 0.0 and first["episodes"] == 2 and first["level"] == "hard"
     assert {"mean", "low", "high", "n"} <= set(first["return_gap"])
@@ -78,6 +92,7 @@ def test_ray_gives_the_rows_local_processes_give(tmp_path):
         (["--executor", "cloud"], "--executor must be one of local, ray"),
         (["--address", "10.0.0.1:6379"], "--address names a Ray cluster; it needs --executor ray"),
         (["--robot", "nope"], "unknown robot 'nope'"),
+        (["--set", "scene.human.fumble_rate=1.5"], "'scene.human.fumble_rate' must lie in [0, 1], got 1.5"),
     ],
 )
 def test_bad_fidelity_input_is_one_line(tmp_path, capsys, extra, message):

@@ -9,9 +9,13 @@ expert and the rational teacher (agents/population.py says why each is in).
   myopic    best for the current step only: the a_H of the largest immediate reward for θ (goal
             reaching: the neighbouring cell of largest θᵀφ), blind to what comes after.
   fumbling  chooses as the expert does, but its hand proxy carries out a different, uniformly
-            random action with probability `rate` (`episode.fumble_rate`): a misplaced crate, the
-            wrong ingredient, a slip of the arm. The world (physics, or the abstraction) executes
-            what the hand did; R sees what physics showed; results keep what H chose.
+            random action with probability `rate` (`episode.fumble_rate`): the wrong ingredient, the
+            other tray, a slip of intent. The world (physics, or the abstraction) executes what the
+            hand did, and executes it as well as any action; R sees what physics showed; results
+            keep what H chose. This is not a hand that fails: a hand proxy that misses or drops its
+            item is the scene's `scene.human.fumble_rate`, in physics, for every human model
+            (sim/randomization.HandFumble; docs/physics.md). The two compose: a fumbling human
+            with a fumbling hand chooses, slips to another action, and may then fail to carry it out.
 Each draws from the human's own seeded stream (HumanInfo.seed), so an episode replays bit for bit.
 """
 

@@ -17,7 +17,8 @@ advance whom it plays. Members, and why each is in:
   noisy        ε-noisy expert, ε = 0.2: right or uniformly wrong, a different noise from softmax's.
   myopic       best for the current step only: informative about θ, in a way no planner assumes.
   fumbling     chooses as the expert, but its hand proxy carries out a random other action at the
-               spec's `episode.fumble_rate`: a physical mistake, executed and read back in physics.
+               spec's `episode.fumble_rate`: the wrong action, executed (and read back in physics)
+               as well as any; a hand that fails to carry out its action is `scene.human.fumble_rate`.
 The population is defined per game family (finite CIRL, navigation); `cirl-mujoco list` shows it.
 """
 

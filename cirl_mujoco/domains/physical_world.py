@@ -1,7 +1,8 @@
 """What every physical world does around one abstract action: plan it, run it, read the counts back.
 
 `PlanRunner` owns a scene's executor and the episode's noise streams (H's placement noise, R's pose
-estimates; none in a scene without a randomization table, the goal-reaching one), runs each plan
+estimates; none in a scene without a randomization table, the goal-reaching one; and whether H's
+hand fumbles a take, at `scene.human.fumble_rate`, in a scene with a hand proxy), runs each plan
 with the frame recorder, keeps every executor result, logs the read-back
 counts after each plan (for the Rerun plots), and turns a plan that cannot be made (an empty bin, a
 full tray) into an Execution with status "refused" instead of an exception: the world could not do
@@ -16,7 +17,7 @@ from collections.abc import Callable
 
 from cirl_mujoco.episode import Execution
 from cirl_mujoco.sim.executor import ExecutionResult, Executor, Plan, PlanError
-from cirl_mujoco.sim.randomization import HandNoise, Perception, Ranges, stream
+from cirl_mujoco.sim.randomization import HandFumble, HandNoise, Perception, Ranges, stream
 from cirl_mujoco.sim.scene import Scene
 
 REFUSED = "refused"
@@ -25,7 +26,8 @@ REFUSED = "refused"
 class PlanRunner:
     def __init__(self, scene: Scene, seed: int, recorder, counts: Callable[[], dict[str, int]], observer=None):
         self.scene = scene
-        self.executor = Executor(scene, observer=observer)
+        fumble = HandFumble(scene.config["human"]["fumble_rate"], stream(seed, "fumble")) if scene.has_hand else None
+        self.executor = Executor(scene, observer=observer, fumble=fumble)
         self.recorder = recorder
         ranges = Ranges.of(scene.config["randomization"]) if "randomization" in scene.config else Ranges()
         self.hand = HandNoise(ranges, stream(seed, "hand"))

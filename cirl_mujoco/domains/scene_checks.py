@@ -67,6 +67,13 @@ def check_scene(scene: dict, where: str) -> None:
                 require(1 <= value <= 6, where, f"scene.{section}.{key}", f"must be in [1, 6], got {value}")
             else:
                 require(_positive(value), where, f"scene.{section}.{key}", f"must be > 0 and finite, got {value}")
+    human = scene.get("human")
+    if human is not None:
+        rate = human["fumble_rate"]
+        require(
+            isinstance(rate, (int, float)) and 0 <= rate <= 1, where, "scene.human.fumble_rate",
+            f"must lie in [0, 1], got {rate}",
+        )
     readback = scene.get("readback")
     if readback is not None:
         window = readback["rest_window"]

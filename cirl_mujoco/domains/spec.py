@@ -92,7 +92,7 @@ def require(condition: bool, where: str, key: str, message: str) -> None:
 # What every task's [episode] table holds beside its own keys: the seconds an outside agent may take
 # for each act, and to be built and for each reset, where a plug-in may solve its game
 # (agents/sandbox.py); and how often the fumbling human's hand carries out another action
-# (agents/imperfect.py).
+# (agents/imperfect.py; a hand that fails physically is the scene's `human.fumble_rate`).
 EPISODE_SHARED = {"step_timeout": 5.0, "setup_timeout": 60.0, "fumble_rate": 0.2}
 MAX_AGENT_LIMIT = 3600.0
 

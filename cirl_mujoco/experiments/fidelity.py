@@ -7,6 +7,9 @@ seed and agents, on the abstract game. Its row records every primitive's outcome
 status with the counts it changed (read back) beside the counts it meant to change, both returns
 and both outcomes. From the rows:
 - success rate per primitive kind (pick, place, move) of the Jaco, and of the hand proxy;
+- human success: the share of H's actions meant to move something (a wait is not counted) whose
+  status is ok, the rate at which the hand proxy did what H chose (below 1 only where it can
+  fail: `scene.human.fumble_rate`, docs/physics.md);
 - outcome agreement: the share of episodes whose physical outcome (tray counts; pot contents and
   whether the dish is ruined) equals the abstract prediction;
 - ok-but-wrong: the share of "ok" statuses whose read-back effect differs from the intended one
@@ -97,12 +100,14 @@ def summarize(rows: list[dict], seed: int = 0) -> dict:
     for a in actions:
         statuses[a["status"]] = statuses.get(a["status"], 0) + 1
     gaps = [row["return_physical"] - row["return_abstract"] for row in rows]
+    human = [a for a in actions if a["actor"] == "human" and a["intended"]]
     return {
         "episodes": len(rows),
         "pick_success": wilson(sum(robot.get("pick", [])), len(robot.get("pick", []))),
         "place_success": wilson(sum(robot.get("place", [])), len(robot.get("place", []))),
         "move_success": wilson(sum(robot.get("move", [])), len(robot.get("move", []))),
         "primitives": primitives,
+        "human_success": wilson(sum(a["status"] == "ok" for a in human), len(human)),
         "outcome_agreement": wilson(sum(row["agree"] for row in rows), len(rows)),
         "ok_but_wrong": wilson(sum(a["effect"] != a["intended"] for a in ok), len(ok)),
         "return_gap": {
@@ -124,7 +129,8 @@ def plot(summary: dict, title: str, path) -> None:
     import matplotlib.pyplot as plt
 
     labels, rates, lows, highs = [], [], [], []
-    for name in ("pick_success", "place_success", "move_success", "outcome_agreement", "ok_but_wrong"):
+    for name in ("pick_success", "place_success", "move_success", "human_success", "outcome_agreement",
+                 "ok_but_wrong"):
         figure = summary[name]
         if figure["n"]:
             labels.append(f"{name.replace('_', ' ')}\n(n={figure['n']})")
@@ -208,6 +214,7 @@ def format_summary(result: dict) -> str:
         "(95% Wilson intervals):",
         f"  pick success (Jaco):   {rate('pick_success')}",
         f"  place success (Jaco):  {rate('place_success')}",
+        f"  human success (hand):  {rate('human_success')}",
         f"  outcome agreement:     {rate('outcome_agreement')}",
         f"  ok but wrong:          {rate('ok_but_wrong')}",
         f"  return gap (phys − abstract): {gap['mean']:+.4f} [{gap['low']:+.4f}, {gap['high']:+.4f}] "

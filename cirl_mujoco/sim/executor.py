@@ -234,6 +234,10 @@ class _Held:
     item: Item
     offset: np.ndarray
     min_contacts: int | None = None
+    # The hand proxy's fumble to come: let go after this fraction of the carry to the drop point.
+    drop_at: float | None = None
+    # The hand proxy let go by fumbling (reported with the drop that follows).
+    fumbled: bool = False
 
 
 # --- the executor -------------------------------------------------------------------------------
@@ -245,11 +249,17 @@ class Executor:
     run() reports physical outcomes as a status; a malformed plan (an unknown carrier, releasing
     nothing, grasping while holding) is a bug in the caller and raises ValueError instead.
     `observer(executor)`, when given, is called after every control update (tests use it to check
-    the physics as it happens).
+    the physics as it happens). `fumble`, when given, decides at each take of the hand proxy whether
+    the hand fails (randomization.HandFumble): a miss attaches nothing, so the pick ends with the
+    item in no hand; a drop switches the attachment off part way through the carry to the drop
+    point, and the item falls where physics takes it. Either way the status comes from the same
+    checks and read-back as any other failure.
     """
 
-    def __init__(self, scene: Scene, observer=None):
+    def __init__(self, scene: Scene, observer=None, fumble=None):
         self.scene = scene
+        self.fumble = fumble
+        self._missed_note = ""
         cfg = scene.config
         self.chunk = max(1, round(cfg["physics"]["control_period"] / scene.model.opt.timestep))
         self.arm = CartesianArm(scene)
@@ -358,7 +368,14 @@ class Executor:
         elif isinstance(step, MoveHand):
             if not self.scene.has_hand:
                 raise ValueError(f"malformed plan: the {self.scene.kind} scene has no hand proxy to move")
-            self._run_for(self.hand.move_to(np.asarray(step.target, dtype=float), d.time), kind)
+            end = d.time + self.hand.move_to(np.asarray(step.target, dtype=float), d.time)
+            held = self.carried.get("hand")
+            if held is not None and held.drop_at is not None and kind == "place":
+                # The fumble: the hand lets go part way to the drop point.
+                self._run_for(held.drop_at * (end - d.time), kind)
+                self.scene.data.eq_active[self.scene.hand_welds[held.item.name]] = 0
+                held.drop_at, held.fumbled = None, True
+            self._run_for(end - d.time, kind)
         elif isinstance(step, Grasp):
             self._grasp(step)
         elif isinstance(step, Release):
@@ -433,16 +450,20 @@ class Executor:
             gap = float(np.linalg.norm(scene.hand_pos() - top))
             if gap > reach:
                 raise _Failure("missed", f"hand missed {item.name}: {gap:.3f} m from its top (reach {reach} m)")
+            fumble = self.fumble.take() if self.fumble is not None else None
+            if fumble is not None and fumble.kind == "miss":
+                self._missed_note = f" (H's hand fumbled: its grip closed on nothing above {item.name})"
+                return
             self._attach_hand(item)
+            drop_at = fumble.fraction if fumble is not None else None
+            self.carried["hand"] = _Held(item, self._offset_in("hand", item), drop_at=drop_at)
         else:
             self._move_fingers(self._cfg["fingers"]["close"], "pick")
             self.fingers.grip()
             contacts = self._finger_contacts(item)
             if contacts < self._cfg["grasp"]["min_finger_contacts"]:
                 raise _Failure("missed", f"fingers closed on {item.name} with {contacts} finger geoms touching it")
-            self.carried[step.carrier] = _Held(item, self._offset_in(step.carrier, item), contacts)
-            return
-        self.carried[step.carrier] = _Held(item, self._offset_in(step.carrier, item))
+            self.carried["arm"] = _Held(item, self._offset_in("arm", item), contacts)
 
     def _attach_hand(self, item: Item) -> None:
         """Switch on the hand proxy's weld to `item` at the bodies' present relative pose.
@@ -505,7 +526,8 @@ class Executor:
         """After the lift: the item is still in the hand (see the module docstring)."""
         held = next((h for h in self.carried.values() if h.item.name == primitive.item), None)
         if held is None:
-            raise _Failure("missed", f"{primitive.item} is not in any hand after the pick")
+            note, self._missed_note = self._missed_note, ""
+            raise _Failure("missed", f"{primitive.item} is not in any hand after the pick{note}")
         if "arm" in self.carried and self.carried["arm"] is held:
             contacts = self._finger_contacts(held.item)
             if contacts < self._cfg["grasp"]["min_finger_contacts"]:
@@ -597,7 +619,8 @@ class Executor:
             moved = float(np.linalg.norm(self._offset_in(carrier, held.item) - held.offset))
             if moved > tolerance:
                 status = "missed" if kind == "pick" else "dropped"
-                raise _Failure(status, f"{held.item.name} moved {moved:.3f} m in the {carrier}'s grasp")
+                how = "H's hand fumbled and let go: " if held.fumbled else ""
+                raise _Failure(status, f"{how}{held.item.name} moved {moved:.3f} m in the {carrier}'s grasp")
         if self.observer is not None:
             self.observer(self)
 

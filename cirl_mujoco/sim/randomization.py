@@ -9,6 +9,7 @@ three independent streams are drawn (so changing one noise source never shifts a
   is built;
 - hand: the human-hand proxy's placement error, Gaussian with σ = hand_noise (m) per axis on every
   point where it lets an item go;
+- fumble: whether the human-hand proxy fumbles each take (HandFumble, `scene.human.fumble_rate`);
 - perception: R's estimates of item poses, Gaussian with σ = pose_noise_xy (m) per axis and
   pose_noise_yaw_deg on the yaw. R plans its grasps from these estimates, never from the true poses.
 The same seed gives the same draws, bit for bit; a different seed gives different physics.
@@ -23,7 +24,7 @@ import numpy as np
 from cirl_mujoco.sim.scene import Item, Scene
 
 LEVELS = ("none", "nominal", "hard")
-_STREAMS = {"layout": 0, "hand": 1, "perception": 2}
+_STREAMS = {"layout": 0, "hand": 1, "perception": 2, "fumble": 3}
 RANGE_KEYS = (
     "item_xy",
     "item_yaw_deg",
@@ -191,6 +192,32 @@ class HandNoise:
         if self.sigma > 0:
             point[:2] += self.rng.normal(0.0, self.sigma, size=2)
         return point
+
+
+@dataclass(frozen=True)
+class Fumble:
+    """How one take of the hand proxy fails: "miss" (its grip closes on nothing) or "drop" (it lets
+    go after `fraction` of its carry to the drop point)."""
+
+    kind: str
+    fraction: float = 0.0
+
+
+class HandFumble:
+    """A person's hand that fails: at each take, with probability `rate` (`scene.human.fumble_rate`),
+    the hand proxy fumbles, a miss or a drop with equal probability. Nothing about it is scripted
+    beyond that draw: a missed item stays where it stood, a dropped one falls from where the hand let
+    go and lands where physics takes it, and the read-back says where that is. Three draws at every
+    take, fumble or not, so one take's outcome never shifts another's."""
+
+    def __init__(self, rate: float, rng: np.random.Generator):
+        self.rate, self.rng = float(rate), rng
+
+    def take(self) -> Fumble | None:
+        fumbles, drop, fraction = self.rng.random(3)
+        if fumbles >= self.rate:
+            return None
+        return Fumble("drop", float(fraction)) if drop < 0.5 else Fumble("miss")
 
 
 class Perception:

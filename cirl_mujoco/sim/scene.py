@@ -56,7 +56,7 @@ def common_config() -> dict:
     """The sections every scene shares (each task's default config starts from a fresh copy).
 
     physics: integration and contact model. ik: placement IK (no motion uses it). arm: Cartesian
-    tracking (controllers.CartesianArm).
+    tracking (controllers.CartesianArm). human: how often the hand proxy fumbles a take.
     fingers: the Jaco fingers' velocity commands and when a grasp counts as closed. hand: the human
     hand proxy's motion. grasp: reach of the hand proxy's attachment, what counts as holding.
     executor: settling, tolerances, frame recording. readback: when an item counts as at rest.
@@ -124,6 +124,11 @@ def common_config() -> dict:
         "hand": {
             "speed": 0.6,
             "min_move_time": 0.2,
+        },
+        "human": {
+            # The share of the hand proxy's takes that fail physically, a miss or a drop with equal
+            # probability (randomization.HandFumble): 0, the hand never fails; a person does.
+            "fumble_rate": 0.0,
         },
         "grasp": {
             # The hand proxy attaches an item when its palm is within this distance of the item's top.
