@@ -313,6 +313,7 @@ class Executor:
         self._steps = 0
         self._max_deviation = 0.0
         self._carry_contacts = {}
+        self._missed_note = ""
         start_wall, start_sim = time.perf_counter(), d.time
         before = placements(self.scene)
         status, detail, failed = "ok", "", None
