@@ -56,7 +56,7 @@ def common_config() -> dict:
     """The sections every scene shares (each task's default config starts from a fresh copy).
 
     physics: integration and contact model. ik: placement IK (no motion uses it). arm: Cartesian
-    tracking (controllers.CartesianArm).
+    tracking (controllers.CartesianArm). human: how often the hand proxy fumbles a take.
     fingers: the Jaco fingers' velocity commands and when a grasp counts as closed. hand: the human
     hand proxy's motion. grasp: reach of the hand proxy's attachment, what counts as holding.
     executor: settling, tolerances, frame recording. readback: when an item counts as at rest.
@@ -125,6 +125,11 @@ def common_config() -> dict:
             "speed": 0.6,
             "min_move_time": 0.2,
         },
+        "human": {
+            # The share of the hand proxy's takes that fail physically, a miss or a drop with equal
+            # probability (randomization.HandFumble): 0, the hand never fails; a person does.
+            "fumble_rate": 0.0,
+        },
         "grasp": {
             # The hand proxy attaches an item when its palm is within this distance of the item's top.
             "hand_reach": 0.03,
@@ -134,8 +139,9 @@ def common_config() -> dict:
             "carry_tolerance": 0.02,
         },
         "executor": {
+            # A settle lasts at least settle_time and ends once every free body has rested over the
+            # read-back's window (sim/rest.py); a timeout after max_settle_time.
             "settle_time": 0.3,
-            "settle_speed": 0.02,
             "max_settle_time": 2.0,
             # After a failed step the hand opens and the arm retreats to this height (m) before home.
             "retreat_height": 0.15,
@@ -143,9 +149,15 @@ def common_config() -> dict:
             "record_every": 10,
         },
         "readback": {
-            # An item is at rest when its linear (m/s) and angular (rad/s) speeds are below these.
-            "rest_speed": 0.02,
-            "rest_angular_speed": 0.5,
+            # A body is at rest when, over rest_window (s, at least 0.1: five control updates, so
+            # a vibration at the control period cannot alias), it moved slower than rest_speed
+            # (m/s) and turned slower than rest_angular_speed (rad/s): under 1 mm and 0.6 degrees
+            # in 0.1 s (sim/rest.py). The executor's settle and the read-back share these.
+            "rest_speed": 0.01,
+            "rest_angular_speed": 0.1,
+            "rest_window": 0.1,
+            # A container whose floor tilts more than this from level holds nothing.
+            "upright_tilt_deg": 30.0,
         },
         "items": {
             # Sliding friction of every item's surfaces (items have contact priority, so this is the
@@ -253,6 +265,10 @@ class Container:
             & (p[..., 2] >= hz - 0.005)
             & (p[..., 2] <= hz + self.depth)
         )
+
+    def normal(self, data: mujoco.MjData) -> np.ndarray:
+        """The floor's up axis in the world (3,): (0, 0, 1) for a container standing level."""
+        return data.geom_xmat[self.floor_geom].reshape(3, 3)[:, 2].copy()
 
     def floor_top(self, data: mujoco.MjData) -> float:
         """World height of the floor's top face at its centre."""
