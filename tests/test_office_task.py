@@ -148,7 +148,7 @@ def test_spec_with_unknown_key_is_rejected_with_key_named():
 
     with pytest.raises(SpecError, match="unknown key 'game.theta_resolutoin'"):
         load_spec("office-supplies", overrides={"game": {"theta_resolutoin": 11}})
-    with pytest.raises(SpecError, match="'game.theta_resolution' must be ≥ 2"):
+    with pytest.raises(SpecError, match=r"'game.theta_resolution' must be in \[2, 100,001\]"):
         load_spec("office-supplies", overrides={"game": {"theta_resolution": 1}})
     with pytest.raises(SpecError, match="'game.theta_resolution' must be of type int"):
         load_spec("office-supplies", overrides={"game": {"theta_resolution": "many"}})
@@ -186,3 +186,42 @@ def test_results_and_recording_ids_record_the_options_as_run(task, tmp_path):
         (recording,) = RrdReader(str(rrd)).recordings()
         ids.append(recording.recording_id)
     assert ids[0] != ids[1]  # two episodes that differ only in θ do not merge in the viewer
+
+
+def test_the_rounds_office_in_physics_h_makes_three_items_and_r_reads_all_of_them(tmp_path):
+    """office-supplies-rounds (a default leaderboard task): three H rounds of one token each, every
+    one carried by the hand proxy into its tray, then R's crates; the counts are physics' own."""
+    task = cirl_mujoco.load("office-supplies-rounds", seed=3)
+    invariants = GraspInvariants()
+    result = task.run_episode(theta=0.8, human="softmax", beta=1.0, robot="irl", observer=invariants,
+                              json_path=tmp_path / "ep.json")
+    made = [tuple(map(int, s["human"].split(","))) for s in result["steps"][:3]]
+    assert [s["status"] for s in result["statuses"]] == ["ok"] * 4, result["statuses"]
+    # what physics showed of each of H's moves is the move (R saw all three), and nothing of R's round
+    assert [s["observed_human"] for s in result["steps"]] == [s["human"] for s in result["steps"][:3]] + [None]
+    h = [sum(units) for units in zip(*made, strict=True)]
+    assert result["steps"][3]["state"] == f"H{h[0]},{h[1]}"  # R acted in the state physics read back
+    r = tuple(map(int, result["steps"][3]["robot"].split(",")))
+    assert result["counts"] == {"paperclips": h[0] + r[0], "staples": h[1] + r[1]}
+    assert result["return"] == pytest.approx(0.8 * result["counts"]["paperclips"] + 0.2 * result["counts"]["staples"])
+    assert invariants.active_arm_equalities == 0 and min(invariants.fewest_fingers.values()) >= 2
+    scene = task.build_scene(3)
+    assert sum(it.owner == "human" for it in scene.items) == 6  # three tokens of each kind in stock
+    paper = cirl_mujoco.load("office-supplies").build_scene(3)
+    assert sum(it.owner == "human" for it in paper.items) == 4  # the paper's scene is as it was
+
+
+def test_the_rounds_office_game_is_the_paper_s_when_h_plays_one_round_of_two():
+    from cirl_mujoco.domains.office_game import office_supply_game
+
+    game = office_supply_game(101, human_rounds=3, items=1)
+    assert game.horizon == 4 and game.num_human_actions == 2
+    assert game.state_names[-5:] == ("H0,3", "H1,2", "H2,1", "H3,0", "sink")
+    # (50,50) is R's best reply exactly where the posterior mean of θ lies in (0.444, 0.556)
+    final = game.state_names.index("H2,1")
+    rewards = game.reward[final, 0]  # [a_R, θ]
+    theta = game.theta_values
+    best = rewards.argmax(axis=0)
+    assert set(best[(theta > 0.45) & (theta < 0.55)]) == {1} and set(best[theta > 0.56]) == {2}
+    with pytest.raises(cirl_mujoco.errors.UserError, match="game.human_rounds × game.items"):
+        cirl_mujoco.load("office-supplies-rounds", overrides={"game": {"human_rounds": 2, "items": 2}})

@@ -1,10 +1,19 @@
-"""The office-supply game of the CIRL paper (docs/theory.md §6) as a finite `CIRLGame`.
+"""The office-supply game of the CIRL paper (docs/theory.md §6) as a finite `CIRLGame`, and its
+several-round variant.
 
-State (p, q, t): H's paperclips and staples and the round. Round 0: H makes two items and R's action
-is ignored; round 1: R makes 90 units and H's action is ignored; round 2: a sink with no reward.
-Since H's round-0 action fixes (p, q), the five states are: start, one per H action, sink.
-Θ = [0, 1] is discretised into `resolution` evenly spaced points with a uniform prior, and
-R(s, (p_a, q_a); θ) = θ·p_a + (1 − θ)·q_a, which is affine in θ (exact switching points follow).
+The paper's game: round 0, H makes two items and R's action is ignored; round 1, R makes 90 units
+and H's action is ignored; then a sink with no reward. Since H's round-0 action fixes (p, q), the
+five states are: start, one per H action, sink. Θ = [0, 1] is discretised into `resolution` evenly
+spaced points with a uniform prior, and R(s, (p_a, q_a); θ) = θ·p_a + (1 − θ)·q_a, which is affine
+in θ (exact switching points follow).
+
+With `human_rounds` = n and `items` = m, H makes m items in each of n rounds before R makes its 90
+units, so R must read several of H's moves (office-supplies-rounds: three rounds of one item). A
+state is H's paperclips and staples so far ("H1,2": one paperclip, two staples), which the round
+follows from; n = 1, m = 2 is the paper's game, state for state. R's decision depends on how sure
+it is, not only on which way θ leans: (50,50) is worth more than 90 units of one kind while the
+posterior mean of θ lies in (0.444, 0.556), so a robot that reads a noisy H's 2-to-1 as a lean and
+one that reads it as noise act differently.
 """
 
 from __future__ import annotations
@@ -20,39 +29,66 @@ ROBOT_ACTIONS = ((0, 90), (50, 50), (90, 0))
 # balanced action first.
 EXPERT_TIE_PREFERENCE = [1, 0, 2]
 START, SINK = 0, 4
+MAX_HUMAN_ROUNDS, MAX_ITEMS = 4, 3  # H's stock in the scene: rounds × items tokens of each kind
+
+
+def human_actions(items: int = 2) -> tuple[tuple[int, int], ...]:
+    """H's actions when it makes `items` items: (paperclips, staples), paperclips ascending."""
+    return tuple((p, items - p) for p in range(items + 1))
+
+
+def tie_preference(items: int = 2) -> list[int]:
+    """The most balanced action first, then by index (the paper's [1, 0, 2] for two items)."""
+    actions = human_actions(items)
+    return sorted(range(len(actions)), key=lambda a: (abs(actions[a][0] - actions[a][1]), a))
 
 
 def after_human(a_h: int) -> int:
-    """The round-1 state reached when H plays HUMAN_ACTIONS[a_h]."""
+    """The round-1 state of the paper's game reached when H plays HUMAN_ACTIONS[a_h]."""
     return 1 + a_h
 
 
-def office_supply_game(resolution: int = 1001) -> CIRLGame:
+def human_states(human_rounds: int, items: int) -> list[tuple[int, int]]:
+    """(round, H's paperclips so far) of every state before the sink, in index order."""
+    return [(r, c) for r in range(human_rounds + 1) for c in range(r * items + 1)]
+
+
+def office_supply_game(resolution: int = 1001, human_rounds: int = 1, items: int = 2) -> CIRLGame:
     if isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer)) or resolution < 2:
         raise SpecError(f"theta resolution must be an integer ≥ 2, got {resolution!r}")
+    if not 1 <= human_rounds <= MAX_HUMAN_ROUNDS or not 1 <= items <= MAX_ITEMS:
+        raise SpecError(f"human_rounds must be in [1, {MAX_HUMAN_ROUNDS}] and items in [1, {MAX_ITEMS}], "
+                        f"got {human_rounds} and {items}")
     theta = np.linspace(0.0, 1.0, int(resolution))
-    n_s, n_h, n_r = 5, len(HUMAN_ACTIONS), len(ROBOT_ACTIONS)
+    h_actions = human_actions(items)
+    states = human_states(human_rounds, items)
+    index = {rc: i for i, rc in enumerate(states)}
+    sink = len(states)
+    n_s, n_h, n_r = sink + 1, len(h_actions), len(ROBOT_ACTIONS)
     T = np.zeros((n_s, n_h, n_r, n_s))
     R = np.zeros((n_s, n_h, n_r, theta.size))
-    for a_h, (p, q) in enumerate(HUMAN_ACTIONS):
-        T[START, a_h, :, after_human(a_h)] = 1.0
-        R[START, a_h, :, :] = theta * p + (1 - theta) * q
-    for s in (1, 2, 3):
-        T[s, :, :, SINK] = 1.0
-        for a_r, (p, q) in enumerate(ROBOT_ACTIONS):
-            R[s, :, a_r, :] = theta * p + (1 - theta) * q
-    T[SINK, :, :, SINK] = 1.0
+    for s, (r, c) in enumerate(states):
+        if r < human_rounds:  # H's round: R's action is ignored
+            for a_h, (p, q) in enumerate(h_actions):
+                T[s, a_h, :, index[(r + 1, c + p)]] = 1.0
+                R[s, a_h, :, :] = theta * p + (1 - theta) * q
+        else:  # R's round: H's action is ignored
+            T[s, :, :, sink] = 1.0
+            for a_r, (p, q) in enumerate(ROBOT_ACTIONS):
+                R[s, :, a_r, :] = theta * p + (1 - theta) * q
+    T[sink, :, :, sink] = 1.0
     P0 = np.zeros((n_s, theta.size))
     P0[START] = 1.0 / theta.size
+    names = ["start" if r == 0 else f"H{c},{r * items - c}" for r, c in states]
     return CIRLGame(
         transition=T,
         reward=R,
         initial=P0,
         discount=1.0,
-        horizon=2,
+        horizon=human_rounds + 1,
         theta_values=theta,
-        state_names=["start"] + [f"H{p},{q}" for p, q in HUMAN_ACTIONS] + ["sink"],
-        human_action_names=[f"{p},{q}" for p, q in HUMAN_ACTIONS],
+        state_names=[*names, "sink"],
+        human_action_names=[f"{p},{q}" for p, q in h_actions],
         robot_action_names=[f"{p},{q}" for p, q in ROBOT_ACTIONS],
     )
 

@@ -113,10 +113,35 @@ def _check_items(items: list[dict]) -> None:
             raise ValueError(f"item '{entry['name']}': units must be a positive integer")
 
 
-def build_office_scene(config: dict | None = None, seed: int = 0) -> Scene:
+MAX_TOKENS_PER_KIND = 3  # what a tray's token side holds, its slots spaced to clear open fingers
+_EXTRA_TOKEN_SLOT = [0.08, 0.0]  # a third token slot, between the two of the paper's scene
+_TOKEN_SPACING = 0.12  # stock pads of further tokens, outward along y from the last
+
+
+def _with_stock(config: dict, tokens_per_kind: int) -> None:
+    """Give H `tokens_per_kind` tokens of each kind, and as many token slots per tray, where the
+    layout holds fewer (office-supplies-rounds: three rounds of one item). The paper's scene (two a
+    kind) is left as it is, draw for draw: new tokens come after every stocked item."""
+    if tokens_per_kind > MAX_TOKENS_PER_KIND:
+        raise ValueError(f"a tray holds {MAX_TOKENS_PER_KIND} of H's tokens, {tokens_per_kind} asked for")
+    items = config["layout"]["items"]
+    for kind, sign in (("paperclip", -1.0), ("staple", 1.0)):
+        tokens = [e for e in items if e["owner"] == "human" and e["kind"] == kind]
+        for i in range(len(tokens), tokens_per_kind):
+            last = tokens[-1]["xy"]
+            tokens.append(_item(f"{kind}_token_{i}", kind, 1, "human", [last[0], last[1] + sign * _TOKEN_SPACING]))
+            items.append(tokens[-1])
+    slots = config["plan"]["token_slots"]
+    if len(slots) < tokens_per_kind:
+        slots.append(list(_EXTRA_TOKEN_SLOT))
+
+
+def build_office_scene(config: dict | None = None, seed: int = 0, tokens_per_kind: int = 2) -> Scene:
     """Compose, compile and reset the office scene, its layout perturbed by the seed's layout stream
-    at config.randomization.level. A missing asset raises MissingAssetError."""
+    at config.randomization.level, with `tokens_per_kind` of H's tokens of each kind (at least). A
+    missing asset raises MissingAssetError."""
     config = copy.deepcopy(default_scene_config() if config is None else config)
+    _with_stock(config, tokens_per_kind)
     layout = config["layout"]
     _check_items(layout["items"])
     ranges = Ranges.of(config["randomization"])

@@ -12,22 +12,27 @@ from functools import cached_property
 
 from cirl_mujoco.domains.finite_task import FiniteGameTask, check_epsilon
 from cirl_mujoco.domains.office_game import (
-    EXPERT_TIE_PREFERENCE,
-    HUMAN_ACTIONS,
+    MAX_HUMAN_ROUNDS,
+    MAX_ITEMS,
     ROBOT_ACTIONS,
+    human_actions,
     office_supply_game,
     theta_index,
+    tie_preference,
 )
 from cirl_mujoco.domains.spec import EPISODE_SHARED, TaskSpec, check_episode_shared, require
 
 KIND = "office-supplies"
+MAX_THETA_RESOLUTION = 100_001
 
 
 def default_config() -> dict:
     from cirl_mujoco.domains.office_scene import default_scene_config
 
     return {
-        "game": {"theta_resolution": 1001},
+        # human_rounds × items: H makes `items` items in each of `human_rounds` rounds before R's turn
+        # (the paper: one round of two items).
+        "game": {"theta_resolution": 1001, "human_rounds": 1, "items": 2},
         # epsilon: R's execution-noise term (agents/protocol.py), measured by `experiment fidelity`.
         "episode": {"theta": 0.49, "human": "expert", "robot": "irl", "beta": 5.0, "epsilon": 0.005,
                     **EPISODE_SHARED},
@@ -36,11 +41,19 @@ def default_config() -> dict:
 
 
 def validate(config: dict, where: str) -> None:
+    from cirl_mujoco.domains.office_scene import MAX_TOKENS_PER_KIND
     from cirl_mujoco.domains.scene_checks import check_scene
 
     game, ep = config["game"], config["episode"]
     resolution = game["theta_resolution"]
-    require(resolution >= 2, where, "game.theta_resolution", f"must be ≥ 2, got {resolution}")
+    require(2 <= resolution <= MAX_THETA_RESOLUTION, where, "game.theta_resolution",
+            f"must be in [2, {MAX_THETA_RESOLUTION:,}], got {resolution}")
+    require(1 <= game["human_rounds"] <= MAX_HUMAN_ROUNDS, where, "game.human_rounds",
+            f"must be in [1, {MAX_HUMAN_ROUNDS}], got {game['human_rounds']}")
+    require(1 <= game["items"] <= MAX_ITEMS, where, "game.items", f"must be in [1, {MAX_ITEMS}], got {game['items']}")
+    require(game["human_rounds"] * game["items"] <= MAX_TOKENS_PER_KIND, where, "game.human_rounds × game.items",
+            f"must be at most {MAX_TOKENS_PER_KIND} (H's tokens of a kind that the scene's stock and trays hold), "
+            f"got {game['human_rounds'] * game['items']}")
     require(0.0 <= ep["theta"] <= 1.0, where, "episode.theta", f"must lie in [0, 1], got {ep['theta']}")
     check_episode_shared(config["episode"], where)
     check_epsilon(ep["epsilon"], where)
@@ -48,10 +61,10 @@ def validate(config: dict, where: str) -> None:
 
 
 @functools.lru_cache(maxsize=8)
-def _game(resolution: int):
-    """One game object per Θ resolution and process: every episode's task shares it, so what agents
+def _game(resolution: int, human_rounds: int, items: int):
+    """One game object per config and process: every episode's task shares it, so what agents
     derive from a game (keyed by the object) is computed once, not once an episode."""
-    return office_supply_game(resolution)
+    return office_supply_game(resolution, human_rounds, items)
 
 
 def build(spec: TaskSpec, seed: int) -> OfficeSuppliesTask:
@@ -61,13 +74,21 @@ def build(spec: TaskSpec, seed: int) -> OfficeSuppliesTask:
 class OfficeSuppliesTask(FiniteGameTask):
     """`cirl_mujoco.load("office-supplies")`: the game, the scene, and one-episode runs."""
 
-    tie_preference = tuple(EXPERT_TIE_PREFERENCE)
     theta_option = "theta"
     outcome_keys = ("counts",)
 
     @cached_property
     def game(self):
-        return _game(self.config["game"]["theta_resolution"])
+        game = self.config["game"]
+        return _game(game["theta_resolution"], game["human_rounds"], game["items"])
+
+    @property
+    def tie_preference(self) -> tuple[int, ...]:
+        return tuple(tie_preference(self.config["game"]["items"]))
+
+    @property
+    def human_actions(self) -> tuple[tuple[int, int], ...]:
+        return human_actions(self.config["game"]["items"])
 
     def theta_index(self, value) -> int:
         theta = self.config["episode"]["theta"] if value is None else float(value)
@@ -81,7 +102,8 @@ class OfficeSuppliesTask(FiniteGameTask):
         """A fresh physical scene for an episode of this seed (layout randomised by it)."""
         from cirl_mujoco.domains.office_scene import build_office_scene
 
-        return build_office_scene(self.config["scene"], seed)
+        game = self.config["game"]
+        return build_office_scene(self.config["scene"], seed, tokens_per_kind=game["human_rounds"] * game["items"])
 
     @cached_property
     def scene(self):
@@ -90,29 +112,31 @@ class OfficeSuppliesTask(FiniteGameTask):
     def make_world(self, scene, theta_index: int, seed: int, recorder, observer):
         from cirl_mujoco.domains.office_world import OfficeWorld
 
-        return OfficeWorld(scene, self.game.theta_values[theta_index], seed, recorder, observer)
+        return OfficeWorld(scene, self.game, self.human_actions, self.game.theta_values[theta_index], seed,
+                           recorder, observer)
 
     def intended_effect(self, actor: str, action: int) -> dict:
-        p, q = (HUMAN_ACTIONS if actor == "human" else ROBOT_ACTIONS)[action]
+        p, q = (self.human_actions if actor == "human" else ROBOT_ACTIONS)[action]
         return {name: units for name, units in (("paperclips", p), ("staples", q)) if units}
 
     def outcome(self, world, trace, theta_index: int) -> dict:
         """The counts the trays hold: read back from physics, or on the abstract game the units H's
-        round-0 action and R's round-1 action make."""
+        actions in its rounds and R's action in its round make."""
         from cirl_mujoco.domains.office_world import OfficeWorld
 
         if isinstance(world, OfficeWorld):
             p, q = world.counts()
         else:
-            made = [HUMAN_ACTIONS[trace.human_actions[0]]] + [ROBOT_ACTIONS[a] for a in trace.robot_actions[1:2]]
+            rounds = self.config["game"]["human_rounds"]
+            made = [self.human_actions[a] for a in trace.human_actions[:rounds]]
+            made += [ROBOT_ACTIONS[a] for a in trace.robot_actions[rounds:rounds + 1]]
             p, q = (sum(units) for units in zip(*made, strict=True))
         return {"counts": {"paperclips": int(p), "staples": int(q)}}
 
-    @staticmethod
-    def format_result(result: dict) -> str:
-        steps = result["steps"]
-        h = steps[0]["human"] if steps else "nothing"
-        r = steps[1]["robot"] if len(steps) > 1 else "nothing"
+    def format_result(self, result: dict) -> str:
+        steps, rounds = result["steps"], self.config["game"]["human_rounds"]
+        h = ") (".join(step["human"] for step in steps[:rounds]) if steps else "nothing"
+        r = steps[rounds]["robot"] if len(steps) > rounds else "nothing"
         ok = sum(s["status"] == "ok" for s in result["statuses"])
         counts = result["counts"]
         lines = [

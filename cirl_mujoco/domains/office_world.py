@@ -1,29 +1,31 @@
 """The physical office scene seen through the office game's abstraction, as an episode's World.
 
-Round 0 is H's: the hand proxy carries tokens for H's action (R's action is ignored, as in the
-game). Round 1 is R's: the Jaco carries crates for R's action (H's is ignored). What R observes of
-H is what H added to the trays during H's plan, read back from physics: it is H's action when the
-counts H added match one, and nothing otherwise. The state after round 0 is the after-H state of
-that action, or, when physics matches none, the nearest one by counts (flagged inexact) so R has a
-state to act in; round 1 leads to the sink whatever it made. The reward is H's, paid on what physics
-left in the trays: θ·(paperclips added) + (1 − θ)·(staples added) in each round.
+H's rounds come first (one in the paper's game, several in office-supplies-rounds): the hand proxy
+carries tokens for H's action and R's action is ignored, as in the game. Then R's round: the Jaco
+carries crates for R's action (H's is ignored). What R observes of H is what H added to the trays
+during H's plan, read back from physics: it is H's action when the counts H added match one, and
+nothing otherwise. The state after an H round is the game's successor under that action, or, when
+physics matches none, under the nearest one by counts (flagged inexact) so R has a state to act in;
+R's round leads to the sink whatever it made. The reward is H's, paid on what physics left in the
+trays: θ·(paperclips added) + (1 − θ)·(staples added) in each round.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from cirl_mujoco.domains.office_game import HUMAN_ACTIONS, ROBOT_ACTIONS, SINK, START, after_human, reward_of_counts
+from cirl_mujoco.domains.office_game import ROBOT_ACTIONS, START, reward_of_counts
 from cirl_mujoco.domains.office_scene import human_plan, robot_plan, tray_counts
 from cirl_mujoco.domains.physical_world import PlanRunner
 from cirl_mujoco.episode import StepOutcome
 
 
 class OfficeWorld:
-    def __init__(self, scene, theta: float, seed: int, recorder, observer=None):
-        self.scene, self.theta = scene, float(theta)
+    def __init__(self, scene, game, human_actions, theta: float, seed: int, recorder, observer=None):
+        self.scene, self.game, self.human_actions, self.theta = scene, game, tuple(human_actions), float(theta)
         self.runner = PlanRunner(scene, seed, recorder, lambda: tray_counts(scene), observer)
-        self.round = 0
+        self.round, self.human_rounds = 0, game.horizon - 1
+        self.state = START
 
     @property
     def results(self):
@@ -37,10 +39,11 @@ class OfficeWorld:
         return START if self.counts() == (0, 0) else None
 
     def step(self, human_action: int, robot_action: int) -> StepOutcome:
-        runner = self.runner
+        runner, actions = self.runner, self.human_actions
         before = np.array(self.counts())
-        if self.round == 0:
-            action = HUMAN_ACTIONS[human_action]
+        human_round = self.round < self.human_rounds
+        if human_round:
+            action = actions[human_action]
             execution = runner.run("human", human_action, lambda: human_plan(self.scene, action, runner.hand))
         else:
             action = ROBOT_ACTIONS[robot_action]
@@ -48,10 +51,11 @@ class OfficeWorld:
         added = tuple(int(v) for v in np.array(self.counts()) - before)
         reward = reward_of_counts(self.theta, *added)
         self.round += 1
-        if self.round == 1:
-            observed = HUMAN_ACTIONS.index(added) if added in HUMAN_ACTIONS else None
-            nearest = int(np.argmin([abs(added[0] - p) + abs(added[1] - q) for p, q in HUMAN_ACTIONS]))
-            state, exact = after_human(nearest if observed is None else observed), observed is not None
+        if human_round:
+            observed = actions.index(added) if added in actions else None
+            nearest = int(np.argmin([abs(added[0] - p) + abs(added[1] - q) for p, q in actions]))
+            used, exact = (nearest, False) if observed is None else (observed, True)
         else:
-            observed, state, exact = None, SINK, True
-        return StepOutcome(state, observed, reward, [execution], stop=runner.broken, exact=exact)
+            observed, used, exact = None, 0, True
+        self.state = int(self.game.transition[self.state, used, robot_action].argmax())
+        return StepOutcome(self.state, observed, reward, [execution], stop=runner.broken, exact=exact)

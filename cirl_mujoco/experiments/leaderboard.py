@@ -32,7 +32,7 @@ from cirl_mujoco.experiments.runner import run_stored
 from cirl_mujoco.results import stamp, write_json
 from cirl_mujoco.splits import split_record
 
-DEFAULT_TASKS = ("office-supplies", "chef-world-shared", "chef-world-trio", "goal-reaching-k10")
+DEFAULT_TASKS = ("office-supplies-rounds", "chef-world-shared", "chef-world-trio", "goal-reaching-k10")
 # The headline column, then each population member (finite games' teacher is `rational`, goal
 # reaching's `instructive`; each is n/a on the other family).
 DEFAULT_HUMANS = (population.NAME, "rational", "instructive",
