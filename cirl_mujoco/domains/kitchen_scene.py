@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from cirl_mujoco.errors import UserError
 from cirl_mujoco.sim.controllers import grasp_yaw
 from cirl_mujoco.sim.executor import MoveArmHome, MoveHand, Plan, PlanError, Primitive, Settle, pick_and_place
-from cirl_mujoco.errors import UserError
 from cirl_mujoco.sim.randomization import (
     HandNoise,
     Perception,
