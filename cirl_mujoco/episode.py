@@ -11,6 +11,7 @@ physics or against an abstract world.
 
 from __future__ import annotations
 
+import functools
 import reprlib
 import time
 from dataclasses import dataclass, field
@@ -240,21 +241,52 @@ def checked_action(value, count: int, agent: str, t: int) -> int:
 
 class AbstractWorld:
     """A finite CIRLGame itself as a world: transitions drawn from T with a seeded stream, H's action
-    seen as chosen, rewards from R. What physics is measured against."""
+    seen as chosen, rewards from R. What physics is measured against.
+
+    Where a transition (or the start) is certain, nothing is drawn: the stream is made on the first
+    uncertain one, so the games of the benchmark, whose moves are all certain, step without it."""
 
     def __init__(self, game: CIRLGame, theta_index: int, seed: int):
-        self.game, self.theta = game, theta_index
-        self.rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0x57,)))
+        self.game, self.theta, self.seed = game, theta_index, seed
+        self._rng = None
         self.state: int | None = None
 
+    @property
+    def rng(self) -> np.random.Generator:
+        if self._rng is None:
+            self._rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(0x57,)))
+        return self._rng
+
     def start(self) -> int:
-        column = self.game.initial[:, self.theta]
-        self.state = int(self.rng.choice(column.size, p=column / column.sum()))
+        certain = _certain_starts(self.game)[self.theta]
+        if certain >= 0:
+            self.state = int(certain)
+        else:
+            column = self.game.initial[:, self.theta]
+            self.state = int(self.rng.choice(column.size, p=column / column.sum()))
         return self.state
 
     def step(self, human_action: int, robot_action: int) -> StepOutcome:
         g, s = self.game, self.state
         reward = float(g.reward[s, human_action, robot_action, self.theta])
-        self.state = int(self.rng.choice(g.num_states, p=g.transition[s, human_action, robot_action]))
+        certain = _certain_successors(g)[s, human_action, robot_action]
+        if certain >= 0:
+            self.state = int(certain)
+        else:
+            self.state = int(self.rng.choice(g.num_states, p=g.transition[s, human_action, robot_action]))
         executions = [Execution("human", human_action, "ok", 0.0, 0), Execution("robot", robot_action, "ok", 0.0, 0)]
         return StepOutcome(self.state, human_action, reward, executions)
+
+
+@functools.lru_cache(maxsize=32)
+def _certain_successors(game: CIRLGame) -> np.ndarray:
+    """[S, A_H, A_R]: the successor a transition reaches with probability 1, or -1 where it is random."""
+    certain = game.transition.max(axis=3) == 1.0
+    return np.where(certain, game.transition.argmax(axis=3), -1)
+
+
+@functools.lru_cache(maxsize=32)
+def _certain_starts(game: CIRLGame) -> np.ndarray:
+    """[Θ]: the start state for each θ where it is certain, or -1."""
+    initial = game.initial / game.initial.sum(axis=0, keepdims=True)
+    return np.where(initial.max(axis=0) == 1.0, initial.argmax(axis=0), -1)

@@ -41,6 +41,7 @@ def main(argv=None) -> int:
     parser.add_argument("--physics-episodes", type=int, default=20)
     parser.add_argument("--models", default="baselines/ppo")
     parser.add_argument("--out", default="out/ppo-baselines")
+    parser.add_argument("--curves", default="docs/ppo_curves.png", help="the learning curves' figure")
     parser.add_argument("--json")
     args = parser.parse_args(argv)
     models, out = Path(args.models), Path(args.out)
@@ -61,9 +62,36 @@ def main(argv=None) -> int:
                 row[name]["physics"] = evaluate(task, robot, args.physics_episodes, True, out)
         figures[task] = row
         print(json.dumps({task: row}, indent=1), flush=True)
+    curves(models, Path(args.curves))
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=2))
     return 0
+
+
+def curves(models: Path, path: Path) -> None:
+    """One panel per default task: training episodes' return, mean over windows of 1% of the run."""
+    import csv
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, axes = plt.subplots(1, len(DEFAULT_TASKS), figsize=(4 * len(DEFAULT_TASKS), 3))
+    for ax, task in zip(axes, DEFAULT_TASKS, strict=True):
+        rows = list(csv.DictReader((models / task / "episodes.csv").open()))
+        steps = np.array([int(r["step"]) for r in rows])
+        returns = np.array([float(r["return"]) for r in rows])
+        window = max(len(rows) // 100, 1)
+        ax.plot(steps[window - 1:], np.convolve(returns, np.ones(window) / window, mode="valid"))
+        ax.set_title(task, fontsize=9)
+        ax.set_xlabel("training steps")
+    axes[0].set_ylabel("episode return (train split)")
+    fig.suptitle("PPO (MaskablePPO) against the population, on the abstraction", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

@@ -24,14 +24,25 @@ class Belief:
         log_probs = np.asarray(log_probs, dtype=np.float64)
         if log_probs.ndim != 1 or log_probs.size == 0:
             raise ValueError(f"belief: expected a non-empty vector, got shape {log_probs.shape}")
-        if np.any(np.isnan(log_probs)) or np.any(log_probs == np.inf):
+        if not (log_probs < np.inf).all():  # false for NaN and for +inf, in one pass
             raise ValueError("belief: log-probabilities must not be NaN or +inf")
+        self._normalise(log_probs)
+
+    def _normalise(self, log_probs: np.ndarray) -> None:
         top = log_probs.max()
         if top == -np.inf:
             raise ValueError("belief: every θ has probability zero")
         normaliser = top + np.log(np.exp(log_probs - top).sum())
         self._log = log_probs - normaliser
         self._log.setflags(write=False)
+
+    @classmethod
+    def _checked(cls, log_probs: np.ndarray) -> Belief:
+        """A belief from log-probabilities already known to be a float vector free of NaN and +inf
+        (a posterior of two checked terms): the hot path of every update, checks not repeated."""
+        belief = cls.__new__(cls)
+        belief._normalise(log_probs)
+        return belief
 
     @classmethod
     def from_probs(cls, probs: np.ndarray) -> Belief:
@@ -69,19 +80,20 @@ class Belief:
             raise ValueError(
                 f"belief update: likelihood has shape {log_likelihood.shape}, belief {self._log.shape}"
             )
-        if np.any(np.isnan(log_likelihood)) or np.any(log_likelihood == np.inf):
+        if not (log_likelihood < np.inf).all():
             raise ValueError("belief update: log-likelihood must not be NaN or +inf")
         posterior = self._log + log_likelihood
         if posterior.max() == -np.inf:
             raise ImpossibleObservationError(
                 "the observation has probability zero under every θ the belief allows"
             )
-        return Belief(posterior)
+        return Belief._checked(posterior)
 
     def update_with_probs(self, likelihood: np.ndarray) -> Belief:
         """As `update`, for a likelihood given in probability space (zeros allowed)."""
         likelihood = np.asarray(likelihood, dtype=np.float64)
-        if np.any(likelihood < 0):
-            raise ValueError("belief update: likelihoods must be non-negative")
-        with np.errstate(divide="ignore"):
-            return self.update(np.log(likelihood))
+        if not (likelihood >= 0).all():  # false for a negative and for NaN
+            raise ValueError("belief update: likelihoods must be non-negative numbers (not NaN)")
+        # log 0 = -inf without a warning, and without errstate's cost on this hot path
+        positive = likelihood > 0
+        return self.update(np.log(likelihood, out=np.full(likelihood.shape, -np.inf), where=positive))

@@ -32,6 +32,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from cirl_mujoco.agents.protocol import is_action_index
 from cirl_mujoco.envs.history import History
 from cirl_mujoco.envs.masks import robot_action_mask
 from cirl_mujoco.envs.robot_env import make
@@ -80,26 +81,26 @@ class CIRLGymEnv(gymnasium.Env):
         elif self._stream is None:
             self._stream = int(self.np_random.integers(MAX_STREAM_SEED))
             self._env.reseed(self._stream * STREAM_EPISODES)
-        self._env.reset()
+        self._env.begin()
         return self.history.observe(self._env.session.observation), self._info([])
 
     def step(self, action):
         session = self._env.session
         if session is None or session.done:
             raise RuntimeError("the episode is over (or not started): call reset() before step()")
-        if not self.action_space.contains(action):
+        if not (is_action_index(action) and 0 <= action < self.action_space.n):
             raise ValueError(f"action {action!r} is not in {self.action_space}")
         done_before = len(session.trace.executions)
-        ts = self._env.step(int(action))
+        _, reward, done = session.step(int(action))
         executions = session.trace.executions[done_before:]
         self.history.observe(session.observation)
         info = self._info(executions)
-        if ts.last():
+        if done:
             trace = session.trace
             info["return"] = trace.discounted_return
             info["physics_failed"] = trace.stopped_early is not None or any(
                 e.status != "ok" for e in trace.executions)
-        return self.history.arrays(), float(ts.reward), ts.last(), False, info
+        return self.history.arrays(), float(reward), done, False, info
 
     def _info(self, executions) -> dict:
         return {"statuses": [e.status for e in executions], "action_mask": self.action_masks()}

@@ -65,6 +65,11 @@ class RobotEnvironment(dm_env.Environment):
         self._seed, self._episodes = int(seed), 0
 
     def reset(self) -> dm_env.TimeStep:
+        self.begin()
+        return dm_env.restart(encode(self.session.observation, self.game))
+
+    def begin(self) -> None:
+        """Start the next episode (reset without dm_env's TimeStep: what the Gymnasium view uses)."""
         seed = episode_seed(self.split, check_index(self._seed + self._episodes))
         self._episodes += 1
         theta = self.task.sample_theta(seed) if self._theta is None else self._theta
@@ -77,7 +82,7 @@ class RobotEnvironment(dm_env.Environment):
         self.human.reset(self.task.human_info(seed, theta))
         world = self.task.new_world(seed, theta, self.physics)
         self.session = Session(self.game, world, self.human, theta)
-        return dm_env.restart(encode(self.session.start(), self.game))
+        self.session.start()
 
     def step(self, action) -> dm_env.TimeStep:
         if self.session is None or self.session.done:
