@@ -115,14 +115,18 @@ def check_output_path(path: str | Path, directory: bool = False) -> None:
     """Refuse, before any work is done, an output path that could not be written at the end.
 
     A file target must not be an existing directory nor end in '/' (a `directory` target must not be
-    an existing file), and the nearest existing ancestor of what will be created must be a directory
-    this process may write into. An existing target is fine: it is replaced.
+    an existing file), nor a device, FIFO or socket (a result replaces its target by renaming a file
+    onto it, which would replace /dev/full itself), and the nearest existing ancestor of what will be
+    created must be a directory this process may write into. An existing regular file is fine: it is
+    replaced.
     """
     if not directory and str(path).endswith(("/", os.sep)):
         raise UserError(f"cannot write {path}: a path ending in '/' names a directory; give a file name")
     path = Path(path)
     if path.exists() and path.is_dir() != directory:
         raise UserError(f"cannot write {path}: it is {'a file' if directory else 'a directory'}")
+    if path.exists() and not directory and not path.is_file():
+        raise UserError(f"cannot write {path}: it is a device, FIFO or socket, not a file; give a file path")
     ancestor = path if directory and path.exists() else path.parent
     while not ancestor.exists():
         ancestor = ancestor.parent
@@ -136,8 +140,10 @@ def _os_error(path: Path, err: OSError) -> UserError:
 
 
 def write_json(path: str | Path, payload: dict) -> Path:
-    """Write `payload` to `path` atomically; a path that cannot be written is a UserError."""
-    path = Path(path)
+    """Write `payload` to `path` atomically; a path that cannot be written is a UserError. A symbolic
+    link is written through: the file it points to is replaced, not the link (/dev/stdout redirected
+    to a file replaces that file, never /dev/stdout)."""
+    path = Path(os.path.realpath(path)) if os.path.islink(path) else Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)

@@ -1,7 +1,7 @@
 """The command line under bad input, interruption, concurrency and reruns: one test per class of input.
 
 Bad input is one line `cirl-mujoco: error: ...` on stderr, exit 2, and nothing left in the output
-folder; Ctrl-C is one line and exit 130; a second run on an output in use is refused naming the
+folder; Ctrl-C is one line and exit 130, SIGTERM the same line and exit 143; a second run on an output in use is refused naming the
 first; workers die with their parent; and every results JSON carries the provenance envelope.
 """
 
@@ -67,6 +67,47 @@ def test_sizes_are_checked_up_front_and_say_the_limit(capsys, tmp_path):
     _one_line_error(capsys, ["solve", "chef-world-small", "--max-actions", "-1"], "--max-actions must be ≥ 1, got -1")
     _one_line_error(capsys, ["solve", "chef-world-small", "--points", "10000000000"],
                     "--points must be at most 100,000")
+    _one_line_error(capsys, ["solve", "chef-world-large", "--horizon", "501"], "--horizon must be at most 500")
+    assert list(tmp_path.iterdir()) == []
+
+
+def _recipes(count: int) -> str:
+    """`count` distinct ChefWorld recipes over 5 ingredients, as a --set value."""
+    import itertools
+
+    rows = [list(r) for r in itertools.product(range(2), repeat=5)][1:count + 1]
+    return str(rows).replace(" ", "")
+
+
+def test_chef_world_sizes_are_refused_up_front_saying_the_limit_and_why(capsys, tmp_path):
+    """31 recipes and 10,000 units per bin each ran for minutes; both are refused before any work."""
+    out = tmp_path / "o"
+    start = time.perf_counter()
+    _one_line_error(capsys, ["evaluate", "chef-world", "--abstract", "--robot", "random", "--episodes", "1",
+                             "--set", f"game.recipes={_recipes(31)}", "--out", str(out)],
+                    "'game.recipes (their number, |Θ|)' must be at most 16, got 31 (the exact solver's work doubles")
+    _one_line_error(capsys, ["run", "chef-world-small", "--set", "scene.layout.units_per_bin=10000", "--out", str(out)],
+                    "'scene.layout.units_per_bin' must be at most 6, got 10,000 (a bin's row")
+    assert time.perf_counter() - start < 10
+    assert not out.exists()
+    assert cli.main(["evaluate", "chef-world", "--abstract", "--robot", "random", "--episodes", "1",
+                     "--set", f"game.recipes={_recipes(16)}", "--set", "game.horizon=2", "--out", str(out)]) == 0
+
+
+@pytest.mark.parametrize(
+    "items, message",
+    [
+        (["game.horizon=3", "game=2"], "--set game conflicts with the --set of a key inside it"),
+        (["game=2", "game.horizon=3"], "--set game.horizon conflicts with --set game: that key is given a value"),
+        (["game..horizon=3"], "--set game..horizon: a key is names joined by '.', each non-empty"),
+        ([f"game.recipes={'[' * 3000}{']' * 3000}"], "--set game.recipes: the value is nested too deeply"),
+        ([f"game.recipes={'[' * 30}1{']' * 30}"], "'game.recipes' is nested too deeply (lists at most 4 deep)"),
+    ],
+)
+def test_set_keys_that_conflict_or_nest_too_deeply_are_one_line(capsys, tmp_path, items, message):
+    sets = [arg for item in items for arg in ("--set", item)]
+    _one_line_error(capsys, ["evaluate", "chef-world-small", "--abstract", "--robot", "random", "--episodes", "1",
+                             *sets, "--out", str(tmp_path / "o")], message)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -109,6 +150,95 @@ def test_a_spec_that_is_not_utf8_is_one_line_and_list_still_lists_the_others(tas
     written = json.loads(listing.read_text())
     assert [b["name"] for b in written["broken"]] == ["broken-v1", "garbled-v1"]
     assert "office-supplies-v1" in {t["name"] for t in written["tasks"]}
+
+
+def test_misnamed_or_deeply_nested_spec_files_hide_no_other_task(tasks, capsys, tmp_path):
+    """Each bad file is named once by `list` and refused in one line when used; every other task is
+    still listed, solved and registered with Gymnasium (which a name without -vN once broke)."""
+    from cirl_mujoco.envs.gym_env import register_all
+
+    (tasks / "badname.toml").write_text('kind = "chef-world"\n')
+    (tasks / "Bad Name-v1.toml").write_text('kind = "chef-world"\n')
+    (tasks / "deep-v1.toml").write_text("a = " + "[" * 3000 + "]" * 3000 + "\n")
+    (tasks / "tabled-v1.toml").write_text("kind = {a = 1}\n")
+    register_all()
+    assert cli.main(["list"]) == 0
+    captured = capsys.readouterr()
+    warnings = captured.err.splitlines()
+    assert len(warnings) == 4 and all(w.startswith("cirl-mujoco: warning: skipped ") for w in warnings), warnings
+    assert "chef-world-small-v1" in captured.out and "badname" not in captured.out
+    assert cli.main(["solve", "chef-world-small"]) == 0
+    capsys.readouterr()
+    _one_line_error(capsys, ["run", "badname"], "badname.toml: a spec's file name must be lower-case words")
+    _one_line_error(capsys, ["solve", "deep"], "deep-v1.toml: malformed TOML: nested too deeply")
+    _one_line_error(capsys, ["solve", "tabled"], "tabled-v1.toml: missing string key 'kind'")
+    assert list(tmp_path.glob("*.json")) == []
+
+
+@pytest.mark.parametrize("name, message", [
+    ("", "an agent's name cannot be empty"),
+    (" ", "an agent's name cannot be empty"),
+    (" random", "' random': an agent's name has no leading or trailing spaces"),
+    (":", "':' is not module:attr"),
+    ("os:", "'os:' is not module:attr"),
+    ("a b:c", "'a b:c' is not module:attr"),
+])
+@pytest.mark.parametrize("command", [
+    ["run", "chef-world-small", "--robot"],
+    ["run", "chef-world-small", "--human"],
+    ["evaluate", "chef-world-small", "--abstract", "--robot", "random", "--human"],
+    ["leaderboard", "--abstract", "--robots"],
+    ["leaderboard", "--abstract", "--robots", "random", "--humans", "rational"],
+])
+def test_a_name_that_cannot_name_an_agent_is_one_line(capsys, tmp_path, command, name, message):
+    """An empty name once meant the spec's default silently; ':' and the like gave tracebacks."""
+    _one_line_error(capsys, [*command, name, "--out", str(tmp_path / "o")], f"{message}")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_outside_agent_whose_factory_fails_is_one_line_on_stderr(capfd, tmp_path):
+    """The sandbox child's own stderr counts too: it once added runpy's warning before the error."""
+    assert cli.main(["run", "chef-world-small", "--robot", "os:system", "--out", str(tmp_path / "o")]) == 2
+    err = capfd.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("cirl-mujoco: error: robot 'os:system' failed"), err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("robot, message", [
+    ("nosuch", "unknown robot 'nosuch' (known: aware, bayes"),
+    ("os:system", "no robot × human model × task of this leaderboard can be played (1 tried); os:system × "
+                  "rational on chef-world-small-v1: robot 'os:system' failed while being built"),
+])
+def test_a_leaderboard_with_nothing_to_play_writes_nothing(capsys, tmp_path, robot, message):
+    """It once drew an empty figure (a matplotlib traceback) after writing leaderboard.json."""
+    out = tmp_path / "lb"
+    _one_line_error(capsys, ["leaderboard", "--abstract", "--episodes", "1", "--tasks", "chef-world-small",
+                             "--robots", robot, "--humans", "rational", "--out", str(out),
+                             "--json", str(tmp_path / "lb.json")], message)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_special_files_are_refused_and_never_replaced(capsys, tmp_path):
+    """A result is renamed onto its target: onto /dev/full as root that replaced the device."""
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    for target in ("/dev/full", "/dev/null", str(fifo)):
+        before = os.stat(target)
+        _one_line_error(capsys, ["list", "--json", target], f"cannot write {target}: it is a device, FIFO or socket")
+        after = os.stat(target)
+        assert (after.st_ino, after.st_mode, after.st_rdev) == (before.st_ino, before.st_mode, before.st_rdev)
+    _one_line_error(capsys, ["run", "office-supplies", "--rrd", "/dev/null"], "cannot write /dev/null: it is a device")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fifo"]
+    assert not [p for p in Path("/dev").iterdir() if p.name.endswith((".lock", ".partial"))]
+
+
+def test_a_symbolic_link_is_written_through(tmp_path):
+    """The file a link points to is replaced, not the link (as /dev/stdout redirected to a file)."""
+    target, link = tmp_path / "real.json", tmp_path / "link.json"
+    target.write_text("old")
+    link.symlink_to(target)
+    assert cli.main(["list", "--json", str(link)]) == 0
+    assert link.is_symlink() and json.loads(target.read_text())["schema_version"] == SCHEMA_VERSION
 
 
 def test_a_path_ending_in_slash_is_not_a_file_name(tmp_path, capsys):
@@ -259,7 +389,30 @@ def test_ctrl_c_in_an_experiment_keeps_the_rows_and_says_how_to_resume(tmp_path)
     assert resumed.returncode == 0 and f"resuming {out}: found {kept} of 450 trial rows done" in err
 
 
-def test_ctrl_c_in_run_writes_nothing(tmp_path):
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("whole_group", [False, True], ids=["kill-pid", "kill-group"])
+def test_sigterm_in_an_experiment_does_what_ctrl_c_does(tmp_path, whole_group):
+    """`kill PID` (the parent alone) or a scheduler stopping the group: one line saying what was kept,
+    exit 143, the rows kept for a resume, the --json output not written, locks released, workers ended."""
+    out, result = tmp_path / "exp", tmp_path / "r.json"
+    proc = _cli(*EXPERIMENT, "--workers", "2", "--out", str(out), "--json", str(result), stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE, start_new_session=True)
+    rows = out / "trials.jsonl"
+    _wait_for(lambda: rows.exists() and rows.read_text().count("\n") >= 1)
+    workers = _workers(proc.pid)
+    (os.killpg if whole_group else os.kill)(proc.pid, signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == cli.TERMINATED == 143 and "Traceback" not in err, err
+    kept = rows.read_text().count("\n")
+    assert err.strip().splitlines()[-1] == (
+        f"cirl-mujoco: terminated: kept {kept} of 450 trial rows in {out}; rerun the same command to resume"
+    )
+    assert workers and not any(_alive(pid) for pid in workers)
+    assert not result.exists() and not list(tmp_path.rglob(".*.lock"))
+
+
+@pytest.mark.parametrize("sig, code, word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
+def test_ctrl_c_in_run_writes_nothing(tmp_path, sig, code, word):
     out = tmp_path / "o"
     # The bar on a pipe only when forced: it is what tells the test the cross-validation has begun.
     env = {**os.environ, "CIRL_MUJOCO_CACHE_DIR": str(tmp_path / "cache"), "CIRL_MUJOCO_PROGRESS": "1"}
@@ -272,9 +425,9 @@ def test_ctrl_c_in_run_writes_nothing(tmp_path):
         return "cross-validating η" in "".join(stderr)
 
     _wait_for(cross_validating)
-    os.killpg(proc.pid, signal.SIGINT)
+    os.killpg(proc.pid, sig)
     _, rest = proc.communicate(timeout=60)
     err = "".join(stderr) + rest
-    assert proc.returncode == 130 and "Traceback" not in err
-    assert err.strip().splitlines()[-1].endswith("cirl-mujoco: interrupted: nothing written")
+    assert proc.returncode == code and "Traceback" not in err
+    assert err.strip().splitlines()[-1].endswith(f"cirl-mujoco: {word}: nothing written")
     assert list(tmp_path.iterdir()) == []  # no out/ (made for the outputs, then removed), no cache

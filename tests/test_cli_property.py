@@ -51,7 +51,7 @@ def _check(argv: list[str], folder: Path, capsys) -> int:
 
 SOLVE = {
     "--beta": ANY_FLOAT,
-    "--horizon": size((1, 6), 1_000),
+    "--horizon": size((1, 6), 500),
     "--points": size((1, 20), 100_000),
     "--max-actions": size((1, 100), 10**9),
     "--seed": ANY_INT,
@@ -136,3 +136,68 @@ def test_run(capsys, data):
         human = ["--human=expert"] if task == "goal-reaching" else []  # instructive would cross-validate η
         argv = ["run", task, *human, *options(data.draw, table), "--out", str(folder / "o")]
         _check(argv, folder, capsys)
+
+
+def _recipes(draw) -> str:
+    """A recipes value: a few valid ones, too many, ragged, nested too deeply, or junk."""
+    kind = draw(st.sampled_from(["valid", "many", "ragged", "deep", "junk"]))
+    if kind == "valid":
+        n = draw(st.integers(2, 3))
+        row = st.lists(st.integers(0, 3), min_size=n, max_size=n).filter(any)
+        return str(draw(st.lists(row, min_size=1, max_size=4, unique_by=tuple)))
+    if kind == "many":
+        return str([[i // 3, i % 3, 1] for i in range(draw(st.integers(17, 40)))])
+    if kind == "ragged":
+        return str(draw(st.lists(st.lists(st.integers(-2, 8), max_size=4), max_size=4)))
+    if kind == "deep":
+        depth = draw(st.integers(5, 3000))
+        return "[" * depth + "1" + "]" * depth
+    return draw(NOT_NUMBERS | st.text(max_size=8))
+
+
+# ChefWorld's spec keys with values inside and outside their ranges (sizes past their limits too),
+# a key that does not exist, a table where a value goes and a value where a table goes.
+CHEF_SPEC = {
+    "game.horizon": size((1, 4), 100),
+    "game.discount": ANY_FLOAT,
+    "game.first": st.sampled_from(["human", "robot", "both", "nobody", '"x"', "1"]),
+    "episode.recipe": ANY_INT,
+    "episode.beta": ANY_FLOAT,
+    "episode.epsilon": ANY_FLOAT,
+    "episode.fumble_rate": ANY_FLOAT,
+    "episode.step_timeout": ANY_FLOAT,
+    "scene.layout.units_per_bin": size((3, 6), 6),
+    "game.nosuch": ANY_INT,
+    "game": st.sampled_from(["1", "{horizon = 2}", "{nosuch = 1}"]),
+    "episode.human.x": ANY_INT,
+}
+# Agent names: built-ins of both families, population members, names that cannot name an agent,
+# module:attr factories that are not agents (they fail when built), and random text.
+ROBOT_NAMES = st.sampled_from(["random", "oracle", "irl", "bayes", "prior", "cirl-exact", "point-based"])
+HUMAN_NAMES = st.sampled_from(["rational", "expert", "boltzmann", "softmax", "noisy", "myopic", "fumbling"])
+OTHER_NAMES = st.one_of(
+    st.sampled_from(["aware", "instructive", "softmax-10", "population", "", " ", ":", "os:", ":x", "a b:c",
+                     "os:system", "os:getcwd", "math:pi", "nosuch_mod:x"]),
+    st.text(max_size=12).filter(lambda t: ":" not in t),
+    st.from_regex(r"nosuch_[a-z]{1,5}(\.[a-z]{1,3})?:[a-z_]{0,4}", fullmatch=True),
+)
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_spec_keys_and_agent_names(capsys, data):
+    """`evaluate` of one abstract ChefWorld episode with random --set keys and random robot and human
+    names (the second sweep's classes): exit 0 or 2 and one line, never a traceback."""
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        argv = ["evaluate", "chef-world-small", "--abstract", "--episodes", "1",
+                f"--robot={data.draw(ROBOT_NAMES | OTHER_NAMES)}"]
+        if data.draw(st.booleans()):
+            argv.append(f"--human={data.draw(HUMAN_NAMES | OTHER_NAMES)}")
+        for key in data.draw(st.lists(st.sampled_from(sorted(CHEF_SPEC)), unique=True, max_size=2)):
+            argv.append(f"--set={key}={data.draw(CHEF_SPEC[key])}")
+        if data.draw(st.booleans()):
+            argv.append(f"--set=game.recipes={_recipes(data.draw)}")
+        argv += ["--out", str(folder / "o"), "--json", str(folder / "r.json")]
+        if _check(argv, folder, capsys) == 0:
+            assert json.loads((folder / "r.json").read_text())["config"]["robot"] == argv[5].split("=", 1)[1]

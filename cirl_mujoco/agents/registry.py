@@ -114,6 +114,26 @@ def is_outside(name: str, kind: str) -> bool:
     return not any(name in table for table in FACTORIES[kind].values())
 
 
+def is_outside_name(name: str, kind: str) -> bool:
+    """Whether `name` names an outside agent of `kind`: an installed plug-in's, or a well-formed
+    module:attr (which may still fail when it is built)."""
+    group = ROBOT_GROUP if kind == "robot" else HUMAN_GROUP
+    return name in _entry_points(group) or (":" in name and name_problem(name) is None)
+
+
+def name_problem(name: str) -> str | None:
+    """Why `name` cannot name any agent (empty, padded with spaces, or a ':' that is not
+    module:attr), or None. Whether it names one of a game family's agents is `_resolve`'s to say."""
+    if not name.strip():
+        return "an agent's name cannot be empty"
+    if name != name.strip():
+        return f"{name!r}: an agent's name has no leading or trailing spaces"
+    module_name, sep, attr = name.partition(":")
+    if sep and not (module_name and attr and all(p.isidentifier() for p in (*module_name.split("."), attr))):
+        return f"'{name}' is not module:attr (a dotted module path, ':', an attribute: Python identifiers)"
+    return None
+
+
 def _resolve(name: str, family: str, kind: str, group: str):
     """The factory of a built-in agent, or None for an outside one (resolved in its sandbox)."""
     if family not in FAMILIES:
@@ -128,12 +148,12 @@ def _resolve(name: str, family: str, kind: str, group: str):
             f"{kind} '{name}' does not apply to {FAMILIES[family]}; it plays {' and '.join(elsewhere)}")
     if name in _entry_points(group):
         return None
-    module_name, sep, attr = name.partition(":")
-    if sep and module_name and attr and all(part.isidentifier() for part in (*module_name.split("."), attr)):
+    problem = name_problem(name)
+    if problem is None and ":" in name:
         return None
     known = sorted(builtins[family]) + sorted(_entry_points(group))
-    shown = repr(name) if not name.strip() else f"'{name}'"
-    raise UnknownNameError(f"unknown {kind} {shown} (known: {', '.join(known)}; or module:attr)")
+    why = f"{kind}: {problem}" if problem else f"unknown {kind} '{name}'"
+    raise UnknownNameError(f"{why} (known: {', '.join(known)}; or module:attr)")
 
 
 def _imported(name: str, kind: str):

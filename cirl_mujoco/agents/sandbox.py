@@ -60,6 +60,9 @@ def _keep_out_of_this_process() -> None:
         ctypes.CDLL(None).prctl(4, 0, 0, 0, 0)  # PR_SET_DUMPABLE
 
 
+_CHILD_MAIN = "import sys; from cirl_mujoco.agents.sandbox_child import main; sys.exit(main(sys.argv[1:]))"
+
+
 class SandboxedAgent:
     """A proxy with `reset(info)` and `act(observation)` for the outside agent `name` ("robot" or
     "human model" is `kind`), built in its own process with the factory's keyword `options`."""
@@ -76,7 +79,9 @@ class SandboxedAgent:
         _keep_out_of_this_process()
         child_in, parent_out = os.pipe()
         parent_in, child_out = os.pipe()
-        command = [sys.executable, "-m", "cirl_mujoco.agents.sandbox_child", str(child_in), str(child_out)]
+        # Not `-m cirl_mujoco.agents.sandbox_child`: importing the package imports that module first,
+        # and runpy then warns on stderr, a second line under every one-line error.
+        command = [sys.executable, "-c", _CHILD_MAIN, str(child_in), str(child_out)]
         try:
             # A session of its own, so that closing it stops whatever the agent started too.
             self._process = subprocess.Popen(

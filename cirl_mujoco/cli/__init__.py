@@ -5,7 +5,10 @@ parser and sets ``func`` (called with the parsed arguments, returning an exit co
 the user's (bad task name, malformed spec, out-of-range value, missing asset, an output path that
 cannot be written or is in use by another run) arrive as one of USER_FACING below and are printed as
 one line with exit status 2, never as a traceback; so are argument errors. Ctrl-C prints one line
-saying what was kept and exits 130. Any other exception is a bug and keeps its traceback.
+saying what was kept and exits 130; SIGTERM (`kill`, a scheduler's stop) does the same (outputs of an
+unfinished command removed, locks released, workers ended, the results store kept for a resume) and
+exits 143, the shell's status for a process SIGTERM ended. Any other exception is a bug and keeps its
+traceback.
 
 Every output file a command writes is claimed on `args.outputs` (results.Outputs) before the work
 starts: checked, locked against a concurrent run, and removed again if the command does not finish.
@@ -15,7 +18,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+import threading
+from contextlib import contextmanager
 
 from cirl_mujoco import __version__
 from cirl_mujoco.core.belief import ImpossibleObservationError
@@ -29,6 +35,7 @@ from cirl_mujoco.results import Outputs, check_output_path, command_line
 # σ, λ and irl settings, which the user chose.
 USER_FACING = (UserError, GameSpecError, MissingAssetError, ImpossibleObservationError)
 INTERRUPTED = 130  # the shell's status for a process ended by SIGINT
+TERMINATED = 128 + signal.SIGTERM  # 143: the shell's status for a process ended by SIGTERM
 
 COMMAND_MODULES = (
     "cirl_mujoco.cli.list_cmd",
@@ -64,6 +71,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@contextmanager
+def _sigterm_as_interrupt(received: list):
+    """Inside, SIGTERM raises KeyboardInterrupt, so it takes Ctrl-C's way out (noting it in
+    `received`); the previous handler is restored on leaving. Only the main thread may set one."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()
@@ -75,8 +101,9 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as done:  # --help, --version, or a usage error already printed
         return done.code if isinstance(done.code, int) else 2
+    terminated: list = []
     try:
-        with command_line(["cirl-mujoco", *argv]), Outputs() as outputs:
+        with _sigterm_as_interrupt(terminated), command_line(["cirl-mujoco", *argv]), Outputs() as outputs:
             args.outputs = outputs
             if getattr(args, "out", None):
                 check_output_path(args.out, directory=True)
@@ -92,8 +119,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt as err:
         kept = str(err) if isinstance(err, Interrupted) else "nothing written"
-        print(f"cirl-mujoco: interrupted: {kept}", file=sys.stderr)
-        return INTERRUPTED
+        print(f"cirl-mujoco: {'terminated' if terminated else 'interrupted'}: {kept}", file=sys.stderr)
+        return TERMINATED if terminated else INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -14,6 +14,20 @@ from cirl_mujoco.results import check_output_path, write_json
 MAX_EPISODES = 100_000
 
 
+def agent_name(text: str) -> str:
+    """The argparse type of every robot and human-model option: a name that cannot name an agent
+    (empty, which would otherwise mean the spec's default, or a ':' that is not module:attr) is a
+    usage error, one line."""
+    import argparse
+
+    from cirl_mujoco.agents.registry import name_problem
+
+    problem = name_problem(text)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return text
+
+
 def add_runner_options(p) -> None:
     """--workers, --executor, --address: where the units of a many-episode command run."""
     p.add_argument("--workers", type=int, default=1, help="worker processes (local) or CPUs (a local Ray runtime)")
@@ -70,8 +84,8 @@ def with_step_timeout(overrides: dict, step_timeout: float | None) -> dict:
 def register(subparsers) -> None:
     p = subparsers.add_parser("evaluate", help="score a robot against a human model on a task (resumable)")
     p.add_argument("task", help="task name (see `cirl-mujoco list`)")
-    p.add_argument("--robot", required=True, help="robot: a name from `cirl-mujoco list`, or module:attr")
-    p.add_argument("--human", help="human model (default: the spec's)")
+    p.add_argument("--robot", required=True, type=agent_name, help="robot: a name from `cirl-mujoco list`, or module:attr")
+    p.add_argument("--human", type=agent_name, help="human model (default: the spec's)")
     p.add_argument("--beta", type=float, help="the boltzmann human's β (default: the spec's)")
     p.add_argument("--episodes", type=int, default=20, help="seeded episodes (default 20)")
     p.add_argument("--seed", type=int, default=0, help="the first episode's index in its split (S, S+1, ...)")

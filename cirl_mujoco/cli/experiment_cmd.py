@@ -13,6 +13,7 @@ import math
 import tomllib
 from pathlib import Path
 
+from cirl_mujoco.cli.evaluate_cmd import agent_name
 from cirl_mujoco.errors import UnknownNameError, UserError
 from cirl_mujoco.results import check_output_path, write_json
 
@@ -39,8 +40,8 @@ def register(subparsers) -> None:
     p.add_argument("--task", help="the task spec (default goal-reaching; fidelity: office-supplies)")
     p.add_argument("--episodes", type=int, help=f"fidelity: seeded episodes (default {DEFAULT_EPISODES})")
     p.add_argument("--level", help="fidelity: randomization level none, nominal or hard (default: the spec's)")
-    p.add_argument("--robot", help="fidelity: the robot (default: the spec's)")
-    p.add_argument("--human", help="fidelity: the human model (default: the spec's)")
+    p.add_argument("--robot", type=agent_name, help="fidelity: the robot (default: the spec's)")
+    p.add_argument("--human", type=agent_name, help="fidelity: the human model (default: the spec's)")
     p.add_argument("--beta", type=float, help="fidelity: the boltzmann human's β")
     p.add_argument("--workers", type=int, default=1, help="worker processes (local) or CPUs (a local Ray runtime)")
     p.add_argument("--executor", default="local", help="where units run: local or ray")
@@ -63,14 +64,24 @@ def parse_overrides(items: list[str]) -> dict:
         key, sep, text = item.partition("=")
         if not sep or not key:
             raise UserError(f"--set expects KEY=VALUE, got '{item}'")
+        parts = key.split(".")
+        if not all(part.strip() for part in parts):
+            raise UserError(f"--set {key}: a key is names joined by '.', each non-empty")
         try:
             value = tomllib.loads(f"v = {text}")["v"]
         except tomllib.TOMLDecodeError:
             value = text
-        *parents, leaf = key.split(".")
+        except RecursionError:
+            raise UserError(f"--set {key}: the value is nested too deeply") from None
+        *parents, leaf = parts
         node = overrides
-        for part in parents:
+        for depth, part in enumerate(parents):
             node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise UserError(f"--set {key} conflicts with --set {'.'.join(parts[:depth + 1])}: "
+                                "that key is given a value, not a table")
+        if isinstance(node.get(leaf), dict):
+            raise UserError(f"--set {key} conflicts with the --set of a key inside it")
         node[leaf] = value
     return overrides
 

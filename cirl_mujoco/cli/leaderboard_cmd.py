@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cirl_mujoco.cli.evaluate_cmd import add_runner_options, add_split_options, check_runs, split_and_key
+from cirl_mujoco.cli.evaluate_cmd import (
+    add_runner_options, add_split_options, agent_name, check_runs, split_and_key,
+)
 
 
 def register(subparsers) -> None:
@@ -13,8 +15,8 @@ def register(subparsers) -> None:
     p.add_argument("--episodes", type=int, default=20, help="seeded episodes per cell (default 20)")
     p.add_argument("--tasks", nargs="+",
                    help="tasks (default: office-supplies chef-world-shared chef-world-trio goal-reaching-k10)")
-    p.add_argument("--robots", nargs="+", help="robots (default: every built-in)")
-    p.add_argument("--humans", nargs="+",
+    p.add_argument("--robots", nargs="+", type=agent_name, help="robots (default: every built-in)")
+    p.add_argument("--humans", nargs="+", type=agent_name,
                    help="human models or population members (default: population, then each member)")
     p.add_argument("--beta", type=float, default=5.0, help="the boltzmann human's β (default 5)")
     p.add_argument("--seed", type=int, default=0, help="the first episode's index in its split")

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cirl_mujoco.cli.evaluate_cmd import add_agent_options, agent_args, split_and_key, with_step_timeout
+from cirl_mujoco.cli.evaluate_cmd import (
+    add_agent_options, agent_args, agent_name, split_and_key, with_step_timeout,
+)
 from cirl_mujoco.domains import registry
 from cirl_mujoco.errors import AgentFault
 from cirl_mujoco.splits import episode_seed
@@ -23,8 +25,8 @@ def register(subparsers) -> None:
     p.add_argument("--split", default="train", help="train (default), validation or test (splits.py)")
     p.add_argument("--test-key", metavar="FILE", help="with --split test: a file holding the test key")
     p.add_argument("--theta", type=float, help="the human's reward parameter θ (office-supplies)")
-    p.add_argument("--human", help="human model: a name from `cirl-mujoco list`, or module:attr")
-    p.add_argument("--robot", help="robot: a name from `cirl-mujoco list`, or module:attr")
+    p.add_argument("--human", type=agent_name, help="human model: a name from `cirl-mujoco list`, or module:attr")
+    p.add_argument("--robot", type=agent_name, help="robot: a name from `cirl-mujoco list`, or module:attr")
     p.add_argument("--features", type=int, help="number of RBF features (goal-reaching)")
     p.add_argument("--recipe", type=int, help="the human's recipe index θ (chef-world)")
     p.add_argument("--beta", type=float, help="Boltzmann rationality β of the boltzmann human model")

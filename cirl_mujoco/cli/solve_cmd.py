@@ -13,8 +13,9 @@ from cirl_mujoco.results import stamp, write_json
 
 # The sizes `solve` takes, as (least, most): an absurd one is refused before the solver allocates.
 # The least horizon is the solver's to check (it says why); the others' least values are checked here
-# because below them the solver's own message would not name the option.
-LIMITS = {"horizon": (None, 1_000), "points": (1, 100_000), "max_actions": (1, 10**9)}
+# because below them the solver's own message would not name the option. The most horizon is what
+# finishes within about a minute: chef-world-large took 11 s at horizon 100 and 77 s at 1,000.
+LIMITS = {"horizon": (None, 500), "points": (1, 100_000), "max_actions": (1, 10**9)}
 
 
 def register(subparsers) -> None:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cirl_mujoco.domains.spec import TaskSpec, merge_config, read_toml, require
+from cirl_mujoco.domains.spec import SPEC_NAME, TaskSpec, check_spec_name, merge_config, read_toml, require
 from cirl_mujoco.errors import SpecError, UnknownNameError, UserError
 from cirl_mujoco.paths import tasks_dir
 
@@ -45,9 +45,10 @@ def resolve_name(name: str) -> str:
     """A full name (`office-supplies-v1`) or a kind's short name (`office-supplies`: newest version)."""
     files = spec_files()
     if name in files:
+        check_spec_name(name)
         return name
     versions = sorted(
-        (n for n in files if n.rsplit("-v", 1)[0] == name and n.rsplit("-v", 1)[-1].isdigit()),
+        (n for n in files if SPEC_NAME.fullmatch(n) and n.rsplit("-v", 1)[0] == name),
         key=lambda n: int(n.rsplit("-v", 1)[1]),
     )
     if not versions:
@@ -88,28 +89,42 @@ def _load_spec(full: str, path: Path, mtime_ns: int, size: int, overrides_json: 
     return TaskSpec(name=full, kind=kind, config=config, source=str(path))
 
 
-# The largest games each kind builds within memory and minutes, checked when a spec is loaded so an
+# The largest games each kind builds within memory and a minute, checked when a spec is loaded so an
 # oversized one is refused before anything is allocated (the domains' validate checks the lower ends).
-# office-supplies at 1,000,001 Θ points: `reproduce` takes 6 s and 1 GB here, growing linearly.
-# goal-reaching at 100×100 cells: an expert trial takes about 1 s, and the cost grows with the cells.
+# Each entry: (key, its size in a config, the limit, why; the why goes into the error).
 SIZE_LIMITS = {
-    "office-supplies": (("game.theta_resolution", lambda c: c["game"]["theta_resolution"], 1_000_001),),
+    "office-supplies": (
+        ("game.theta_resolution", lambda c: c["game"]["theta_resolution"], 1_000_001,
+         "`reproduce` takes 6 s and 1 GB at the limit, growing linearly"),
+    ),
+    "chef-world": (
+        ("game.recipes (their number, |Θ|)", lambda c: len(c["game"]["recipes"]), 16,
+         "the exact solver's work doubles with each recipe: an abstract cirl-exact episode took 23 s "
+         "with 16 recipes and over 300 s with 17"),
+        ("scene.layout.units_per_bin", lambda c: c["scene"]["layout"]["units_per_bin"], 6,
+         "a bin's row is centred on scene.layout.bin_x, so a longer one runs under the arm's base: "
+         "with 10 a bin no action of a chef-world-small episode succeeded, and with 40 an episode took 42 s"),
+    ),
     "goal-reaching": (
-        ("grid.width × grid.height", lambda c: c["grid"]["width"] * c["grid"]["height"], 10_000),
-        ("horizon", lambda c: c["horizon"], 1_000),
-        ("instructive.beam_width", lambda c: c["instructive"]["beam_width"], 100_000),
-        ("instructive.validation_samples", lambda c: c["instructive"]["validation_samples"], 100_000),
-        ("instructive.eta_grid (its length)", lambda c: len(c["instructive"]["eta_grid"]), 1_000),
-        ("irl.max_iters", lambda c: c["irl"]["max_iters"], 100_000),
+        ("grid.width × grid.height", lambda c: c["grid"]["width"] * c["grid"]["height"], 10_000,
+         "an expert trial takes about 1 s at the limit, and the cost grows with the cells"),
+        ("horizon", lambda c: c["horizon"], 1_000, "the demonstration and deployment plans grow with it"),
+        ("instructive.beam_width", lambda c: c["instructive"]["beam_width"], 100_000,
+         "the instructive search keeps this many partial demonstrations a step"),
+        ("instructive.validation_samples", lambda c: c["instructive"]["validation_samples"], 100_000,
+         "each sample is an IRL fit per η"),
+        ("instructive.eta_grid (its length)", lambda c: len(c["instructive"]["eta_grid"]), 1_000,
+         "each η is cross-validated on every validation sample"),
+        ("irl.max_iters", lambda c: c["irl"]["max_iters"], 100_000, "each iteration is a Newton step"),
     ),
 }
 
 
 def check_sizes(kind: str, config: dict, where: str) -> None:
-    """SpecError naming the key and the limit where a size of the spec exceeds SIZE_LIMITS."""
-    for key, size_of, limit in SIZE_LIMITS.get(kind, ()):
+    """SpecError naming the key, the limit and why where a size of the spec exceeds SIZE_LIMITS."""
+    for key, size_of, limit, why in SIZE_LIMITS.get(kind, ()):
         size = size_of(config)
-        require(size <= limit, where, key, f"must be at most {limit:,}, got {size:,}")
+        require(size <= limit, where, key, f"must be at most {limit:,}, got {size:,} ({why})")
 
 
 def load(name: str, seed: int = 0, overrides: dict | None = None):
@@ -123,13 +138,19 @@ def load(name: str, seed: int = 0, overrides: dict | None = None):
 
 def describe_all() -> tuple[list[dict], list[dict]]:
     """(rows, broken): name, kind and description of every readable spec, and the name and error of
-    every spec file that cannot be read, so one broken file hides no other task."""
+    every spec file that cannot be read or is misnamed, so one broken file hides no other task."""
     rows, broken = [], []
     for name, path in spec_files().items():
         try:
+            check_spec_name(name)
             raw = read_toml(path)
         except SpecError as err:
             broken.append({"name": name, "file": str(path), "error": str(err)})
             continue
-        rows.append({"name": name, "kind": raw.get("kind", "?"), "description": raw.get("description", "")})
+        kind = raw.get("kind")
+        if not isinstance(kind, str) or kind not in DOMAIN_MODULES:
+            error = f"{path.name}: 'kind' must be one of {', '.join(sorted(DOMAIN_MODULES))}, got {kind!r}"
+            broken.append({"name": name, "file": str(path), "error": error})
+            continue
+        rows.append({"name": name, "kind": kind, "description": str(raw.get("description", ""))})
     return rows, broken

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,11 +29,28 @@ class TaskSpec:
     source: str
 
 
+# A spec's file name: lower-case words joined by '-', then the version (`chef-world-v1`). Gymnasium
+# registers each task under this name in CamelCase, and `resolve_name` finds the newest version by it.
+SPEC_NAME = re.compile(r"[a-z][a-z0-9]*(?:-[a-z0-9]+)*-v[1-9][0-9]*")
+
+
+def check_spec_name(name: str) -> None:
+    """SpecError unless `name` (a spec file's stem) has the form SPEC_NAME says."""
+    if not SPEC_NAME.fullmatch(name):
+        raise SpecError(
+            f"{name}.toml: a spec's file name must be lower-case words joined by '-' and then its version, "
+            f"like chef-world-v1.toml; rename the file"
+        )
+
+
 def read_toml(path: Path) -> dict:
-    """The spec file's table; unreadable, non-UTF-8 or malformed files are a SpecError naming it."""
+    """The spec file's table; unreadable, non-UTF-8, malformed or too deeply nested files are a
+    SpecError naming it (tomllib parses nesting by recursion)."""
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
+    except RecursionError:
+        raise SpecError(f"{path.name}: malformed TOML: nested too deeply") from None
     except UnicodeDecodeError as err:
         raise SpecError(f"{path.name}: not UTF-8 text (byte {err.start} is 0x{err.object[err.start]:02x})") from None
     except tomllib.TOMLDecodeError as err:
@@ -60,6 +78,24 @@ def _finite(value: Any) -> bool:
     return True
 
 
+# Lists (and tables inside them) nest at most this deep in a value (ChefWorld's recipes are two
+# deep); copying or checking a deeper value would recurse without bound.
+MAX_LIST_DEPTH = 4
+
+
+def _depth(value: Any) -> int:
+    """How deeply lists and tables nest in `value`, counted without recursion (0 for a scalar), and
+    counted no further than one past MAX_LIST_DEPTH."""
+    depth, level = 0, [value]
+    while depth <= MAX_LIST_DEPTH:
+        nested = [v for v in level if isinstance(v, (list, dict))]
+        if not nested:
+            break
+        depth += 1
+        level = [item for v in nested for item in (v.values() if isinstance(v, dict) else v)]
+    return depth
+
+
 def merge_config(defaults: dict, overrides: dict, where: str, prefix: str = "") -> dict:
     """Deep-merge `overrides` into a copy of `defaults`, rejecting unknown keys and wrong types."""
     merged = copy.deepcopy(defaults)
@@ -72,6 +108,8 @@ def merge_config(defaults: dict, overrides: dict, where: str, prefix: str = "") 
             if not isinstance(value, dict):
                 raise SpecError(f"{where}: '{dotted}' must be a table")
             merged[key] = merge_config(default, value, where, prefix=f"{dotted}.")
+        elif _depth(value) > MAX_LIST_DEPTH:
+            raise SpecError(f"{where}: '{dotted}' is nested too deeply (lists at most {MAX_LIST_DEPTH} deep)")
         elif not _type_ok(default, value):
             raise SpecError(
                 f"{where}: '{dotted}' must be of type {type(default).__name__}, got {value!r}"

@@ -16,9 +16,9 @@ import time
 from pathlib import Path
 
 from cirl_mujoco.agents import population
-from cirl_mujoco.agents.registry import ROBOTS, is_privileged
+from cirl_mujoco.agents.registry import FAMILIES, HUMANS, ROBOTS, is_outside_name, is_privileged
 from cirl_mujoco.domains import registry
-from cirl_mujoco.errors import OtherFamilyError, UserError
+from cirl_mujoco.errors import OtherFamilyError, UnknownNameError, UserError
 from cirl_mujoco.experiments.episodes import EpisodeUnit, agents_for, agents_record, episode_row, summarize
 from cirl_mujoco.experiments.evaluate import REFERENCES, strip
 from cirl_mujoco.experiments.runner import run_stored
@@ -57,8 +57,22 @@ def _inapplicable(task, robot: str, human: str, beta, robot_args=None, human_arg
     return None
 
 
+def check_names(config: dict) -> None:
+    """UnknownNameError for a robot or human model that no task of any family could play: a typo is
+    refused before any work, not listed as n/a in every cell."""
+    members = {m.name for family in FAMILIES for m in population.members(family)} | {population.NAME}
+    for kind, names, known in (("robot", config["robots"], set(ROBOTS)),
+                               ("human model", config["humans"], set(HUMANS) | members)):
+        for name in names:
+            if name not in known and not is_outside_name(name, kind):
+                raise UnknownNameError(f"unknown {kind} '{name}' (known: {', '.join(sorted(known))}; "
+                                       "or module:attr, or an installed plug-in's name)")
+
+
 def plan(config: dict) -> tuple[list[dict], list[dict]]:
-    """(entries, skipped): every (task, human, robot) that applies, and those that do not, with why."""
+    """(entries, skipped): every (task, human, robot) that applies, and those that do not, with why.
+    A leaderboard none of whose cells applies is refused (a UserError giving the first reason)."""
+    check_names(config)
     entries, skipped = [], []
     for task_name in config["tasks"]:
         task = registry.load(task_name, seed=0)
@@ -71,6 +85,10 @@ def plan(config: dict) -> tuple[list[dict], list[dict]]:
                     entries.append({**row, "family": task.family})
                 else:
                     skipped.append({**row, "why": why[0], "other_family": why[1]})
+    if not entries:
+        first = skipped[0]
+        raise UserError(f"no robot × human model × task of this leaderboard can be played ({len(skipped)} "
+                        f"tried); {first['robot']} × {first['human']} on {first['task']}: {first['why']}")
     return entries, skipped
 
 

@@ -90,6 +90,7 @@ def die_with_parent(parent_pid: int) -> None:
 def _init_worker(parent_pid: int) -> None:
     die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group; the parent handles it
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the CLI's handler, forked with us: terminate() ends us
     _one_torch_thread()
 
 
