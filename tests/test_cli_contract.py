@@ -1,8 +1,9 @@
 """The command line under bad input, interruption, concurrency and reruns: one test per class of input.
 
 Bad input is one line `cirl-mujoco: error: ...` on stderr, exit 2, and nothing left in the output
-folder; Ctrl-C is one line and exit 130, SIGTERM the same line and exit 143; a second run on an output in use is refused naming the
-first; workers die with their parent; and every results JSON carries the provenance envelope.
+folder; Ctrl-C is one line and exit 130, SIGTERM the same line and exit 143; a second run on an
+output in use is refused naming the first; workers die with their parent; and every results JSON
+carries the provenance envelope.
 """
 
 import json

@@ -84,7 +84,8 @@ def with_step_timeout(overrides: dict, step_timeout: float | None) -> dict:
 def register(subparsers) -> None:
     p = subparsers.add_parser("evaluate", help="score a robot against a human model on a task (resumable)")
     p.add_argument("task", help="task name (see `cirl-mujoco list`)")
-    p.add_argument("--robot", required=True, type=agent_name, help="robot: a name from `cirl-mujoco list`, or module:attr")
+    p.add_argument("--robot", required=True, type=agent_name,
+                   help="robot: a name from `cirl-mujoco list`, or module:attr")
     p.add_argument("--human", type=agent_name, help="human model (default: the spec's)")
     p.add_argument("--beta", type=float, help="the boltzmann human's β (default: the spec's)")
     p.add_argument("--episodes", type=int, default=20, help="seeded episodes (default 20)")

@@ -6,7 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from cirl_mujoco.cli.evaluate_cmd import (
-    add_runner_options, add_split_options, agent_name, check_runs, split_and_key,
+    add_runner_options,
+    add_split_options,
+    agent_name,
+    check_runs,
+    split_and_key,
 )
 
 

@@ -11,7 +11,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from cirl_mujoco.cli.evaluate_cmd import (
-    add_agent_options, agent_args, agent_name, split_and_key, with_step_timeout,
+    add_agent_options,
+    agent_args,
+    agent_name,
+    split_and_key,
+    with_step_timeout,
 )
 from cirl_mujoco.domains import registry
 from cirl_mujoco.errors import AgentFault
