@@ -7,6 +7,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pandas as pd
 import pytest
 from volatile import comparable
@@ -52,12 +53,29 @@ def test_instructive_vs_expert_end_to_end(tmp_path, capsys):
         ("expert", 3, 4),
         ("instructive", 3, 4),
     ]
+    measures = ("regret", "kl", "theta_sq", "reward_l2")
     for c in result["conditions"]:
-        assert set(c) == {"human", "num_features", "n", "regret", "kl", "l2"}
+        assert set(c) == {"human", "num_features", "n", *measures}
         assert c["regret"]["mean"] >= 0 and c["kl"]["sem"] >= 0
-    for measure in ("regret", "kl", "l2"):
-        assert set(result["anova"][measure]) >= {"human_F", "human_p", "interaction_F", "interaction_p"}
+    rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    for c in result["conditions"]:  # ‖θ_GT − θ̂‖², the paper's measure, from the rows' θ and θ̂
+        mine = [r for r in rows if r["stream"] == "test" and r["human"] == c["human"]
+                and r["num_features"] == c["num_features"]]
+        sq = [sum((a - b) ** 2 for a, b in zip(r["theta"], r["theta_hat"], strict=True)) for r in mine]
+        assert c["theta_sq"]["mean"] == pytest.approx(np.mean(sq), rel=1e-12)
+    for measure in measures:
+        a = result["anova"][measure]
+        assert set(a["pooled"]) >= {"human_F", "human_p", "interaction_F", "interaction_p"}
+        assert set(a["by_count"]) == {"2", "3"} and set(a["interaction"]) == {"absolute", "relative"}
         assert len(result["tukey"][measure]) == 6  # every pair of the four conditions
+        for k, effect in a["by_count"].items():
+            means = {c["human"]: c[measure]["mean"] for c in result["conditions"] if c["num_features"] == int(k)}
+            gap = effect["gap"]
+            assert gap["absolute"] == pytest.approx(means["expert"] - means["instructive"], rel=1e-12, abs=1e-15)
+            assert gap["relative"] == pytest.approx(gap["absolute"] / means["expert"], rel=1e-12)
+    assert result["claims"][0]["claim"].startswith("for all measures") and len(result["claims"]) == 1 + 4 + 2
+    assert all(c["verdict"] in ("holds", "holds in part", "does not") for c in result["claims"])
+    assert 0 <= result["regret_diagnostics"]["ties"]["tied_subjects"] <= 1
     assert set(result["eta"]) == {"2", "3"} and all(e in (0.0, 1.0, 10.0) for e in result["eta"].values())
     assert result["eta_selection"]["2"]["source"] == "cross-validation"
     assert result["search_gap"]["2"]["n"] == 3 and result["search_gap"]["2"]["mean_gap"] >= -1e-12
@@ -131,6 +149,8 @@ def test_lambda_sweep_and_figure0(tmp_path, capsys):
          "'grid.width × grid.height' must be at most 10,000, got 10,000,000,000"),
         (["instructive-vs-expert", "--set", "instructive.validation_samples=10000000"],
          "'instructive.validation_samples' must be at most 100,000"),
+        (["instructive-vs-expert", "--set", "irl.bound=0"], "'irl.bound' must be in (0, 1000], got 0.0"),
+        (["instructive-vs-expert", "--set", "irl.bound=1e300"], "'irl.bound' must be in (0, 1000]"),
         (["bogus"], "unknown experiment 'bogus'"),
         (["figure0", "--samples", "5"], "figure0 draws one game: it takes no --samples"),
         (["instructive-vs-expert", "--set", "nosuchkey=1"], "unknown key 'nosuchkey'"),
@@ -273,3 +293,45 @@ def test_instructive_vs_expert_in_physics(tmp_path, capsys):
     rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
     test_rows = [r for row in rows for r in row.get("rows", [row]) if r.get("stream") == "test"]
     assert test_rows and all(r["physics_failures"] == 0 and r["planned_demo"] == r["demo"] for r in test_rows)
+
+
+def _synthetic_frame(seed=0, n=60):
+    """Experiment 1's frame with known effects: the expert's error grows with k faster than the
+    instructive human's, so the absolute gap grows with k and the relative gap shrinks."""
+    rng = np.random.default_rng(seed)
+    records = []
+    for k in (3, 6, 10):
+        for i in range(n):
+            base = rng.exponential(1.0)
+            values = {"expert": k * (1.0 + 0.1 * base), "instructive": 0.2 * k + 0.02 * k * k + 0.1 * base}
+            for human, v in values.items():
+                m = v + 0.01 * rng.standard_normal()
+                records.append({"subject": f"{k}/{i}", "human": human, "num_features": k, "regret": m, "kl": m,
+                                "theta_sq": m, "reward_l2": m, "theta_hat": [1.0] * (k - 1) + [0.5]})
+    return pd.DataFrame.from_records(records)
+
+
+def test_the_slides_claims_get_their_verdicts_from_the_numbers():
+    from cirl_mujoco.experiments import experiment1_claims
+    from cirl_mujoco.experiments.navigation_experiments import MEASURES, _analysis
+
+    frame = _synthetic_frame()
+    analysis = {m: _analysis(frame, m) for m in MEASURES}
+    gaps = analysis["kl"]["by_count"]
+    assert gaps["3"]["gap"]["absolute"] < gaps["10"]["gap"]["absolute"]
+    assert gaps["3"]["gap"]["relative"] > gaps["10"]["gap"]["relative"]
+    rows = {c["claim"]: c for c in experiment1_claims.claims(analysis, MEASURES)}
+    assert rows["for all measures, for all quantities of RBFs, br outperformed π_E"]["verdict"] == "holds"
+    assert rows["F > 962, p < .0001 (kl)"]["verdict"] == "holds"  # a huge, consistent paired effect
+    gap_claim = rows["an interaction with the number of RBFs, larger gap with fewer RBFs (kl)"]
+    assert gap_claim["verdict"] == "holds in part" and "shrinks with k in relative terms" in gap_claim["why"]
+    # the instructive human worse at k = 10: the first claim holds only in part
+    worse = frame.assign(kl=np.where((frame["num_features"] == 10) & (frame["human"] == "instructive"),
+                                     frame["kl"] * 100, frame["kl"]))
+    analysis["kl"] = _analysis(worse, "kl")
+    first = experiment1_claims.claims(analysis, MEASURES)[0]
+    assert first["verdict"] == "holds in part" and first["why"].endswith("; not in kl k=10")
+    diagnostics = experiment1_claims.regret_diagnostics(frame)
+    pinned = diagnostics["pinned_at_box"]["share_of_theta_hat_coordinates"]
+    assert pinned["expert"] == pytest.approx((2 + 5 + 9) / (3 + 6 + 10), rel=1e-12)  # over every coordinate
+    assert diagnostics["ties"]["tied_subjects"] == 0.0

@@ -70,7 +70,7 @@ def test_rows_carry_measures_and_one_row_per_eta(game):
     trials = [game.sample_trial(2, "test", i, 0) for i in range(2)]
     rows = game.play(trials, "instructive", (0.0, 1.0, 10.0))
     assert [(r["index"], r["eta"]) for r in rows] == [(i, e) for i in range(2) for e in (0.0, 1.0, 10.0)]
-    assert all(r["regret"] >= -1e-12 and r["kl"] >= -1e-12 and r["l2"] >= 0 for r in rows)
+    assert all(r["regret"] >= -1e-12 and r["kl"] >= -1e-12 and r["reward_l2"] >= 0 and r["theta_sq"] >= 0 for r in rows)
     expert = game.play(trials, "expert")
     assert [r["eta"] for r in expert] == [None, None]
     with pytest.raises(ValueError, match="unknown human"):

@@ -25,7 +25,8 @@ def _texts(fig):
 
 def test_measure_bars_state_n_and_sem(saved, tmp_path):
     stats = {"mean": 1.0, "sem": 0.1}
-    conditions = [{"human": h, "num_features": k, "n": 7, "regret": stats, "kl": stats, "l2": stats}
+    conditions = [{"human": h, "num_features": k, "n": 7, "regret": stats, "kl": stats, "theta_sq": stats,
+                   "reward_l2": stats}
                   for k in (3, 10) for h in ("expert", "instructive")]
     navigation_plots.measure_bars(conditions, tmp_path / "bars.png")
     titles, ticks, _ = _texts(saved[0])

@@ -91,7 +91,8 @@ class IRLRobot:
         demo = torch.as_tensor([cells], device=view.mdp.device)
         fit = fit_maxent_irl(
             view.mdp, features, path_feature_counts(features, demo), demo[:, 0], len(cells) - 1,
-            view.rationality, tol=nav.irl_tol, max_iters=nav.irl_max_iters, record_history=True,
+            view.rationality, tol=nav.irl_tol, max_iters=nav.irl_max_iters, bound=nav.irl_bound,
+            record_history=True,
         )
         return fit.theta, fit.history
 

@@ -18,14 +18,16 @@ from cirl_mujoco.errors import UnknownNameError, UserError
 from cirl_mujoco.results import check_output_path, write_json
 
 DEFAULT_SAMPLES = {"figure0": 1, "instructive-vs-expert": 500, "lambda-sweep": 100}
-DEFAULT_FEATURES = {"figure0": [3], "instructive-vs-expert": [3, 10], "lambda-sweep": [3]}
+# Experiment 1 as the paper ran it: every RBF count from 3 to 10, 500 θ_GT each.
+DEFAULT_FEATURES = {"figure0": [3], "instructive-vs-expert": list(range(3, 11)), "lambda-sweep": [3]}
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("experiment", help="run an experiment: the paper's, or fidelity (resumable)")
     p.add_argument("name", help="figure0, instructive-vs-expert, lambda-sweep or fidelity")
     p.add_argument("--samples", type=int, help="θ_GT samples per condition (default 500; lambda-sweep 100)")
-    p.add_argument("--features", type=int, nargs="+", help="RBF feature counts (default 3 10; others 3)")
+    p.add_argument("--features", type=int, nargs="+",
+                   help="RBF feature counts (default 3 4 ... 10, the paper's; others 3)")
     p.add_argument("--eta", type=float, help="fix the instructive human's η instead of cross-validating it")
     p.add_argument(
         "--lambdas", type=float, nargs="+", help="λ values of lambda-sweep (default 9 from 1e-3 to 1e1)"

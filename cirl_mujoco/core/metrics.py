@@ -1,10 +1,14 @@
-"""How well R learned θ: regret, trajectory-distribution KL, reward-vector ℓ2 (docs/theory.md §8).
+"""How well R learned θ: regret, trajectory-distribution KL, squared parameter distance and the
+reward map's ℓ2 (docs/theory.md §8).
 
-All three are computed exactly, batched over trials, for R's deployment phase: R starts in a state
-drawn uniformly from the grid and acts for the deployment horizon. Regret is what R loses, in true
-reward, by acting optimally for θ̂ instead of θ_GT; the KL compares the MaxEnt path distributions
-the two rewards induce, exactly by the chain rule Σ_t E_{s_t}[KL(π_GT,t(·|s_t) ‖ π̂_t(·|s_t))] rather
-than by sampling; ℓ2 compares the two reward maps over every cell.
+Regret and KL are computed exactly, batched over trials, for R's deployment phase: R starts in a
+state drawn uniformly from the grid and acts for the deployment horizon. Regret is what R loses, in
+true reward, by acting optimally for θ̂ instead of θ_GT; the KL compares the MaxEnt path
+distributions the two rewards induce, exactly by the chain rule
+Σ_t E_{s_t}[KL(π_GT,t(·|s_t) ‖ π̂_t(·|s_t))] rather than by sampling. The paper's third measure is
+the squared distance between the parameters, ‖θ_GT − θ̂‖²; the reward map's ℓ2, ‖r̂ − r_GT‖₂ over
+every cell, is a different measure (it weighs each θ coordinate by how much of the grid its RBF
+covers) and is kept beside it.
 """
 
 from __future__ import annotations
@@ -61,5 +65,10 @@ def deployment_kl(
 
 
 def reward_l2(true_reward: torch.Tensor, estimated_reward: torch.Tensor) -> torch.Tensor:
-    """‖r̂ − r_GT‖₂ [B] over all states."""
+    """‖r̂ − r_GT‖₂ [B] over all states (unsquared)."""
     return torch.linalg.vector_norm(estimated_reward - true_reward, dim=-1)
+
+
+def theta_sq(true_theta: torch.Tensor, estimated_theta: torch.Tensor) -> torch.Tensor:
+    """‖θ_GT − θ̂‖² [B]: the paper's squared distance between the reward parameters."""
+    return ((estimated_theta - true_theta) ** 2).sum(dim=-1)

@@ -44,6 +44,7 @@ SEARCHES = ("exact", "beam")
 # The exact instructive search's candidate set grows about 4× per learning step (102,973 at 8 steps,
 # 1.6 million at 10, built in ~7 s per process); beyond 10 steps the beam search is the way.
 EXACT_MAX_LEARNING_STEPS = 10
+MAX_IRL_BOUND = 1000.0  # irl.bound: a ceiling far past the prior's support, so a typo such as 1e300 is refused
 
 # "module:function" of the physics executor factory, called in each worker process as
 # factory(config: dict, seed: int) -> PathExecutor; without that module, --physics says it is not available.
@@ -64,7 +65,8 @@ def default_config() -> dict:
             "eta_grid": [0.0, 0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0],
             "validation_samples": 100,
         },
-        "irl": {"tol": 1e-7, "max_iters": 100},
+        # bound: θ̂ lies in [−bound, bound]^k; 1 is the prior's support, the paper's U([−1, 1]^k).
+        "irl": {"tol": 1e-7, "max_iters": 100, "bound": 1.0},
         "episode": {"human": "expert", "robot": "irl", **EPISODE_SHARED},
         "scene": scene_defaults(),
     }
@@ -135,6 +137,8 @@ def validate(config: dict, where: str) -> None:
     )
     check_episode_shared(config["episode"], where)
     require(config["irl"]["tol"] > 0, where, "irl.tol", f"must be > 0, got {config['irl']['tol']}")
+    bound = config["irl"]["bound"]
+    require(0 < bound <= MAX_IRL_BOUND, where, "irl.bound", f"must be in (0, {MAX_IRL_BOUND:g}], got {bound}")
     require(
         config["irl"]["max_iters"] >= 1,
         where,

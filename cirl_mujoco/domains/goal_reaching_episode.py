@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from cirl_mujoco.core.metrics import deployment_kl, regret_by_start, reward_l2
+from cirl_mujoco.core.metrics import deployment_kl, regret_by_start, reward_l2, theta_sq
 from cirl_mujoco.core.solvers.mdp import value_iteration
 from cirl_mujoco.domains.goal_reaching_world import DEMONSTRATION, DEPLOYMENT, GoalReachingWorld
 from cirl_mujoco.domains.navigation_game import Trial
@@ -32,7 +32,7 @@ DEMO_COLOR, DEPLOY_COLOR = (230, 150, 60), (60, 140, 230)
 def episode_result(view: NavigationView, trial: Trial, world: GoalReachingWorld, trace: EpisodeTrace, robot,
                    human, physics: bool) -> dict:
     """The episode's figures (see the module docstring); None where the episode stopped before its
-    end (regret) or the robot has no θ estimate (θ̂, KL, ℓ2, expected regret)."""
+    end (regret) or the robot has no θ estimate (θ̂, KL, ‖θ_GT − θ̂‖², reward-map ℓ2, expected regret)."""
     mdp, steps, learning = view.mdp, view.deployment_steps, view.learning_steps
     true_reward = view.rewards(torch.as_tensor(trial.theta[None]))
     realized = world.cells(DEPLOYMENT)
@@ -40,13 +40,15 @@ def episode_result(view: NavigationView, trial: Trial, world: GoalReachingWorld,
     best = float(value_iteration(mdp, true_reward, steps).value[0][0, trial.deploy_start])
     theta_hat = getattr(robot, "theta_hat", None)
     history = getattr(robot, "theta_hat_history", None)
-    measures = {"expected_over_starts": None, "kl": None, "l2": None}
+    measures = {"expected_over_starts": None, "kl": None, "theta_sq": None, "reward_l2": None}
     if theta_hat is not None:
         estimated = view.rewards(torch.as_tensor(np.asarray(theta_hat, dtype=np.float64)[None]))
         measures = {
             "expected_over_starts": float(regret_by_start(mdp, true_reward, estimated, steps)[0].mean()),
             "kl": float(deployment_kl(mdp, true_reward, estimated, steps, view.rationality)[0]),
-            "l2": float(reward_l2(true_reward, estimated)[0]),
+            "theta_sq": float(theta_sq(torch.as_tensor(trial.theta[None]), torch.as_tensor(
+                np.asarray(theta_hat, dtype=np.float64)[None]))[0]),
+            "reward_l2": float(reward_l2(true_reward, estimated)[0]),
         }
     names = view.robot_action_names
     return {
@@ -75,7 +77,8 @@ def episode_result(view: NavigationView, trial: Trial, world: GoalReachingWorld,
             "expected_over_starts": measures["expected_over_starts"],
         },
         "kl": measures["kl"],
-        "l2": measures["l2"],
+        "theta_sq": measures["theta_sq"],
+        "reward_l2": measures["reward_l2"],
         "steps": trace.named_steps(view),
         "statuses": [
             {"actor": m.actor, "phase": m.phase, "action": "place" if m.action is None else names[m.action],
@@ -140,7 +143,7 @@ def format_result(result: dict) -> str:
         f"deployment cells:    {result['deployment']['realized']}  -> return {result['return']:.4f}",
         f"regret: abstract {figure(r['abstract'])}, physical {figure(r['physical'])}, "
         f"expected over starts {figure(r['expected_over_starts'])};  KL {figure(result['kl'])}  "
-        f"ℓ2 {figure(result['l2'])}",
+        f"‖θ_GT − θ̂‖² {figure(result['theta_sq'])}  reward-map ℓ2 {figure(result['reward_l2'])}",
         f"statuses: {ok}/{len(result['statuses'])} plans ok",
     ]
     if result["physics"]:

@@ -30,7 +30,7 @@ from cirl_mujoco.core.demonstrations import (
 )
 from cirl_mujoco.core.features import cell_centres, rbf_features
 from cirl_mujoco.core.irl import fit_maxent_irl, path_feature_counts
-from cirl_mujoco.core.metrics import deployment_kl, regret_by_start, reward_l2
+from cirl_mujoco.core.metrics import deployment_kl, regret_by_start, reward_l2, theta_sq
 from cirl_mujoco.core.solvers.mdp import DeterministicMDP, rollout, value_iteration
 
 MOVES = ((0, 1), (0, -1), (1, 0), (-1, 0), (0, 0))  # (dx, dy) of N, S, E, W, no-op; N is +y (row + 1)
@@ -86,6 +86,7 @@ class NavigationGame:
         beam_width: int = 1000,
         irl_tol: float = 1e-7,
         irl_max_iters: int = 100,
+        irl_bound: float = 1.0,
         device: str = "cpu",
     ):
         if not 1 <= learning_steps < horizon:
@@ -95,7 +96,7 @@ class NavigationGame:
         self.deployment_steps = horizon - learning_steps
         self.sigma, self.rationality = sigma, rationality
         self.search, self.beam_width = search, beam_width
-        self.irl_tol, self.irl_max_iters = irl_tol, irl_max_iters
+        self.irl_tol, self.irl_max_iters, self.irl_bound = irl_tol, irl_max_iters, irl_bound
         self.mdp = grid_mdp(width, height, device)
         self.positions = cell_centres(width, height)
         self.start = (height // 2) * width + width // 2
@@ -114,6 +115,7 @@ class NavigationGame:
             beam_width=config["instructive"]["beam_width"],
             irl_tol=config["irl"]["tol"],
             irl_max_iters=config["irl"]["max_iters"],
+            irl_bound=config["irl"]["bound"],
         )
 
     @property
@@ -183,7 +185,8 @@ class NavigationGame:
     ) -> list[dict]:
         """Play every trial with the human model (and each η for instructive): one row per pair.
 
-        Rows carry the measures (regret over a uniform deployment start, KL, ℓ2), θ̂, the path R saw,
+        Rows carry the measures (regret over a uniform deployment start, KL, ‖θ_GT − θ̂‖², the reward
+        map's ℓ2), θ̂, the path R saw,
         and the deployment from the trial's own start: planned for θ̂, executed, and its regret.
         """
         mdp = self.mdp
@@ -205,12 +208,14 @@ class NavigationGame:
             self.rationality,
             tol=self.irl_tol,
             max_iters=self.irl_max_iters,
+            bound=self.irl_bound,
         )
         true_reward = torch.einsum("bsk,bk->bs", features, theta)
         est_reward = torch.einsum("bsk,bk->bs", features, fit.theta)
         by_start = regret_by_start(mdp, true_reward, est_reward, self.deployment_steps)
         kl = deployment_kl(mdp, true_reward, est_reward, self.deployment_steps, self.rationality)
         l2 = reward_l2(true_reward, est_reward)
+        sq = theta_sq(theta, fit.theta)
         deploy_start = torch.as_tensor([t.deploy_start for t in owner], device=mdp.device)
         if executor is None:
             deploy_regret = by_start[torch.arange(len(owner), device=mdp.device), deploy_start]
@@ -232,7 +237,8 @@ class NavigationGame:
                 "demo": demo[i].tolist(),
                 "regret": float(by_start[i].mean()),
                 "kl": float(kl[i]),
-                "l2": float(l2[i]),
+                "theta_sq": float(sq[i]),
+                "reward_l2": float(l2[i]),
                 "deploy_start": trial.deploy_start,
                 "deploy_regret": float(deploy_regret[i]),
             }

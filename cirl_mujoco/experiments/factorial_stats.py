@@ -45,7 +45,8 @@ def anova(frame: pd.DataFrame, measure: str) -> dict:
     `frame` has one row per (subject, human) with columns subject, human, num_features, measure.
     Where both human models give every subject the same value (η = 0 makes instructive the expert)
     the within-subject error is zero and the human and interaction F are undefined: null, not the
-    ±1e-15 rounding noise pingouin would report.
+    ±1e-15 rounding noise pingouin would report. The interaction tests whether the gap between the
+    human models differs across feature counts in the measure's own units (absolute).
     """
     with warnings.catch_warnings():  # zero-variance data: pingouin divides by zero, _effect says null
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -87,3 +88,45 @@ def tukey(frame: pd.DataFrame, measure: str) -> list[dict]:
             pairs, result.meandiffs, result.pvalues, result.confint, result.reject, strict=True
         )
     ]
+
+
+def human_effect_by_count(frame: pd.DataFrame, measure: str) -> dict[str, dict]:
+    """Per feature count k: F and p of the human factor alone (a one-way repeated-measures ANOVA
+    over that k's subjects), keyed by str(k)."""
+    return {
+        str(k): {key: anova(part, measure)[key] for key in ("human_F", "human_p")}
+        for k, part in frame.groupby("num_features", sort=True)
+    }
+
+
+def gaps(frame: pd.DataFrame, measure: str) -> dict[str, dict]:
+    """Per feature count k: both human models' means, the expert's minus the instructive's
+    (absolute) and that over the expert's mean (relative: the share of the expert's error that
+    teaching removes), keyed by str(k)."""
+    means = frame.groupby(["num_features", "human"])[measure].mean().unstack("human")
+    result = {}
+    for k, row in means.iterrows():
+        gap = row["expert"] - row["instructive"]
+        result[str(k)] = {"expert": _number(row["expert"]), "instructive": _number(row["instructive"]),
+                          "absolute": _number(gap),
+                          "relative": _number(gap / row["expert"]) if row["expert"] else None}
+    return result
+
+
+def relative_interaction(frame: pd.DataFrame, measure: str) -> dict:
+    """F and p of the human × feature-count interaction with each k's values divided by that k's
+    expert mean: whether the relative gap, not the absolute one, differs across feature counts."""
+    scale = frame[frame["human"] == "expert"].groupby("num_features")[measure].mean()
+    scaled = frame.assign(**{measure: frame[measure] / frame["num_features"].map(scale)})
+    result = anova(scaled, measure)
+    return {"interaction_F": result["interaction_F"], "interaction_p": result["interaction_p"]}
+
+
+def trend(gaps_by_count: dict[str, dict], key: str) -> float | None:
+    """The least-squares slope of the gap `key` ("absolute" or "relative") against k: its sign says
+    whether the gap grows (+) or shrinks (−) with the number of features."""
+    points = [(int(k), g[key]) for k, g in gaps_by_count.items() if g[key] is not None]
+    if len(points) < 2:
+        return None
+    ks, values = np.array(points, dtype=np.float64).T
+    return _number(np.polyfit(ks, values, 1)[0])

@@ -25,7 +25,7 @@ import pandas as pd
 
 from cirl_mujoco.domains.navigation_game import NavigationGame
 from cirl_mujoco.errors import Interrupted
-from cirl_mujoco.experiments import factorial_stats, navigation_plots, navigation_units
+from cirl_mujoco.experiments import experiment1_claims, factorial_stats, navigation_plots, navigation_units
 from cirl_mujoco.experiments.navigation_units import Unit, chunked
 from cirl_mujoco.experiments.results_store import ResultsStore
 from cirl_mujoco.experiments.runner import Runner
@@ -33,7 +33,9 @@ from cirl_mujoco.results import stamp, write_json
 
 EXPERIMENTS = ("figure0", "instructive-vs-expert", "lambda-sweep")
 CHUNK_SIZE = 50
-MEASURES = ("regret", "kl", "l2")
+# Regret, KL, the paper's squared parameter distance ‖θ_GT − θ̂‖², and the reward map's ℓ2 (kept: a
+# distance between reward maps over the grid, not the paper's measure; core/metrics.py).
+MEASURES = ("regret", "kl", "theta_sq", "reward_l2")
 DEFAULT_LAMBDAS = [float(x) for x in np.logspace(-3, 1, 9)]
 
 
@@ -193,7 +195,8 @@ def _instructive_vs_expert(config: dict, store: ResultsStore, etas: dict, units:
                 records.append(
                     {"subject": f"{k}/{r['index']}", "human": human, "num_features": k}
                     | {m: r[m] for m in MEASURES}
-                    | {"deploy_regret": r["deploy_regret"], "physics_failures": r.get("physics_failures", 0)}
+                    | {"theta_hat": r["theta_hat"], "deploy_regret": r["deploy_regret"],
+                       "physics_failures": r.get("physics_failures", 0)}
                 )
     frame = pd.DataFrame.from_records(records)
     conditions = []
@@ -210,9 +213,12 @@ def _instructive_vs_expert(config: dict, store: ResultsStore, etas: dict, units:
                 | (_physics_summary(part) if config["physics"] else {})
             )
     gaps = {k: [r for u in units if u.kind == "gap" and u.num_features == k for r in store.done[u.uid]] for k in ks}
+    analysis = {m: _analysis(frame, m) for m in MEASURES}
     result = {
         "conditions": conditions,
-        "anova": {m: factorial_stats.anova(frame, m) for m in MEASURES},
+        "anova": analysis,
+        "claims": experiment1_claims.claims(analysis, MEASURES),
+        "regret_diagnostics": experiment1_claims.regret_diagnostics(frame),
         "tukey": {m: factorial_stats.tukey(frame, m) for m in MEASURES},
         "eta": {str(k): etas[(k, lam)]["eta"] for k in ks},
         "eta_selection": {str(k): etas[(k, lam)] for k in ks},
@@ -221,6 +227,25 @@ def _instructive_vs_expert(config: dict, store: ResultsStore, etas: dict, units:
     }
     navigation_plots.measure_bars(conditions, store.directory / "instructive-vs-expert.png")
     return result
+
+
+def _analysis(frame: pd.DataFrame, measure: str) -> dict:
+    """The human effect on `measure` pooled over k (the mixed ANOVA) and per k (F, p and the gap,
+    absolute and relative), the interaction in absolute and relative terms, and the gaps' slopes."""
+    by_count = factorial_stats.human_effect_by_count(frame, measure)
+    gaps = factorial_stats.gaps(frame, measure)
+    multiple = frame["num_features"].nunique() > 1
+    pooled = factorial_stats.anova(frame, measure)
+    return {
+        "pooled": pooled,
+        "by_count": {k: {**effect, "gap": gaps[k]} for k, effect in by_count.items()},
+        "interaction": {
+            "absolute": {key: pooled[key] for key in ("interaction_F", "interaction_p")},
+            "relative": factorial_stats.relative_interaction(frame, measure) if multiple
+            else {"interaction_F": None, "interaction_p": None},
+        },
+        "gap_trend": {key: factorial_stats.trend(gaps, key) for key in ("absolute", "relative")},
+    }
 
 
 def _physics_summary(part: pd.DataFrame) -> dict:
@@ -305,7 +330,7 @@ def _figure0(config: dict, store: ResultsStore, etas: dict, units: list[Unit]) -
             }
         )
     navigation_plots.reward_panels(panels, trial.centres, game.positions, store.directory / "figure0.png")
-    keep = ("demo", "theta_hat", "regret", "kl", "l2", "irl_iterations")
+    keep = ("demo", "theta_hat", *MEASURES, "irl_iterations")
     return {
         "theta": trial.theta.tolist(),
         "centres": trial.centres.tolist(),
@@ -349,12 +374,13 @@ def summary(result: dict) -> str:
         cells = "  ".join(f"{m} {c[m]['mean']:.4f} ± {c[m]['sem'] or 0:.4f}" for m in MEASURES)
         lines.append(f"  {c['human']:<11} k={c['num_features']:<3} n={c['n']:<4} {cells}")
     for m in MEASURES:
-        a = result["anova"][m]
+        a = result["anova"][m]["pooled"]
         lines.append(
             f"  ANOVA {m}: human F={_g(a['human_F'])}, p={_g(a['human_p'])}; "
             f"interaction F={_g(a['interaction_F'])}, p={_g(a['interaction_p'])}"
         )
     lines.append(f"  η: {result['eta']}")
+    lines += [f"  claim: {c['claim']}: {c['verdict']} ({c['why']})" for c in result["claims"]]
     return "\n".join(lines)
 
 

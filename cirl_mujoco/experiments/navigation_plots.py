@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-MEASURES = (("regret", "regret"), ("kl", "KL(P_GT ‖ P_θ̂)"), ("l2", "ℓ2 of reward vectors"))
+MEASURES = (("regret", "regret"), ("kl", "KL(P_GT ‖ P_θ̂)"), ("theta_sq", "‖θ_GT − θ̂‖²"),
+            ("reward_l2", "reward map ℓ2, ‖r̂ − r_GT‖₂"))
 HUMAN_COLOURS = {"expert": "#7f7f7f", "instructive": "#1f77b4"}
 
 
