@@ -13,18 +13,21 @@ import math
 import tomllib
 from pathlib import Path
 
+from cirl_mujoco.cli.evaluate_cmd import agent_name
 from cirl_mujoco.errors import UnknownNameError, UserError
 from cirl_mujoco.results import check_output_path, write_json
 
 DEFAULT_SAMPLES = {"figure0": 1, "instructive-vs-expert": 500, "lambda-sweep": 100}
-DEFAULT_FEATURES = {"figure0": [3], "instructive-vs-expert": [3, 10], "lambda-sweep": [3]}
+# Experiment 1 as the paper ran it: every RBF count from 3 to 10, 500 θ_GT each.
+DEFAULT_FEATURES = {"figure0": [3], "instructive-vs-expert": list(range(3, 11)), "lambda-sweep": [3]}
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("experiment", help="run an experiment: the paper's, or fidelity (resumable)")
     p.add_argument("name", help="figure0, instructive-vs-expert, lambda-sweep or fidelity")
     p.add_argument("--samples", type=int, help="θ_GT samples per condition (default 500; lambda-sweep 100)")
-    p.add_argument("--features", type=int, nargs="+", help="RBF feature counts (default 3 10; others 3)")
+    p.add_argument("--features", type=int, nargs="+",
+                   help="RBF feature counts (default 3 4 ... 10, the paper's; others 3)")
     p.add_argument("--eta", type=float, help="fix the instructive human's η instead of cross-validating it")
     p.add_argument(
         "--lambdas", type=float, nargs="+", help="λ values of lambda-sweep (default 9 from 1e-3 to 1e1)"
@@ -39,8 +42,8 @@ def register(subparsers) -> None:
     p.add_argument("--task", help="the task spec (default goal-reaching; fidelity: office-supplies)")
     p.add_argument("--episodes", type=int, help=f"fidelity: seeded episodes (default {DEFAULT_EPISODES})")
     p.add_argument("--level", help="fidelity: randomization level none, nominal or hard (default: the spec's)")
-    p.add_argument("--robot", help="fidelity: the robot (default: the spec's)")
-    p.add_argument("--human", help="fidelity: the human model (default: the spec's)")
+    p.add_argument("--robot", type=agent_name, help="fidelity: the robot (default: the spec's)")
+    p.add_argument("--human", type=agent_name, help="fidelity: the human model (default: the spec's)")
     p.add_argument("--beta", type=float, help="fidelity: the boltzmann human's β")
     p.add_argument("--workers", type=int, default=1, help="worker processes (local) or CPUs (a local Ray runtime)")
     p.add_argument("--executor", default="local", help="where units run: local or ray")
@@ -63,14 +66,24 @@ def parse_overrides(items: list[str]) -> dict:
         key, sep, text = item.partition("=")
         if not sep or not key:
             raise UserError(f"--set expects KEY=VALUE, got '{item}'")
+        parts = key.split(".")
+        if not all(part.strip() for part in parts):
+            raise UserError(f"--set {key}: a key is names joined by '.', each non-empty")
         try:
             value = tomllib.loads(f"v = {text}")["v"]
         except tomllib.TOMLDecodeError:
             value = text
-        *parents, leaf = key.split(".")
+        except RecursionError:
+            raise UserError(f"--set {key}: the value is nested too deeply") from None
+        *parents, leaf = parts
         node = overrides
-        for part in parents:
+        for depth, part in enumerate(parents):
             node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise UserError(f"--set {key} conflicts with --set {'.'.join(parts[:depth + 1])}: "
+                                "that key is given a value, not a table")
+        if isinstance(node.get(leaf), dict):
+            raise UserError(f"--set {key} conflicts with the --set of a key inside it")
         node[leaf] = value
     return overrides
 
