@@ -148,7 +148,7 @@ def test_spec_with_unknown_key_is_rejected_with_key_named():
 
     with pytest.raises(SpecError, match="unknown key 'game.theta_resolutoin'"):
         load_spec("office-supplies", overrides={"game": {"theta_resolutoin": 11}})
-    with pytest.raises(SpecError, match=r"'game.theta_resolution' must be in \[2, 100,001\]"):
+    with pytest.raises(SpecError, match="'game.theta_resolution' must be ≥ 2"):
         load_spec("office-supplies", overrides={"game": {"theta_resolution": 1}})
     with pytest.raises(SpecError, match="'game.theta_resolution' must be of type int"):
         load_spec("office-supplies", overrides={"game": {"theta_resolution": "many"}})

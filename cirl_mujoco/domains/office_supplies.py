@@ -23,7 +23,6 @@ from cirl_mujoco.domains.office_game import (
 from cirl_mujoco.domains.spec import EPISODE_SHARED, TaskSpec, check_episode_shared, require
 
 KIND = "office-supplies"
-MAX_THETA_RESOLUTION = 100_001
 
 
 def default_config() -> dict:
@@ -46,8 +45,7 @@ def validate(config: dict, where: str) -> None:
 
     game, ep = config["game"], config["episode"]
     resolution = game["theta_resolution"]
-    require(2 <= resolution <= MAX_THETA_RESOLUTION, where, "game.theta_resolution",
-            f"must be in [2, {MAX_THETA_RESOLUTION:,}], got {resolution}")
+    require(resolution >= 2, where, "game.theta_resolution", f"must be ≥ 2, got {resolution}")
     require(1 <= game["human_rounds"] <= MAX_HUMAN_ROUNDS, where, "game.human_rounds",
             f"must be in [1, {MAX_HUMAN_ROUNDS}], got {game['human_rounds']}")
     require(1 <= game["items"] <= MAX_ITEMS, where, "game.items", f"must be in [1, {MAX_ITEMS}], got {game['items']}")
