@@ -40,6 +40,7 @@ COMMAND_MODULES = (
     "cirl_mujoco.cli.leaderboard_cmd",
     "cirl_mujoco.cli.train_cmd",
     "cirl_mujoco.cli.fit_human_cmd",
+    "cirl_mujoco.cli.play_cmd",
 )
 
 
