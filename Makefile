@@ -5,6 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
+CHROMIUM := /usr/bin/chromium
 export MUJOCO_GL ?= egl
 
 .PHONY: run test install lint bench clean
@@ -22,8 +23,15 @@ run: $(STAMP)
 	$(VENV)/bin/cirl-mujoco run office-supplies --theta 0.49 --human best-response --seed 0 \
 		--rrd $(OUT)/office-supplies.rrd --json $(OUT)/office-supplies.json
 
-test: $(STAMP)
+test: $(STAMP) $(CHROMIUM)
 	$(PY) -m pytest -q
+
+# The play page's tests drive Debian's chromium headless (tests/test_play_page.py); installed only
+# where it is missing, and a machine that cannot install it stops the tests here, loudly.
+$(CHROMIUM):
+	apt-get update && apt-get install -y --no-install-recommends chromium || \
+		{ echo "make: $(CHROMIUM) is missing and apt-get could not install chromium (run as root on Debian/Ubuntu)" >&2; exit 1; }
+	test -x $(CHROMIUM)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -5,14 +5,17 @@ step, what R did, and H's actions; each finished episode is appended to `--recor
 play record (docs/play-format.md) of human "person", its participant the browser session's id.
 Episodes are the train split's, from index `--seed` on (one more for each episode started). The
 server listens on the loopback address unless `--host` says otherwise; `--port 0` takes a free
-port. Ctrl-C stops it; unfinished episodes are dropped, never half-written.
+port. Ctrl-C (or SIGTERM) stops it, as the CLI stops any command: one line saying how many episodes
+the record kept, exit status 130; unfinished episodes are dropped, never half-written.
 """
 
 from __future__ import annotations
 
 import ipaddress
+import signal
 import socket
 import sys
+from typing import NoReturn
 
 
 def register(subparsers) -> None:
@@ -28,7 +31,7 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
+def run(args) -> NoReturn:
     from cirl_mujoco.errors import UserError
     from cirl_mujoco.results import OutputLock, check_output_path
     from cirl_mujoco.splits import check_index
@@ -46,7 +49,7 @@ def run(args) -> int:
         lock = OutputLock(args.record_play)
         lock.acquire()
     try:
-        return _serve(args)
+        _serve(args)
     finally:
         if lock is not None:
             lock.release()
@@ -64,10 +67,9 @@ def _check_task_and_robot(task: str, robot: str | None) -> None:
         close()
 
 
-def _serve(args) -> int:
-    import uvicorn
-
-    from cirl_mujoco.errors import UserError
+def _serve(args) -> NoReturn:
+    """Serve until Ctrl-C (or SIGTERM); then Interrupted, saying what the record kept (exit 130)."""
+    from cirl_mujoco.errors import Interrupted, UserError
     from cirl_mujoco.play.server import PlayServer
 
     server = PlayServer(args.task, args.seed, args.robot, args.record_play)
@@ -76,6 +78,7 @@ def _serve(args) -> int:
     try:
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         sock.bind((args.host, args.port))
+        sock.listen(128)  # before the URL is printed: a browser that is quick to connect waits, is not refused
     except OSError as err:
         sock.close()
         server.close()
@@ -85,17 +88,30 @@ def _serve(args) -> int:
     print(f"play {args.task}: open {url}  (Ctrl-C stops)", flush=True)
     if not ipaddress.ip_address(host).is_loopback:
         print(f"warning: listening on {host}, reachable from other machines", file=sys.stderr, flush=True)
-    config = uvicorn.Config(server.app, log_level="warning", lifespan="off")
     try:
-        uvicorn.Server(config).run(sockets=[sock])
+        _uvicorn_server(server.app).run(sockets=[sock])
     finally:
         sock.close()
         dropped = server.close()
     recorded = sum(seat.recorded for seat in server.seats.values())
-    where = f" to {args.record_play}" if args.record_play else " (not recording)"
-    print(f"stopped: {recorded} episode{'s' if recorded != 1 else ''} recorded{where}"
-          + (f"; {dropped} unfinished episode{'s' if dropped != 1 else ''} dropped" if dropped else ""))
-    return 0
+    raise Interrupted(f"{recorded} episode{'s' if recorded != 1 else ''} recorded"
+                      + (f" to {args.record_play}" if args.record_play else " (not recording)")
+                      + (f"; {dropped} unfinished episode{'s' if dropped != 1 else ''} dropped" if dropped else ""))
+
+
+def _uvicorn_server(app):
+    """uvicorn's Server, except that Ctrl-C or SIGTERM only ends `run`: uvicorn raises the signal
+    again once it has shut down, and a SIGTERM raised again would end the process before the worker
+    stopped and the record's lock was released. The command then says what it kept."""
+    import uvicorn
+
+    class Server(uvicorn.Server):
+        def handle_exit(self, sig, frame) -> None:
+            if self.should_exit and sig == signal.SIGINT:
+                self.force_exit = True  # a second Ctrl-C: stop without waiting for open connections
+            self.should_exit = True
+
+    return Server(uvicorn.Config(app, log_level="warning", lifespan="off"))
 
 
 def _address(host: str):
