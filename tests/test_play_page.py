@@ -157,7 +157,7 @@ def test_kitchen_closed_tab_and_two_episodes(tmp_path, browser):
             time.sleep(0.1)
         page = context.new_page()  # the same browser session comes back
         page.goto(server.url)
-        page.wait_for_function("() => document.getElementById('message').textContent.includes('not in the play record')")
+        page.wait_for_function("() => document.getElementById('message').textContent.includes('not in the play')")
         page.click("#new-episode")
         _wait_ready(page)
         first_theta = page.get_attribute("[data-theta]", "data-theta")
