@@ -88,7 +88,7 @@ def _play_out(page, choose) -> list[str]:
             break
         name = choose(_offered(page), len(played))
         played.append(name)
-        before = len(played) - 1
+        before = page.evaluate("current.episode.steps.length")  # the page's own count, not ours
         page.click(f"#actions [data-action='{name}']")
         page.wait_for_function(f"() => !current.busy && current.episode && current.episode.steps.length > {before}",
                                timeout=STEP_TIMEOUT_MS)
