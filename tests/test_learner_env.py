@@ -153,3 +153,13 @@ def test_the_belief_wrapper_is_the_exact_posterior_r_would_hold():
     assert obs["belief"].sum() == pytest.approx(1.0) and obs["belief"].max() < 1.0
     with pytest.raises(UserError, match="finite"):
         BeliefObservation(_make("goal-reaching-k10"))
+
+
+def test_a_learner_cannot_play_the_test_split_or_seed_with_a_bool():
+    with pytest.raises(UserError, match="the test split is played through `cirl-mujoco evaluate`"):
+        _make("chef-world-trio", split="test")
+    env = _make("chef-world-trio", split="validation")
+    with pytest.raises(UserError, match="seed must lie in"):
+        env.unwrapped.reset(seed=True)
+    env.reset(seed=0)
+    assert env.unwrapped._env._root == episode_seed("validation", 0)

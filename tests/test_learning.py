@@ -112,3 +112,31 @@ def test_a_learned_robot_is_scored_like_any_robot_and_a_retrained_one_afresh(tra
     assert "trained on chef-world-trio-v1, not on office-supplies-v1" in capsys.readouterr().err
     assert cli.main(["evaluate", "chef-world-trio", "--robot", "ppo:", "--episodes", "2", "--abstract"]) == 2
     assert "is not a folder that `cirl-mujoco train` wrote" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("record, message", [
+    ("{oops", "is not a run record that train wrote"),
+    ('{"steps_done": 5}', "config, steps_done and resumes expected"),
+    ("[]", "config, steps_done and resumes expected"),
+])
+def test_a_damaged_run_folder_is_one_line(tmp_path, capsys, record, message):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "train.json").write_text(record)
+    (out / "model.zip").write_bytes(b"not a zip")
+    assert cli.main([*BASE, "--steps", "256", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("cirl-mujoco: error: ") and message in err and err.count("\n") == 1
+
+
+def test_a_damaged_model_or_a_missing_one_is_refused_not_restarted(trained, tmp_path, capsys):
+    import shutil
+
+    out = tmp_path / "copy"
+    shutil.copytree(trained, out)
+    (out / "model.zip").write_bytes(b"truncated")
+    assert cli.main([*BASE, "--steps", "1024", "--out", str(out)]) == 2
+    assert "cannot be resumed" in capsys.readouterr().err
+    (out / "model.zip").unlink()
+    assert cli.main([*BASE, "--steps", "1024", "--out", str(out)]) == 2
+    assert "holds a run record but no model.zip" in capsys.readouterr().err

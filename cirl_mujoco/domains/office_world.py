@@ -26,6 +26,7 @@ class OfficeWorld:
         self.runner = PlanRunner(scene, seed, recorder, lambda: tray_counts(scene), observer)
         self.round, self.human_rounds = 0, game.horizon - 1
         self.state = START
+        self._ties = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0x7E1,)))
 
     @property
     def results(self):
@@ -37,6 +38,13 @@ class OfficeWorld:
 
     def start(self) -> int | None:
         return START if self.counts() == (0, 0) else None
+
+    def _nearest(self, added: tuple[int, int]) -> int:
+        """H's action nearest by counts to what H's plan added; ties (a dropped token is as far from
+        a paperclip as from a staple) drawn from the world's own stream, never always the first."""
+        distance = np.array([abs(added[0] - p) + abs(added[1] - q) for p, q in self.human_actions])
+        tied = np.flatnonzero(distance == distance.min())
+        return int(tied[0] if tied.size == 1 else self._ties.choice(tied))
 
     def step(self, human_action: int, robot_action: int) -> StepOutcome:
         runner, actions = self.runner, self.human_actions
@@ -53,8 +61,7 @@ class OfficeWorld:
         self.round += 1
         if human_round:
             observed = actions.index(added) if added in actions else None
-            nearest = int(np.argmin([abs(added[0] - p) + abs(added[1] - q) for p, q in actions]))
-            used, exact = (nearest, False) if observed is None else (observed, True)
+            used, exact = (self._nearest(added), False) if observed is None else (observed, True)
         else:
             observed, used, exact = None, 0, True
         self.state = int(self.game.transition[self.state, used, robot_action].argmax())

@@ -56,7 +56,10 @@ class CIRLGymEnv(gymnasium.Env):
         if render_mode not in (None, "rgb_array"):
             raise UserError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
-        self.split = check_split(split)
+        if check_split(split) == "test":
+            raise UserError("a learner's environment plays train or validation: the test split is played "
+                            "through `cirl-mujoco evaluate`, where it can be sealed")
+        self.split = split
         self._env = make(task, human=human, physics=physics, seed=0, overrides=overrides, beta=beta, split=split)
         self.history = History(self._env.game)
         self.observation_space = self.history.space
@@ -74,7 +77,7 @@ class CIRLGymEnv(gymnasium.Env):
     def reset(self, *, seed: int | None = None, options=None):
         super().reset(seed=seed)
         if seed is not None:
-            if not 0 <= seed < MAX_STREAM_SEED:
+            if isinstance(seed, bool) or not 0 <= seed < MAX_STREAM_SEED:
                 raise UserError(f"seed must lie in 0..{MAX_STREAM_SEED - 1}, got {seed}")
             self._stream = int(seed)
             self._env.reseed(self._stream * STREAM_EPISODES)

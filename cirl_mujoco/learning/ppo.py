@@ -120,10 +120,12 @@ def train(task: str, human: str, steps: int, seed: int, out: Path, physics: bool
 
     from cirl_mujoco.domains import registry
 
-    if not 1 <= steps <= MAX_STEPS:
-        raise UserError(f"--steps must be in [1, {MAX_STEPS:,}], got {steps}")
     if not 1 <= envs <= MAX_ENVS:
         raise UserError(f"--envs must be in [1, {MAX_ENVS}], got {envs}")
+    rollout = HYPERPARAMETERS["n_steps"] * envs
+    if not rollout <= steps <= MAX_STEPS:
+        raise UserError(f"--steps must be in [{rollout:,}, {MAX_STEPS:,}] (one rollout is n_steps "
+                        f"{HYPERPARAMETERS['n_steps']} × {envs} copies), got {steps}")
     if not 0 <= seed < 2**20:
         raise UserError(f"--seed must be in [0, 2^20), got {seed}")
     spec_task = registry.load(task, seed=0, overrides=overrides)
@@ -132,7 +134,9 @@ def train(task: str, human: str, steps: int, seed: int, out: Path, physics: bool
               "hyperparameters": HYPERPARAMETERS, "device": device}
     out.mkdir(parents=True, exist_ok=True)
     record_path = out / RECORD_FILE
-    previous = json.loads(record_path.read_text()) if record_path.is_file() else None
+    previous = _previous_record(record_path)
+    if previous is not None and not (out / MODEL_FILE).is_file():
+        raise UserError(f"{out} holds a run record but no {MODEL_FILE}: it cannot be resumed; use another --out")
     if previous is not None and previous["config"] != config:
         changed = sorted(k for k in config if previous["config"].get(k) != config[k])
         raise UserError(f"{out} holds a run with other settings ({', '.join(changed)}): use another --out")
@@ -145,8 +149,13 @@ def train(task: str, human: str, steps: int, seed: int, out: Path, physics: bool
     if done < steps:
         venv = _vector_env(task, human, physics, seed, resumes, envs, beta, overrides)
         gamma = float(venv.envs[0].unwrapped._env.game.discount)
-        if previous and (out / MODEL_FILE).is_file():
-            model = MaskablePPO.load(out / MODEL_FILE, env=venv, device=device)
+        if previous:
+            # SB3's model file is cloudpickled: resuming runs what it holds, so resume only runs of your
+            # own (playing one, as ppo:DIR, happens in a sandbox instead).
+            try:
+                model = MaskablePPO.load(out / MODEL_FILE, env=venv, device=device)
+            except Exception as err:  # noqa: BLE001 - a damaged model file, in one line
+                raise UserError(f"{out / MODEL_FILE} cannot be resumed: {type(err).__name__}: {err}") from None
             print(f"train: resuming {out} at {model.num_timesteps:,} of {steps:,} steps", flush=True)
         else:
             model = MaskablePPO("MultiInputPolicy", venv, seed=seed, gamma=gamma, device=device, verbose=0,
@@ -173,6 +182,20 @@ def train(task: str, human: str, steps: int, seed: int, out: Path, physics: bool
         venv.close()
     record = json.loads(record_path.read_text())
     plot_curve(out)
+    return record
+
+
+def _previous_record(path: Path) -> dict | None:
+    """The run record a folder holds (None: a fresh run); one that is not a record is a UserError."""
+    if not path.is_file():
+        return None
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise UserError(f"{path} is not a run record that train wrote: {err}") from None
+    if not (isinstance(record, dict) and isinstance(record.get("config"), dict)
+            and isinstance(record.get("steps_done"), int) and isinstance(record.get("resumes"), int)):
+        raise UserError(f"{path} is not a run record that train wrote (config, steps_done and resumes expected)")
     return record
 
 
