@@ -105,7 +105,8 @@ class FiniteGameTask:
 
     def info(self, seed: int) -> TaskInfo:
         """What R knows of the episode whose root seed is `seed`: the game, ε, and a seed of R's own
-        (splits.agent_seed), from which neither θ nor the scene's draws can be computed."""
+        (splits.agent_seed), from which θ and the scene's draws cannot be computed without the root, which
+        only the key makes secret (on an unsealed split a robot can search the public roots)."""
         return TaskInfo(
             task=self.name,
             game=self.game,
