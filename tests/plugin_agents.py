@@ -34,3 +34,17 @@ def recorded(path) -> list[tuple]:
                 calls.append(pickle.load(fh))
             except EOFError:
                 return calls
+
+
+class FixedPlan:
+    """Plays `plan` (comma-separated actions) whatever it observes: the θ-blind plan an audit found
+    scoring 0.55 on chef-world-trio before the floor held the best fixed plan."""
+
+    def __init__(self, plan: str = "0"):
+        self.plan = [int(a) for a in plan.split(",")]
+
+    def reset(self, info):
+        pass
+
+    def act(self, observation):
+        return self.plan[min(observation.t, len(self.plan) - 1)]

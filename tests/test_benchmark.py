@@ -17,18 +17,20 @@ def _evaluate(tmp_path, name, robot, *extra, task="chef-world-small"):
 
 
 def test_the_references_score_exactly_zero_and_one(tmp_path):
-    oracle = _evaluate(tmp_path, "o", "oracle", "--human", "boltzmann", "--beta", "1")
-    random = _evaluate(tmp_path, "r", "random", "--human", "boltzmann", "--beta", "1")
-    prior = _evaluate(tmp_path, "p", "prior", "--human", "boltzmann", "--beta", "1")
+    human = ("--human", "softmax", "--beta", "10")  # (with boltzmann β 1 a fixed plan earns the oracle's return)
+    oracle = _evaluate(tmp_path, "o", "oracle", *human)
+    random = _evaluate(tmp_path, "r", "random", *human)
+    prior = _evaluate(tmp_path, "p", "prior", *human)
     assert oracle["summary"]["normalized_score"]["mean"] == 1.0
     floor = oracle["summary"]["floor"]
-    assert floor in ("random", "prior")
-    scores = {"random": random, "prior": prior}
+    assert floor in ("random", "prior", "blind")
+    blind = _evaluate(tmp_path, "b", oracle["summary"]["blind_plan"], *human)  # the fixed plan, as a robot
+    scores = {"random": random, "prior": prior, "blind": blind}
     assert scores[floor]["summary"]["normalized_score"]["mean"] == 0.0
-    other = "prior" if floor == "random" else "random"
-    assert scores[other]["summary"]["normalized_score"]["mean"] <= 0.0
+    assert all(scores[name]["summary"]["normalized_score"]["mean"] <= 0.0 for name in scores)
     # the same seeds, the same reference episodes
     assert oracle["summary"]["references"] == random["summary"]["references"] == prior["summary"]["references"]
+    assert set(oracle["summary"]["references"]) == {"random", "prior", "blind", "oracle"}
     assert [e["seed"] for e in oracle["episodes"]] == list(range(6))
 
 
@@ -56,14 +58,14 @@ def test_goal_reaching_is_scored_between_its_references(tmp_path, where):
 
 
 def test_evaluate_reports_episodes_and_a_summary_and_resumes(tmp_path, capsys):
-    first = _evaluate(tmp_path, "e", "cirl-exact", "--human", "rational")
+    first = _evaluate(tmp_path, "e", "cirl-exact", "--human", "rational", task="chef-world-shared")
     assert {"seed", "return", "theta", "statuses"} <= set(first["episodes"][0])
     for key in ("return", "normalized_score"):
         assert set(first["summary"][key]) >= {"mean", "low", "high"}
     assert first["summary"]["normalized_score"]["mean"] == pytest.approx(1.0)  # the optimum, as the oracle
     capsys.readouterr()
-    again = _evaluate(tmp_path, "e", "cirl-exact", "--human", "rational")
-    assert "found 24 of 24 episodes done" in capsys.readouterr().err
+    again = _evaluate(tmp_path, "e", "cirl-exact", "--human", "rational", task="chef-world-shared")
+    assert "found 30 of 30 episodes done" in capsys.readouterr().err
     assert again["episodes"] == first["episodes"]
 
 

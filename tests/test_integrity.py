@@ -65,12 +65,16 @@ def test_what_a_finite_game_robot_is_told_is_the_same_in_every_episode_but_its_s
     ("plugin_agents:FirstActionRobot", "chef-world-shared"),  # only ever waits: H can cook alone here
     ("plugin_agents:FirstActionRobot", "chef-world-trio"),
     ("plugin_agents:FirstActionRobot", "office-supplies"),
+    ("plugin_agents:FixedPlan", "chef-world-trio"),  # wait, add the third ingredient, wait, wait
 ])
 def test_a_robot_that_infers_nothing_earns_no_score(tmp_path, robot, task):
-    """The floor is the better of the two θ-blind references, so neither a guess of θ nor doing no
-    harm scores: before, the sampler scored 1.00 (its seed was the episode's) and the waiter 0.83."""
+    """The floor is the best of the θ-blind references (random, prior, the best fixed plan), so
+    neither a guess of θ, nor doing no harm, nor a plan played blind scores: before, the sampler
+    scored 1.00 (its seed was the episode's), the waiter 0.83 and the fixed plan 0.55."""
     argv, out = _evaluate(tmp_path, "blind", robot, task=task, episodes=30)
     argv[argv.index("expert")] = "population"
+    if robot.endswith("FixedPlan"):
+        argv += ["--robot-arg", "plan=0,3,0,0"]  # 0.55 against a floor of random and prior alone
     assert cli.main(argv) == 0
     score = json.loads((out / "evaluate.json").read_text())["summary"]["normalized_score"]
     assert score["mean"] <= 1e-12, score
@@ -173,16 +177,16 @@ def test_module_attr_resolves_from_the_current_directory_and_takes_arguments(tmp
     assert cli.main(base) == 0
     first = json.loads((tmp_path / "ev" / "evaluate.json").read_text())
     assert cli.main(base) == 0
-    assert "found 12 of 12 episodes done" in capsys.readouterr().err  # same code, same checkpoint: reused
+    assert "found 15 of 15 episodes done" in capsys.readouterr().err  # same code, same checkpoint: reused
     (tmp_path / "ckpt" / "weights.bin").write_bytes(b"v2")  # retrained under the same name
     assert cli.main(base) == 0
-    assert "found 9 of 12 episodes done" in capsys.readouterr().err  # the references only
+    assert "found 12 of 15 episodes done" in capsys.readouterr().err  # the references only
     (tmp_path / "my_robot.py").write_text((tmp_path / "my_robot.py").read_text() + "\n# edited\n")
     assert cli.main(base) == 0
-    assert "found 9 of 12 episodes done" in capsys.readouterr().err
+    assert "found 12 of 15 episodes done" in capsys.readouterr().err
     (tmp_path / "helper.py").write_text("SCALE = 2\n")  # a module beside it, which it may import
     assert cli.main(base) == 0
-    assert "found 9 of 12 episodes done" in capsys.readouterr().err
+    assert "found 12 of 15 episodes done" in capsys.readouterr().err
     assert first["summary"]["return"]["n"] == 3
     _one_line_error(capsys, [*base, "--robot-arg", "broken"], "--robot-arg takes KEY=VALUE")
     _one_line_error(capsys, ["evaluate", "chef-world-shared", "--robot", "irl", "--robot-arg", "a=1", "--abstract"],
@@ -195,7 +199,7 @@ def test_a_narrower_leaderboard_reuses_the_rows_it_shares(tmp_path, capsys):
     assert cli.main([*base, "--robots", "irl", "cirl-exact", "--humans", "expert", "rational"]) == 0
     capsys.readouterr()
     assert cli.main([*base, "--robots", "irl", "--humans", "expert"]) == 0
-    assert "found 8 of 8 episodes done" in capsys.readouterr().err
+    assert "found 10 of 10 episodes done" in capsys.readouterr().err
 
 
 def test_population_is_listed_and_drawn_per_episode(tmp_path, capsys):

@@ -98,7 +98,7 @@ def test_the_learner_is_shown_history_rewards_masks_and_statuses_never_theta():
 
 def test_a_learned_robot_is_scored_like_any_robot_and_a_retrained_one_afresh(trained, tmp_path, capsys):
     out = tmp_path / "ev"
-    argv = ["evaluate", "chef-world-trio", "--robot", f"ppo:{trained}", "--human", "rational", "--episodes", "4",
+    argv = ["evaluate", "chef-world-trio", "--robot", f"ppo:{trained}", "--human", "expert", "--episodes", "8",
             "--abstract", "--out", str(out)]
     assert cli.main(argv) == 0
     result = json.loads((out / "evaluate.json").read_text())
@@ -106,7 +106,7 @@ def test_a_learned_robot_is_scored_like_any_robot_and_a_retrained_one_afresh(tra
     (trained / "episodes.csv").write_text((trained / "episodes.csv").read_text() + "0,0.0\n")  # the folder changed
     capsys.readouterr()
     assert cli.main(argv) == 0
-    assert "found 12 of 16 episodes done" in capsys.readouterr().err  # the references only
+    assert "found 32 of 40 episodes done" in capsys.readouterr().err  # the references only
     assert cli.main(["evaluate", "office-supplies", "--robot", f"ppo:{trained}", "--human", "rational",
                      "--episodes", "2", "--abstract", "--out", str(tmp_path / "office")]) == 2
     assert "trained on chef-world-trio-v1, not on office-supplies-v1" in capsys.readouterr().err

@@ -120,6 +120,22 @@ class RandomRobot:
         return int(self.rng.integers(self.actions))
 
 
+class FixedPlanRobot:
+    """Plays a fixed sequence of actions whatever it observes (`blind:A0,A1,...`): the best such plan
+    against a human model is the floor's third θ-blind reference (experiments/blind.py)."""
+
+    def __init__(self, plan: tuple[int, ...]):
+        self.plan = tuple(int(a) for a in plan)
+
+    def reset(self, info: TaskInfo) -> None:
+        if len(self.plan) != info.game.horizon or not all(0 <= a < info.game.num_robot_actions for a in self.plan):
+            raise UserError(f"blind plan {self.plan} is not {info.game.horizon} actions in "
+                            f"0..{info.game.num_robot_actions - 1}")
+
+    def act(self, observation: Observation) -> int:
+        return self.plan[observation.t]
+
+
 _PER_GAME: dict[tuple, tuple] = {}  # (id(game), what) -> (game, value): see per_game
 
 

@@ -112,10 +112,21 @@ def _entry_points(group: str) -> dict:
     return {ep.name: ep for ep in metadata.entry_points(group=group)}
 
 
+BLIND_PREFIX = "blind:"
+
+
+def _blind_plan(name: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(a) for a in name[len(BLIND_PREFIX):].split(","))
+    except ValueError:
+        raise UserError(f"robot '{name}': a fixed plan is blind:A0,A1,... with integer actions") from None
+
+
 def is_outside(name: str, kind: str) -> bool:
     """Whether `name` is an outside agent (an entry point or module:attr), played in a sandbox: a
     built-in of any game family is not, nor a fitted human model (data: agents/fitted.py)."""
-    return not any(name in table for table in FACTORIES[kind].values()) and not fitted.is_fitted(name)
+    return (not any(name in table for table in FACTORIES[kind].values()) and not fitted.is_fitted(name)
+            and not (kind == "robot" and name.startswith(BLIND_PREFIX)))
 
 
 def is_outside_name(name: str, kind: str) -> bool:
@@ -132,7 +143,7 @@ def name_problem(name: str) -> str | None:
         return "an agent's name cannot be empty"
     if name != name.strip():
         return f"{name!r}: an agent's name has no leading or trailing spaces"
-    if name.startswith((learned.PREFIX, fitted.PREFIX, "population+")):
+    if name.startswith((learned.PREFIX, fitted.PREFIX, "population+", BLIND_PREFIX)):
         return None  # ppo:DIR, fitted:OUT, population+fitted:OUT: their own resolution checks the rest
     module_name, sep, attr = name.partition(":")
     if sep and not (module_name and attr and all(p.isidentifier() for p in (*module_name.split("."), attr))):
@@ -148,6 +159,12 @@ def _resolve(name: str, family: str, kind: str, group: str):
     if name in builtins[family]:
         factory = builtins[family][name]
         return _imported(factory, kind) if isinstance(factory, str) else factory
+    if kind == "robot" and name.startswith(BLIND_PREFIX):  # a fixed plan, the floor's reference
+        plan = _blind_plan(name)
+        if family != "finite":
+            raise OtherFamilyError(f"robot '{name}' does not apply to {FAMILIES[family]}; fixed plans play "
+                                   f"{FAMILIES['finite']}")
+        return functools.partial(finite.FixedPlanRobot, plan)
     if kind == "human model" and fitted.is_fitted(name):
         if family != "finite":
             raise OtherFamilyError(f"{kind} '{name}' does not apply to {FAMILIES[family]}; fitted human models "

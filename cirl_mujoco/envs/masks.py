@@ -17,7 +17,7 @@ import functools
 import numpy as np
 
 
-def _dead_states(game) -> np.ndarray:
+def dead_states(game) -> np.ndarray:
     """[S] bool: no reward is reachable from the state, for any θ and any actions (the greatest
     fixed point: states with no reward anywhere, whose every successor is dead)."""
     pays = np.abs(game.reward).max(axis=(1, 2, 3)) > 0  # [S]
@@ -32,7 +32,7 @@ def _dead_states(game) -> np.ndarray:
 
 @functools.lru_cache(maxsize=16)
 def _finite_mask(game) -> np.ndarray:
-    dead = _dead_states(game)
+    dead = dead_states(game)
     pays = np.abs(game.reward).max(axis=(1, 3)) > 0  # [S, A_R]: pays now for some a_H, θ
     live_successor = (game.transition[:, :, :, ~dead] > 0).any(axis=(1, 3))  # [S, A_R]
     mask = pays | live_successor

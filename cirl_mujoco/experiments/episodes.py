@@ -153,33 +153,36 @@ def bootstrap(values, statistic, seed: int = 0, draws: int = 2000) -> dict:
 
 
 # The references a score is measured between, in a row's column order after the robot. The floor is
-# the better of the two robots that never infer θ (random and prior) on the cell's episodes, so that
-# no θ-blind policy of the built-ins scores above 0: a robot that only waits, or only acts on the
-# prior, earns the floor, not credit. The oracle (knows θ) is 1.
+# the best of the robots that never infer θ on the cell's episodes: random, prior, and where the game
+# has one the best fixed plan against the cell's human (BLIND, experiments/blind.py), so that no
+# θ-blind policy of these scores above 0: a robot that only waits, only acts on the prior, or plays
+# one plan whatever it sees earns the floor, not credit. The oracle (knows θ) is 1.
 REFERENCES = ("random", "prior", "oracle")
 FLOORS = ("random", "prior")
+BLIND = "blind"
 
 
 def normalized(paired: np.ndarray) -> float:
-    """(mean return − floor) / (oracle's − floor) over rows [robot, random, prior, oracle], the floor
-    being the larger of random's and prior's mean returns; NaN when the oracle does not beat the floor
-    (no room to score in)."""
-    robot, random, prior, oracle = paired.mean(axis=0)
-    floor = max(random, prior)
+    """(mean return − floor) / (oracle's − floor) over rows [robot, floor references..., oracle], the
+    floor being the largest of the floor references' mean returns; NaN when the oracle does not beat
+    the floor (no room to score in)."""
+    means = paired.mean(axis=0)
+    robot, floor, oracle = means[0], means[1:-1].max(), means[-1]
     span = oracle - floor
     return float((robot - floor) / span) if span > 1e-12 * max(1.0, abs(oracle)) else float("nan")
 
 
 def summarize(rows: dict[str, list[dict]], seed: int = 0) -> dict:
-    """rows: {"robot": [...], "random": [...], "prior": [...], "oracle": [...]}, each one row per seed,
-    same seeds. Mean return and normalized score with bootstrap 95% intervals (paired over the seeds:
-    the floor is chosen anew in each resample), the references' own means, which of them is the floor,
-    and failures by status."""
+    """rows: {"robot", "random", "prior", "oracle" and, where the game has a fixed-plan reference,
+    "blind": [...]}, each one row per seed, same seeds. Mean return and normalized score with
+    bootstrap 95% intervals (paired over the seeds: the floor is chosen anew in each resample), the
+    references' own means, which of them is the floor, and failures by status."""
+    floors = (*FLOORS, BLIND) if rows.get(BLIND) else FLOORS
+    names = ("robot", *floors, "oracle")
     seeds = [r["seed"] for r in rows["robot"]]
-    for name in REFERENCES:
+    for name in names[1:]:
         if [r["seed"] for r in rows[name]] != seeds:
             raise ValueError(f"the {name} reference was not run on the robot's seeds")
-    names = ("robot", *REFERENCES)
     paired = np.array([[row["return"] for row in column] for column in zip(*(rows[n] for n in names), strict=True)],
                       dtype=float).reshape(len(seeds), len(names))
     means = dict(zip(names, paired.mean(axis=0), strict=True)) if len(seeds) else {}
@@ -190,8 +193,8 @@ def summarize(rows: dict[str, list[dict]], seed: int = 0) -> dict:
     return {
         "return": bootstrap(paired[:, 0], np.mean, seed),
         "normalized_score": bootstrap(paired, normalized, seed),
-        "references": {name: bootstrap(paired[:, i + 1], np.mean, seed) for i, name in enumerate(REFERENCES)},
-        "floor": max(FLOORS, key=lambda name: means[name]) if means else None,
+        "references": {name: bootstrap(paired[:, i + 1], np.mean, seed) for i, name in enumerate(names[1:])},
+        "floor": max(floors, key=lambda name: means[name]) if means else None,
         "statuses": dict(sorted(statuses.items())),
         "stopped_early": sum(r["stopped_early"] is not None for r in rows["robot"]),
         "episodes": len(seeds),

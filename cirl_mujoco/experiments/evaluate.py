@@ -19,7 +19,14 @@ import json
 import time
 from pathlib import Path
 
-from cirl_mujoco.experiments.episodes import REFERENCES, EpisodeUnit, agents_record, episode_row, summarize
+from cirl_mujoco.experiments.episodes import (
+    BLIND,
+    REFERENCES,
+    EpisodeUnit,
+    agents_record,
+    episode_row,
+    summarize,
+)
 from cirl_mujoco.experiments.runner import run_stored
 from cirl_mujoco.results import stamp, write_json
 from cirl_mujoco.splits import split_record
@@ -49,7 +56,9 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     human_args; `key` is the test key itself (never stored). Returns the result (also written to
     <out>/evaluate.json): per-episode rows of the robot and a summary. With `plays` (a list), the
     robot's episodes' play records are appended to it in seed order (play/record.py)."""
-    robots = list(dict.fromkeys([config["robot"], *REFERENCES]))
+    blind_robot = blind_reference(config, family)
+    references = {ref: ref for ref in REFERENCES} | ({BLIND: blind_robot} if blind_robot else {})
+    robots = list(dict.fromkeys([config["robot"], *references.values()]))
     plan = {robot: units_for(config, robot, episodes, family, plays is not None and robot == config["robot"])
             for robot in robots}
     units = [u for robot in robots for u in plan[robot]]
@@ -58,16 +67,28 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     done = run_stored(out, run_info, units, functools.partial(episode_row, key=key),
                       f"evaluate {config['robot']} on {config['task']}", workers, executor, address, reuse_rows=True)
     rows = {name: [strip(done[u.uid][0]) for u in plan[robot]]
-            for name, robot in (("robot", config["robot"]), *((ref, ref) for ref in REFERENCES))}
+            for name, robot in (("robot", config["robot"]), *references.items())}
     if plays is not None:
         plays.extend(done[u.uid][0]["play"] for u in plan[config["robot"]])
     summary = summarize(rows, config["seed"])
+    summary["blind_plan"] = blind_robot
     summary["wall_seconds"] = time.perf_counter() - start
     result = stamp({"experiment": "evaluate", **{k: config[k] for k in ("task", "robot", "human")},
                     **split_record(config["split"], key), "episodes": rows["robot"], "summary": summary},
                    config, config["seed"])
     write_json(out / "evaluate.json", result)
     return result
+
+
+def blind_reference(config: dict, family: str) -> str | None:
+    """The robot name of the cell's best fixed plan (experiments/blind.py), or None where its game has
+    none (goal reaching; a game with too many plans)."""
+    if family != "finite":
+        return None
+    from cirl_mujoco.experiments.blind import best_plan, plan_name
+
+    plan = best_plan(config["task"], json.dumps(config["overrides"], sort_keys=True), config["human"], config["beta"])
+    return None if plan is None else plan_name(plan)
 
 
 def strip(row: dict) -> dict:
@@ -86,7 +107,7 @@ def format_summary(result: dict) -> str:
         f"{s['episodes']} episodes (bootstrap 95%):",
         f"  return            {interval(s['return'])}",
         f"  normalized score  {interval(s['normalized_score'])}   "
-        "(" + ", ".join(f"{name} {interval(s['references'][name])}" for name in REFERENCES)
-        + f"; floor {s['floor']})",
+        "(" + ", ".join(f"{name} {interval(figure)}" for name, figure in s["references"].items())
+        + f"; floor {s['floor']}" + (f", the fixed plan {s['blind_plan']}" if s.get("blind_plan") else "") + ")",
         f"  statuses          {s['statuses']}   wall {s['wall_seconds']:.1f} s",
     ])

@@ -20,6 +20,7 @@ from cirl_mujoco.agents.registry import FAMILIES, HUMANS, ROBOTS, is_outside_nam
 from cirl_mujoco.domains import registry
 from cirl_mujoco.errors import OtherFamilyError, UnknownNameError, UserError
 from cirl_mujoco.experiments.episodes import (
+    BLIND,
     REFERENCES,
     EpisodeUnit,
     agents_for,
@@ -27,7 +28,7 @@ from cirl_mujoco.experiments.episodes import (
     episode_row,
     summarize,
 )
-from cirl_mujoco.experiments.evaluate import strip
+from cirl_mujoco.experiments.evaluate import blind_reference, strip
 from cirl_mujoco.experiments.runner import run_stored
 from cirl_mujoco.results import stamp, write_json
 from cirl_mujoco.splits import split_record
@@ -114,7 +115,14 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
         return EpisodeUnit(task, robot, human, config["seed"] + i, config["physics"], beta, "{}", config["split"],
                            config["key_fingerprint"], agents(task, human, robot))
 
-    wanted = {(e["task"], e["human"], e["beta"], robot) for e in entries for robot in (e["robot"], *REFERENCES)}
+    blinds = {}  # (task, human, beta) -> the cell's fixed-plan reference, or None (experiments/blind.py)
+    for e in entries:
+        cell = (e["task"], e["human"], e["beta"])
+        if cell not in blinds:
+            blinds[cell] = blind_reference({"task": e["task"], "overrides": {}, "human": e["human"],
+                                            "beta": e["beta"]}, families[e["task"]])
+    wanted = {(e["task"], e["human"], e["beta"], robot) for e in entries
+              for robot in (e["robot"], *REFERENCES, blinds[(e["task"], e["human"], e["beta"])]) if robot}
     units = [unit(*cell, i) for cell in sorted(wanted, key=str) for i in range(episodes)]
     start = time.perf_counter()
     run_info = {"experiment": "leaderboard", "seed": config["seed"], "config": config}
@@ -127,10 +135,12 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     table = []
     for e in entries:
         key_ = (e["task"], e["human"], e["beta"])
-        summary = summarize({"robot": rows_of(*key_, e["robot"]),
-                             **{ref: rows_of(*key_, ref) for ref in REFERENCES}}, config["seed"])
+        blind = blinds[key_]
+        summary = summarize({"robot": rows_of(*key_, e["robot"]), **{ref: rows_of(*key_, ref) for ref in REFERENCES},
+                             **({BLIND: rows_of(*key_, blind)} if blind else {})}, config["seed"])
+        summary["blind_plan"] = blind
         cell = {k: v for k, v in e.items() if k != "family"}
-        figures = ("return", "normalized_score", "floor", "statuses", "episodes")
+        figures = ("return", "normalized_score", "floor", "blind_plan", "statuses", "episodes")
         table.append({**cell, **{k: summary[k] for k in figures}})
     result = stamp({"experiment": "leaderboard", "episodes": episodes, "physics": config["physics"],
                     **split_record(config["split"], key), "entries": table, "not_applicable": skipped,
@@ -155,7 +165,8 @@ def markdown(result: dict, config: dict) -> str:
     """One table per task: robots down, human models across, normalized score [95% interval]."""
     sealed = "sealed by a test key" if result.get("sealed") else "not sealed"
     lines = [
-        f"Normalized score (0 = the floor, the better of random and prior, the robots that never infer θ; "
+        f"Normalized score (0 = the floor, the best of the robots that never infer θ: random, prior and the "
+        f"cell's best fixed plan; "
         f"1 = the oracle; mean and bootstrap 95% interval over {result['episodes']} "
         f"seeded episodes per cell, {'physics' if result['physics'] else 'abstract game'}; {result.get('split')} "
         f"split, {sealed}). The population column is the headline: one member drawn per episode. "
