@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
+from cli_errors import one_line_error
 from rerun.chunk import RrdReader
 
 from cirl_mujoco import __version__, cli
@@ -25,14 +26,6 @@ from cirl_mujoco.results import SCHEMA_VERSION, OutputLock
 
 ENVELOPE = {"schema_version", "command", "package_version", "git", "timestamp", "config", "seed", "versions"}
 FAST_CV = ["--set", "instructive.validation_samples=2", "--set", "instructive.eta_grid=[0.0, 1.0]"]
-
-
-def _one_line_error(capsys, argv, message):
-    assert cli.main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("cirl-mujoco: error: ") and err.count("\n") == 1, err
-    assert message in err, err
-    return err
 
 
 @pytest.fixture
@@ -53,22 +46,22 @@ def test_version(capsys):
 
 
 def test_usage_errors_are_one_line(capsys):
-    _one_line_error(capsys, ["run", "office-supplies", "--seed", "x"], "argument --seed: invalid int value: 'x'")
-    _one_line_error(capsys, ["nosuch"], "invalid choice: 'nosuch'")
+    one_line_error(capsys, ["run", "office-supplies", "--seed", "x"], "argument --seed: invalid int value: 'x'")
+    one_line_error(capsys, ["nosuch"], "invalid choice: 'nosuch'")
 
 
 def test_sizes_are_checked_up_front_and_say_the_limit(capsys, tmp_path):
     start = time.perf_counter()
-    _one_line_error(
+    one_line_error(
         capsys,
         ["reproduce", "office-supplies", "--resolution", "1000000000", "--json", str(tmp_path / "r.json")],
         "'game.theta_resolution' must be at most 1,000,001, got 1,000,000,000",
     )
     assert time.perf_counter() - start < 5  # refused before anything was allocated
-    _one_line_error(capsys, ["solve", "chef-world-small", "--max-actions", "-1"], "--max-actions must be ≥ 1, got -1")
-    _one_line_error(capsys, ["solve", "chef-world-small", "--points", "10000000000"],
+    one_line_error(capsys, ["solve", "chef-world-small", "--max-actions", "-1"], "--max-actions must be ≥ 1, got -1")
+    one_line_error(capsys, ["solve", "chef-world-small", "--points", "10000000000"],
                     "--points must be at most 100,000")
-    _one_line_error(capsys, ["solve", "chef-world-large", "--horizon", "501"], "--horizon must be at most 500")
+    one_line_error(capsys, ["solve", "chef-world-large", "--horizon", "501"], "--horizon must be at most 500")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -84,10 +77,10 @@ def test_chef_world_sizes_are_refused_up_front_saying_the_limit_and_why(capsys, 
     """31 recipes and 10,000 units per bin each ran for minutes; both are refused before any work."""
     out = tmp_path / "o"
     start = time.perf_counter()
-    _one_line_error(capsys, ["evaluate", "chef-world", "--abstract", "--robot", "random", "--episodes", "1",
+    one_line_error(capsys, ["evaluate", "chef-world", "--abstract", "--robot", "random", "--episodes", "1",
                              "--set", f"game.recipes={_recipes(31)}", "--out", str(out)],
                     "'game.recipes (their number, |Θ|)' must be at most 16, got 31 (the exact solver's work doubles")
-    _one_line_error(capsys, ["run", "chef-world-small", "--set", "scene.layout.units_per_bin=10000", "--out", str(out)],
+    one_line_error(capsys, ["run", "chef-world-small", "--set", "scene.layout.units_per_bin=10000", "--out", str(out)],
                     "'scene.layout.units_per_bin' must be at most 6, got 10,000 (a bin's row")
     assert time.perf_counter() - start < 10
     assert not out.exists()
@@ -107,7 +100,7 @@ def test_chef_world_sizes_are_refused_up_front_saying_the_limit_and_why(capsys, 
 )
 def test_set_keys_that_conflict_or_nest_too_deeply_are_one_line(capsys, tmp_path, items, message):
     sets = [arg for item in items for arg in ("--set", item)]
-    _one_line_error(capsys, ["evaluate", "chef-world-small", "--abstract", "--robot", "random", "--episodes", "1",
+    one_line_error(capsys, ["evaluate", "chef-world-small", "--abstract", "--robot", "random", "--episodes", "1",
                              *sets, "--out", str(tmp_path / "o")], message)
     assert list(tmp_path.iterdir()) == []
 
@@ -133,14 +126,14 @@ def test_bad_spec_values_are_one_line(tasks, tmp_path, capsys, edit, message):
     lines = [line for line in text.splitlines() if line.split(" =")[0] == key]
     spec.write_text(text.replace(lines[0], edit) if lines else text + "\n" + edit + "\n")
     out = tmp_path / "o"
-    _one_line_error(capsys, ["run", "office-supplies", "--out", str(out)], message)
+    one_line_error(capsys, ["run", "office-supplies", "--out", str(out)], message)
     assert not out.exists()
 
 
 def test_a_spec_that_is_not_utf8_is_one_line_and_list_still_lists_the_others(tasks, capsys, tmp_path):
     (tasks / "broken-v1.toml").write_bytes(b'kind = "office-supplies"\ndescription = "caf\xe9"\n')
     (tasks / "garbled-v1.toml").write_text('kind = "office-supplies\n')
-    _one_line_error(capsys, ["run", "broken"], "broken-v1.toml: not UTF-8 text (byte 43 is 0xe9)")
+    one_line_error(capsys, ["run", "broken"], "broken-v1.toml: not UTF-8 text (byte 43 is 0xe9)")
     listing = tmp_path / "list.json"
     assert cli.main(["list", "--json", str(listing)]) == 0
     captured = capsys.readouterr()
@@ -170,9 +163,9 @@ def test_misnamed_or_deeply_nested_spec_files_hide_no_other_task(tasks, capsys, 
     assert "chef-world-small-v1" in captured.out and "badname" not in captured.out
     assert cli.main(["solve", "chef-world-small"]) == 0
     capsys.readouterr()
-    _one_line_error(capsys, ["run", "badname"], "badname.toml: a spec's file name must be lower-case words")
-    _one_line_error(capsys, ["solve", "deep"], "deep-v1.toml: malformed TOML: nested too deeply")
-    _one_line_error(capsys, ["solve", "tabled"], "tabled-v1.toml: missing string key 'kind'")
+    one_line_error(capsys, ["run", "badname"], "badname.toml: a spec's file name must be lower-case words")
+    one_line_error(capsys, ["solve", "deep"], "deep-v1.toml: malformed TOML: nested too deeply")
+    one_line_error(capsys, ["solve", "tabled"], "tabled-v1.toml: missing string key 'kind'")
     assert list(tmp_path.glob("*.json")) == []
 
 
@@ -193,7 +186,7 @@ def test_misnamed_or_deeply_nested_spec_files_hide_no_other_task(tasks, capsys, 
 ])
 def test_a_name_that_cannot_name_an_agent_is_one_line(capsys, tmp_path, command, name, message):
     """An empty name once meant the spec's default silently; ':' and the like gave tracebacks."""
-    _one_line_error(capsys, [*command, name, "--out", str(tmp_path / "o")], f"{message}")
+    one_line_error(capsys, [*command, name, "--out", str(tmp_path / "o")], f"{message}")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -213,7 +206,7 @@ def test_an_outside_agent_whose_factory_fails_is_one_line_on_stderr(capfd, tmp_p
 def test_a_leaderboard_with_nothing_to_play_writes_nothing(capsys, tmp_path, robot, message):
     """It once drew an empty figure (a matplotlib traceback) after writing leaderboard.json."""
     out = tmp_path / "lb"
-    _one_line_error(capsys, ["leaderboard", "--abstract", "--episodes", "1", "--tasks", "chef-world-small",
+    one_line_error(capsys, ["leaderboard", "--abstract", "--episodes", "1", "--tasks", "chef-world-small",
                              "--robots", robot, "--humans", "rational", "--out", str(out),
                              "--json", str(tmp_path / "lb.json")], message)
     assert list(tmp_path.iterdir()) == []
@@ -225,10 +218,10 @@ def test_special_files_are_refused_and_never_replaced(capsys, tmp_path):
     os.mkfifo(fifo)
     for target in ("/dev/full", "/dev/null", str(fifo)):
         before = os.stat(target)
-        _one_line_error(capsys, ["list", "--json", target], f"cannot write {target}: it is a device, FIFO or socket")
+        one_line_error(capsys, ["list", "--json", target], f"cannot write {target}: it is a device, FIFO or socket")
         after = os.stat(target)
         assert (after.st_ino, after.st_mode, after.st_rdev) == (before.st_ino, before.st_mode, before.st_rdev)
-    _one_line_error(capsys, ["run", "office-supplies", "--rrd", "/dev/null"], "cannot write /dev/null: it is a device")
+    one_line_error(capsys, ["run", "office-supplies", "--rrd", "/dev/null"], "cannot write /dev/null: it is a device")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fifo"]
     assert not [p for p in Path("/dev").iterdir() if p.name.endswith((".lock", ".partial"))]
 
@@ -244,14 +237,14 @@ def test_a_symbolic_link_is_written_through(tmp_path):
 
 def test_a_path_ending_in_slash_is_not_a_file_name(tmp_path, capsys):
     target = f"{tmp_path}/rec/"
-    _one_line_error(capsys, ["run", "office-supplies", "--rrd", target], "a path ending in '/' names a directory")
+    one_line_error(capsys, ["run", "office-supplies", "--rrd", target], "a path ending in '/' names a directory")
     assert list(tmp_path.iterdir()) == []
 
 
 def test_an_unwritable_default_out_is_one_line(tmp_path, monkeypatch, capsys):
     (tmp_path / "out").write_text("a file where the default out/ folder would go")
     monkeypatch.chdir(tmp_path)
-    _one_line_error(capsys, ["experiment", "figure0", "--eta", "1"], "is not a writable directory")
+    one_line_error(capsys, ["experiment", "figure0", "--eta", "1"], "is not a writable directory")
     assert [p.name for p in tmp_path.iterdir()] == ["out"]
 
 
@@ -306,7 +299,7 @@ def test_a_second_run_on_an_output_in_use_is_refused_naming_the_first(tmp_path, 
     holder = OutputLock(tmp_path / "ep.json")
     holder.acquire()
     try:
-        _one_line_error(capsys, ["solve", "chef-world-small", "--json", str(tmp_path / "ep.json")],
+        one_line_error(capsys, ["solve", "chef-world-small", "--json", str(tmp_path / "ep.json")],
                         f"ep.json is in use by another run (pid {os.getpid()}: ")
     finally:
         holder.release()
@@ -355,7 +348,7 @@ def test_a_concurrent_run_is_refused_and_workers_die_with_a_killed_parent(tmp_pa
     proc = _cli(*EXPERIMENT, "--workers", "2", "--out", str(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         _wait_for(lambda: len(_workers(proc.pid)) == 2)  # the store is open and locked by now
-        _one_line_error(capsys, [*EXPERIMENT, "--out", str(out)], f"exp is in use by another run (pid {proc.pid}: ")
+        one_line_error(capsys, [*EXPERIMENT, "--out", str(out)], f"exp is in use by another run (pid {proc.pid}: ")
         workers = _workers(proc.pid)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from cli_errors import one_line_error
 
 from cirl_mujoco import cli
 from cirl_mujoco.agents import population
@@ -25,13 +26,6 @@ BETAS = {"beta-1": 1.0, "beta-4": 4.0, "beta-15": 15.0}
 # What 400 episodes a participant give back: over 10 disjoint datasets of each β the largest
 # relative error was 17% (scripts/fit_human_recovery.py, README); 200 episodes gave up to 30%.
 EPISODES, RELATIVE_ERROR = 400, 0.20
-
-
-def _one_line_error(capsys, argv, message):
-    assert cli.main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("cirl-mujoco: error: ") and err.count("\n") == 1, err
-    assert message in err, err
 
 
 @pytest.fixture(scope="module")
@@ -186,32 +180,32 @@ def test_bad_input_is_one_line(known, myopic, tmp_path, capsys):
     broken.write_text("\n".join([good[0], good[1][:-5], good[2]]) + "\n")
     result = tmp_path / "fit.json"
     base = ["fit-human", "--json", str(result), "--data"]
-    _one_line_error(capsys, [*base, str(files[0]), str(broken)], f"{broken}:2: not JSON")
-    _one_line_error(capsys, [*base, str(files[0]), "--model", "nope"], "--model must be one of boltzmann, bc")
-    _one_line_error(capsys, [*base, str(files[0]), "--model", "bc", "--device", "toaster"], "--device must")
+    one_line_error(capsys, [*base, str(files[0]), str(broken)], f"{broken}:2: not JSON")
+    one_line_error(capsys, [*base, str(files[0]), "--model", "nope"], "--model must be one of boltzmann, bc")
+    one_line_error(capsys, [*base, str(files[0]), "--model", "bc", "--device", "toaster"], "--device must")
     record = json.loads(good[0])
     changed = tmp_path / "changed.jsonl"
     changed.write_text(json.dumps({**record, "spec_hash": "0" * 64}) + "\n")
-    _one_line_error(capsys, [*base, str(changed)], f"{changed}:1: chef-world-shared-v1's spec has changed")
+    one_line_error(capsys, [*base, str(changed)], f"{changed}:1: chef-world-shared-v1's spec has changed")
     other = tmp_path / "other.jsonl"
     assert cli.main(["evaluate", "chef-world-trio", "--robot", "irl", "--human", "expert", "--episodes", "2",
                      "--abstract", "--out", str(tmp_path / "ev"), "--record-play", str(other)]) == 0
-    _one_line_error(capsys, [*base, str(files[0]), str(other), "--model", "bc"], "fit each apart")
+    one_line_error(capsys, [*base, str(files[0]), str(other), "--model", "bc"], "fit each apart")
     reach = tmp_path / "reach.jsonl"
     assert cli.main(["evaluate", "goal-reaching", "--robot", "irl", "--human", "expert", "--episodes", "1",
                      "--abstract", "--out", str(tmp_path / "gr"), "--record-play", str(reach)]) == 0
-    _one_line_error(capsys, [*base, str(reach)], f"{reach}:1: goal-reaching-v1 is goal reaching play")
+    one_line_error(capsys, [*base, str(reach)], f"{reach}:1: goal-reaching-v1 is goal reaching play")
     empty = tmp_path / "empty.jsonl"
     empty.write_text("")
-    _one_line_error(capsys, [*base, str(empty)], "no episodes in")
+    one_line_error(capsys, [*base, str(empty)], "no episodes in")
     assert not result.exists()
     evaluate = ["evaluate", TASK, "--robot", "irl", "--abstract", "--episodes", "1", "--out", str(tmp_path / "e2")]
-    _one_line_error(capsys, [*evaluate, "--human", f"fitted:{tmp_path / 'missing.json'}"], "cannot read the fitted")
-    _one_line_error(capsys, [*evaluate, "--human", f"fitted:{files[0]}"], "is not a fit-human result")
-    _one_line_error(capsys, [*evaluate, "--human", "population+softmax"], "only fitted human models")
-    _one_line_error(capsys, [*evaluate, "--human", f"fitted:{out}", "--beta", "2"], "takes no option --beta")
+    one_line_error(capsys, [*evaluate, "--human", f"fitted:{tmp_path / 'missing.json'}"], "cannot read the fitted")
+    one_line_error(capsys, [*evaluate, "--human", f"fitted:{files[0]}"], "is not a fit-human result")
+    one_line_error(capsys, [*evaluate, "--human", "population+softmax"], "only fitted human models")
+    one_line_error(capsys, [*evaluate, "--human", f"fitted:{out}", "--beta", "2"], "takes no option --beta")
     _, _, bc_out = myopic
-    _one_line_error(capsys, ["evaluate", "chef-world-trio", "--robot", "irl", "--abstract", "--episodes", "1",
+    one_line_error(capsys, ["evaluate", "chef-world-trio", "--robot", "irl", "--abstract", "--episodes", "1",
                              "--out", str(tmp_path / "e3"), "--human", f"fitted:{bc_out}"],
                     "was cloned from play of chef-world-shared-v1")
 

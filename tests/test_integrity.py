@@ -13,21 +13,13 @@ import time
 
 import numpy as np
 import pytest
+from cli_errors import one_line_error
 
 import cirl_mujoco
 from cirl_mujoco import cli
 from cirl_mujoco.splits import MAX_INDEX, agent_seed, episode_seed, fingerprint
 
 KEY = "a maintainer's secret key, 32 chars"
-
-
-def _one_line_error(capsys, argv, *messages):
-    assert cli.main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("cirl-mujoco: error: ") and err.count("\n") == 1, err
-    for message in messages:
-        assert message in err, err
-    return err
 
 
 def _evaluate(tmp_path, name, robot, *extra, task="chef-world-shared", episodes=4):
@@ -110,7 +102,7 @@ def test_the_key_is_recorded_by_fingerprint_never_written(tmp_path, monkeypatch,
     assert [e["theta"] for e in unsealed["episodes"]] != [e["theta"] for e in result["episodes"]] or \
         [e["return"] for e in unsealed["episodes"]] != [e["return"] for e in result["episodes"]]
     (tmp_path / "short").write_text("too short")
-    _one_line_error(capsys, [*argv[:-1], str(tmp_path / "x"), "--test-key", str(tmp_path / "short")],
+    one_line_error(capsys, [*argv[:-1], str(tmp_path / "x"), "--test-key", str(tmp_path / "short")],
                     "needs at least 16")
 
 
@@ -125,7 +117,7 @@ def test_an_outside_agent_sees_neither_the_key_nor_the_runner(tmp_path, monkeypa
 
 def test_only_the_registry_grants_privilege(tmp_path, capsys):
     argv, out = _evaluate(tmp_path, "priv", "hostile_agents:ClaimsPrivilege")
-    _one_line_error(capsys, argv, "claims privilege")
+    one_line_error(capsys, argv, "claims privilege")
     assert not out.exists()
 
 
@@ -144,19 +136,19 @@ def test_only_the_registry_grants_privilege(tmp_path, capsys):
 ])
 def test_a_broken_plug_in_is_one_line_naming_agent_seed_step_and_cause(tmp_path, capsys, name, cause):
     argv, _ = _evaluate(tmp_path, name, f"hostile_agents:{name}")
-    _one_line_error(capsys, argv, f"robot 'hostile_agents:{name}'", cause)
+    one_line_error(capsys, argv, f"robot 'hostile_agents:{name}'", cause)
 
 
 def test_a_plug_in_that_does_not_answer_is_stopped_at_the_step_limit(tmp_path, capsys):
     argv, _ = _evaluate(tmp_path, "hang", "hostile_agents:Hangs", "--step-timeout", "0.5")
     start = time.perf_counter()
-    _one_line_error(capsys, argv, "robot 'hostile_agents:Hangs' failed", "did not answer within 0.5 s")
+    one_line_error(capsys, argv, "robot 'hostile_agents:Hangs' failed", "did not answer within 0.5 s")
     assert time.perf_counter() - start < 30
 
 
 def test_a_fault_keeps_the_rows_before_it(tmp_path, capsys):
     argv, out = _evaluate(tmp_path, "later", "hostile_agents:FailsAfterThreeResets", episodes=6)
-    err = _one_line_error(capsys, argv, "out of episodes", "at test seed ")
+    err = one_line_error(capsys, argv, "out of episodes", "at test seed ")
     seed = int(err.split("at test seed ")[1].split(",")[0])
     rows = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
     assert seed >= 1 and sorted(r["seed"] for r in rows if r["robot"].startswith("hostile")) == list(range(seed))
@@ -188,8 +180,8 @@ def test_module_attr_resolves_from_the_current_directory_and_takes_arguments(tmp
     assert cli.main(base) == 0
     assert "found 12 of 15 episodes done" in capsys.readouterr().err
     assert first["summary"]["return"]["n"] == 3
-    _one_line_error(capsys, [*base, "--robot-arg", "broken"], "--robot-arg takes KEY=VALUE")
-    _one_line_error(capsys, ["evaluate", "chef-world-shared", "--robot", "irl", "--robot-arg", "a=1", "--abstract"],
+    one_line_error(capsys, [*base, "--robot-arg", "broken"], "--robot-arg takes KEY=VALUE")
+    one_line_error(capsys, ["evaluate", "chef-world-shared", "--robot", "irl", "--robot-arg", "a=1", "--abstract"],
                     "built in and takes no --robot-arg")
 
 
@@ -224,7 +216,7 @@ def test_population_is_listed_and_drawn_per_episode(tmp_path, capsys):
 def test_a_malformed_answer_is_the_agents_fault_not_a_hang_or_a_traceback(tmp_path, capsys, name):
     argv, _ = _evaluate(tmp_path, name, f"hostile_agents:{name}", "--step-timeout", "1")
     start = time.perf_counter()
-    _one_line_error(capsys, argv, f"robot 'hostile_agents:{name}' failed")
+    one_line_error(capsys, argv, f"robot 'hostile_agents:{name}' failed")
     assert time.perf_counter() - start < 30
 
 

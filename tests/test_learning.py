@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pytest
+from cli_errors import one_line_error
 
 from cirl_mujoco import cli
 
@@ -53,10 +54,8 @@ def test_a_rerun_asking_for_more_steps_resumes_and_other_settings_are_refused(tm
     assert "resuming" in capsys.readouterr().out
     record = json.loads((out / "train.json").read_text())
     assert record["steps_done"] == 512 and record["resumes"] == 1
-    assert cli.main(["train", "chef-world-trio", "--human", "expert", "--envs", "2", "--seed", "3", "--steps", "512",
-                     "--out", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("cirl-mujoco: error: ") and "other settings (human)" in err and err.count("\n") == 1
+    one_line_error(capsys, ["train", "chef-world-trio", "--human", "expert", "--envs", "2", "--seed", "3", "--steps",
+                            "512", "--out", str(out)], "other settings (human)")
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -65,9 +64,7 @@ def test_a_rerun_asking_for_more_steps_resumes_and_other_settings_are_refused(tm
     (["--envs", "99"], "--envs must be in"),
 ])
 def test_bad_training_input_is_one_line(tmp_path, capsys, argv, message):
-    assert cli.main([*BASE, "--out", str(tmp_path / "x"), *argv]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("cirl-mujoco: error: ") and message in err and err.count("\n") == 1
+    one_line_error(capsys, [*BASE, "--out", str(tmp_path / "x"), *argv], message)
 
 
 def test_the_learner_is_shown_history_rewards_masks_and_statuses_never_theta():
@@ -124,9 +121,7 @@ def test_a_damaged_run_folder_is_one_line(tmp_path, capsys, record, message):
     out.mkdir()
     (out / "train.json").write_text(record)
     (out / "model.zip").write_bytes(b"not a zip")
-    assert cli.main([*BASE, "--steps", "256", "--out", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("cirl-mujoco: error: ") and message in err and err.count("\n") == 1
+    one_line_error(capsys, [*BASE, "--steps", "256", "--out", str(out)], message)
 
 
 def test_a_damaged_model_or_a_missing_one_is_refused_not_restarted(trained, tmp_path, capsys):

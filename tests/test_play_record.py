@@ -4,20 +4,13 @@ that refuses a malformed line naming the file and the line."""
 import json
 
 import pytest
+from cli_errors import one_line_error
 
 from cirl_mujoco import cli
 from cirl_mujoco.domains import registry
 from cirl_mujoco.play.record import FORMAT, VERSION, PlayRecordError, read_play, spec_hash
 
 WALL = ("started_at", "wall_seconds")  # the only fields that differ between two plays of one seed
-
-
-def _one_line_error(capsys, argv, message):
-    assert cli.main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("cirl-mujoco: error: ") and err.count("\n") == 1, err
-    assert message in err, err
-    return err
 
 
 def _evaluate(tmp_path, name, *extra):
@@ -99,12 +92,12 @@ def test_run_records_a_physical_episode(tmp_path, capsys):
 
 def test_bad_play_options_are_one_line_and_leave_nothing(tmp_path, capsys):
     play = tmp_path / "p.jsonl"
-    _one_line_error(capsys, ["run", "office-supplies", "--participant", "x"], "give --record-play FILE too")
-    _one_line_error(capsys, ["evaluate", "chef-world-shared", "--robot", "irl", "--abstract", "--episodes", "1",
+    one_line_error(capsys, ["run", "office-supplies", "--participant", "x"], "give --record-play FILE too")
+    one_line_error(capsys, ["evaluate", "chef-world-shared", "--robot", "irl", "--abstract", "--episodes", "1",
                              "--record-play", str(play), "--participant", "a\nb"], "--participant must be")
-    _one_line_error(capsys, ["evaluate", "chef-world-shared", "--robot", "irl", "--abstract", "--episodes", "1",
+    one_line_error(capsys, ["evaluate", "chef-world-shared", "--robot", "irl", "--abstract", "--episodes", "1",
                              "--record-play", str(tmp_path)], "is a directory")
-    _one_line_error(capsys, ["evaluate", "chef-world-shared", "--robot", "nosuch", "--abstract", "--episodes", "1",
+    one_line_error(capsys, ["evaluate", "chef-world-shared", "--robot", "nosuch", "--abstract", "--episodes", "1",
                              "--out", str(tmp_path / "o"), "--record-play", str(play)], "unknown robot")
     assert not play.exists()
 
