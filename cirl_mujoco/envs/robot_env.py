@@ -42,15 +42,21 @@ class RobotEnvironment(dm_env.Environment):
         self.task, self.physics, self.split = task, bool(physics), check_split(split)
         name = task.config["episode"]["human"] if human is None else human
         self._beta, self._humans = beta, {}
-        # "population": each episode plays the member its own population stream draws, as evaluate does
-        self.population = name == population.NAME
-        self.human = None if self.population else self._human(name) if isinstance(name, str) else name
+        # A name is resolved every episode as evaluate resolves it (agents/population.py): a population
+        # plays the member the episode's own population stream draws, a member's name that member,
+        # any other name the registry's model. Resolving it once here refuses a bad name up front.
+        self._human_name = name if isinstance(name, str) else None
+        self.human = self._resolved(0) if self._human_name is not None else name
         check_theta(task, theta)
         self._seed, self._theta, self._episodes = int(seed), theta, 0
         self.session: Session | None = None
         self.robot_info: TaskInfo | None = None
         # The game as R sees it before any episode (every episode's has the same shape and spaces).
         self.game = task.info(self._seed).game
+
+    def _resolved(self, population_seed: int):
+        name, beta, _ = population.resolve(self.task.family, self._human_name, self._beta, population_seed)
+        return self._human(name, beta)
 
     def _human(self, name: str, beta=None):
         """The registry's human model `name` (one object per name and β, reset every episode)."""
@@ -76,9 +82,8 @@ class RobotEnvironment(dm_env.Environment):
         self._root, self._episode_theta = seed, theta  # for a render of the abstraction's scene only
         self.robot_info = self.task.info(seed)
         self.game = self.robot_info.game
-        if self.population:
-            name, beta, _ = population.resolve(self.task.family, population.NAME, None, agent_seed(seed, "population"))
-            self.human = self._human(name, beta)
+        if self._human_name is not None:
+            self.human = self._resolved(agent_seed(seed, "population"))
         self.human.reset(self.task.human_info(seed, theta))
         world = self.task.new_world(seed, theta, self.physics)
         self.session = Session(self.game, world, self.human, theta)
@@ -110,8 +115,8 @@ def make(task: str, human: str | object | None = None, physics: bool = True, see
          overrides: dict | None = None, beta: float | None = None, theta: int | None = None,
          split: str = "train") -> RobotEnvironment:
     """The robot's view of `task` (a spec name, as `cirl-mujoco list` shows) as a dm_env.Environment,
-    with the human model `human` (a registry name, "population" for a member drawn per episode as
-    evaluate draws it, or an object; default: the spec's) inside it.
+    with the human model `human` (a registry name, a population member's name, "population" for a
+    member drawn per episode as evaluate draws it, or an object; default: the spec's) inside it.
     `physics=False` steps the abstract game instead of the MuJoCo scene; `split` is the seed split
     the episodes come from (splits.py: train, validation, or test without its key)."""
     return RobotEnvironment(registry.load(task, seed=seed, overrides=overrides), human, physics, seed, beta, theta,

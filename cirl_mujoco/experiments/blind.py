@@ -25,7 +25,6 @@ import numpy as np
 
 from cirl_mujoco.agents import population
 from cirl_mujoco.envs.masks import dead_states, robot_action_mask
-from cirl_mujoco.splits import agent_seed, episode_seed
 
 MAX_PLANS = 512
 CHOOSING_EPISODES = 32  # validation episodes each candidate is scored on
@@ -79,7 +78,7 @@ def best_plan(task_name: str, config_json: str, human: str, beta) -> tuple[int, 
 
     from cirl_mujoco.agents.registry import is_outside
     from cirl_mujoco.domains import registry
-    from cirl_mujoco.episode import Session
+    from cirl_mujoco.envs.robot_env import RobotEnvironment
 
     overrides = json.loads(config_json)
     task = registry.load(task_name, seed=0, overrides=overrides or None)
@@ -89,20 +88,14 @@ def best_plan(task_name: str, config_json: str, human: str, beta) -> tuple[int, 
     plans = candidate_plans(task.game)
     if plans is None:
         return None
-    humans: dict = {}
-    episodes = []
-    for i in range(CHOOSING_EPISODES):
-        root = episode_seed("validation", i)
-        name, member_beta, _ = population.resolve(task.family, human, beta, agent_seed(root, "population"))
-        if (name, member_beta) not in humans:
-            humans[(name, member_beta)] = task.agents("random", name, member_beta)[1]
-        episodes.append((root, task.sample_theta(root), humans[(name, member_beta)]))
+    # The validation episodes, each with its θ and its human as evaluate draws them, played abstractly.
+    env = RobotEnvironment(task, human, physics=False, beta=beta, split="validation")
     totals = np.zeros(len(plans))
     for p, plan in enumerate(plans):
-        for root, theta, model in episodes:
-            model.reset(task.human_info(root, theta))
-            session = Session(task.game, task.new_world(root, theta, physics=False), model, theta)
-            session.start()
+        env.reseed(0)
+        for _ in range(CHOOSING_EPISODES):
+            env.begin()
+            session = env.session
             for action in plan:
                 if session.done:
                     break

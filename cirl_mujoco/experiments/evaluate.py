@@ -3,10 +3,11 @@
 N seeded episodes of a split (`test` by default: episodes S, S+1, ... of it, each drawing its θ
 from the game's prior and its scene's randomization from its root seed, splits.py; keyed, and so
 unpredictable, where a test key is set) are played by the robot and, on the same seeds, by the
-references every score is measured between: the floor, the better of `random` and `prior` (the two
-robots that never infer θ), scores 0, and `oracle` (knows θ) scores 1. The normalized score is
-(mean return − floor) / (oracle's − floor), with a bootstrap 95% interval over the paired episodes;
-a robot that earns it has inferred something, for doing nothing or acting on the prior earns 0.
+references every score is measured between: the floor, the best of the robots that never infer θ
+(`random`, `prior` and, on finite games, the cell's best fixed plan: experiments/blind.py), scores
+0, and `oracle` (knows θ) scores 1. The normalized score is (mean return − floor) / (oracle's −
+floor), with a bootstrap 95% interval over the paired episodes; a robot that earns it has inferred
+something, for doing nothing, acting on the prior or playing one plan blind earns at most 0.
 Resumable like every experiment: rows go to the results store as they finish; a rerun on the same
 folder (with more episodes, even) computes only what is missing.
 """
@@ -56,8 +57,7 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     human_args; `key` is the test key itself (never stored). Returns the result (also written to
     <out>/evaluate.json): per-episode rows of the robot and a summary. With `plays` (a list), the
     robot's episodes' play records are appended to it in seed order (play/record.py)."""
-    blind_robot = blind_reference(config, family)
-    references = {ref: ref for ref in REFERENCES} | ({BLIND: blind_robot} if blind_robot else {})
+    references = references_for(config, family)
     robots = list(dict.fromkeys([config["robot"], *references.values()]))
     plan = {robot: units_for(config, robot, episodes, family, plays is not None and robot == config["robot"])
             for robot in robots}
@@ -71,7 +71,7 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     if plays is not None:
         plays.extend(done[u.uid][0]["play"] for u in plan[config["robot"]])
     summary = summarize(rows, config["seed"])
-    summary["blind_plan"] = blind_robot
+    summary["blind_plan"] = references.get(BLIND)
     summary["wall_seconds"] = time.perf_counter() - start
     result = stamp({"experiment": "evaluate", **{k: config[k] for k in ("task", "robot", "human")},
                     **split_record(config["split"], key), "episodes": rows["robot"], "summary": summary},
@@ -80,15 +80,19 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     return result
 
 
-def blind_reference(config: dict, family: str) -> str | None:
-    """The robot name of the cell's best fixed plan (experiments/blind.py), or None where its game has
-    none (goal reaching; a game with too many plans)."""
-    if family != "finite":
-        return None
-    from cirl_mujoco.experiments.blind import best_plan, plan_name
+def references_for(config: dict, family: str) -> dict[str, str]:
+    """{reference: the robot that plays it} of a cell (config: task, overrides, human, beta): random,
+    prior and the oracle, and on a finite game with one the best fixed plan (experiments/blind.py)
+    under BLIND. evaluate and the leaderboard both measure a cell's score between these."""
+    references = {ref: ref for ref in REFERENCES}
+    if family == "finite":
+        from cirl_mujoco.experiments.blind import best_plan, plan_name
 
-    plan = best_plan(config["task"], json.dumps(config["overrides"], sort_keys=True), config["human"], config["beta"])
-    return None if plan is None else plan_name(plan)
+        plan = best_plan(config["task"], json.dumps(config["overrides"], sort_keys=True), config["human"],
+                         config["beta"])
+        if plan is not None:
+            references[BLIND] = plan_name(plan)
+    return references
 
 
 def strip(row: dict) -> dict:

@@ -4,7 +4,8 @@ For each task and human model, every robot that applies (an apprenticeship-only 
 `aware` or `best-response` does not apply to ChefWorld; an agent of another game family, such as
 `cirl-exact` or `instructive` across finite games and goal reaching, does not apply; nor does a
 solver that refuses the game's size: the table says n/a and why) plays the same N seeded episodes as the references
-(`random`, `prior`, `oracle`), and is scored as in `evaluate`. Everything goes through one results store in
+(`random`, `prior`, the cell's best fixed plan where its game has one, `oracle`), and is scored as
+in `evaluate`. Everything goes through one results store in
 the output folder, so an interrupted leaderboard resumes; the table is written as Markdown, JSON
 and a PNG of the normalized scores.
 """
@@ -21,14 +22,13 @@ from cirl_mujoco.domains import registry
 from cirl_mujoco.errors import OtherFamilyError, UnknownNameError, UserError
 from cirl_mujoco.experiments.episodes import (
     BLIND,
-    REFERENCES,
     EpisodeUnit,
     agents_for,
     agents_record,
     episode_row,
     summarize,
 )
-from cirl_mujoco.experiments.evaluate import blind_reference, strip
+from cirl_mujoco.experiments.evaluate import references_for, strip
 from cirl_mujoco.experiments.runner import run_stored
 from cirl_mujoco.results import stamp, write_json
 from cirl_mujoco.splits import split_record
@@ -115,14 +115,14 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
         return EpisodeUnit(task, robot, human, config["seed"] + i, config["physics"], beta, "{}", config["split"],
                            config["key_fingerprint"], agents(task, human, robot))
 
-    blinds = {}  # (task, human, beta) -> the cell's fixed-plan reference, or None (experiments/blind.py)
+    references = {}  # (task, human, beta) -> {reference: its robot}, as evaluate measures a cell
     for e in entries:
         cell = (e["task"], e["human"], e["beta"])
-        if cell not in blinds:
-            blinds[cell] = blind_reference({"task": e["task"], "overrides": {}, "human": e["human"],
-                                            "beta": e["beta"]}, families[e["task"]])
+        if cell not in references:
+            references[cell] = references_for({"task": e["task"], "overrides": {}, "human": e["human"],
+                                               "beta": e["beta"]}, families[e["task"]])
     wanted = {(e["task"], e["human"], e["beta"], robot) for e in entries
-              for robot in (e["robot"], *REFERENCES, blinds[(e["task"], e["human"], e["beta"])]) if robot}
+              for robot in (e["robot"], *references[(e["task"], e["human"], e["beta"])].values())}
     units = [unit(*cell, i) for cell in sorted(wanted, key=str) for i in range(episodes)]
     start = time.perf_counter()
     run_info = {"experiment": "leaderboard", "seed": config["seed"], "config": config}
@@ -135,10 +135,10 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     table = []
     for e in entries:
         key_ = (e["task"], e["human"], e["beta"])
-        blind = blinds[key_]
-        summary = summarize({"robot": rows_of(*key_, e["robot"]), **{ref: rows_of(*key_, ref) for ref in REFERENCES},
-                             **({BLIND: rows_of(*key_, blind)} if blind else {})}, config["seed"])
-        summary["blind_plan"] = blind
+        refs = references[key_]
+        summary = summarize({"robot": rows_of(*key_, e["robot"]),
+                             **{name: rows_of(*key_, robot) for name, robot in refs.items()}}, config["seed"])
+        summary["blind_plan"] = refs.get(BLIND)
         cell = {k: v for k, v in e.items() if k != "family"}
         figures = ("return", "normalized_score", "floor", "blind_plan", "statuses", "episodes")
         table.append({**cell, **{k: summary[k] for k in figures}})
