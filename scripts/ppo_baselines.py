@@ -69,22 +69,17 @@ def main(argv=None) -> int:
 
 
 def curves(models: Path, path: Path) -> None:
-    """One panel per default task: training episodes' return, mean over windows of 1% of the run."""
-    import csv
-
+    """One panel per default task: its model's learning curve (learning/ppo.learning_curve)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
+
+    from cirl_mujoco.learning.ppo import learning_curve
 
     fig, axes = plt.subplots(1, len(DEFAULT_TASKS), figsize=(4 * len(DEFAULT_TASKS), 3))
     for ax, task in zip(axes, DEFAULT_TASKS, strict=True):
-        rows = list(csv.DictReader((models / task / "episodes.csv").open()))
-        steps = np.array([int(r["step"]) for r in rows])
-        returns = np.array([float(r["return"]) for r in rows])
-        window = max(len(rows) // 100, 1)
-        ax.plot(steps[window - 1:], np.convolve(returns, np.ones(window) / window, mode="valid"))
+        ax.plot(*learning_curve(models / task))
         ax.set_title(task, fontsize=9)
         ax.set_xlabel("training steps")
     axes[0].set_ylabel("episode return (train split)")
@@ -92,7 +87,6 @@ def curves(models: Path, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
-
 
 if __name__ == "__main__":
     sys.exit(main())

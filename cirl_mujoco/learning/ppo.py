@@ -209,23 +209,28 @@ def _write_record(path: Path, config: dict, done: int, resumes: int, previous, w
     write_json(path, record)
 
 
+def learning_curve(out: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(steps, return): the training episodes' return in `out`/episodes.csv, a running mean over
+    windows of 1% of the run, against the step each window ends at (empty arrays before any)."""
+    rows = list(csv.DictReader((out / "episodes.csv").open()))
+    if not rows:
+        return np.zeros(0), np.zeros(0)
+    steps = np.array([int(r["step"]) for r in rows])
+    returns = np.array([float(r["return"]) for r in rows])
+    window = max(len(rows) // 100, 1)
+    return steps[window - 1:], np.convolve(returns, np.ones(window) / window, mode="valid")
+
+
 def plot_curve(out: Path) -> None:
-    """curve.png: training episodes' return, mean over windows of 1% of the run, against steps."""
+    """curve.png: the run's learning curve (learning_curve)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = list(csv.DictReader((out / "episodes.csv").open()))
     record = json.loads((out / RECORD_FILE).read_text())
     fig, ax = plt.subplots(figsize=(6, 3.2))
-    if rows:
-        steps = np.array([int(r["step"]) for r in rows])
-        returns = np.array([float(r["return"]) for r in rows])
-        window = max(len(rows) // 100, 1)
-        kernel = np.ones(window) / window
-        smooth = np.convolve(returns, kernel, mode="valid")
-        ax.plot(steps[window - 1:], smooth)
+    ax.plot(*learning_curve(out))
     ax.set_xlabel("training steps")
     ax.set_ylabel("episode return (train split)")
     ax.set_title(f"PPO on {record['task']} with the {record['config']['human']} human", fontsize=9)
