@@ -21,8 +21,8 @@ import sys
 import mujoco
 import numpy as np
 
-from cirl_mujoco.domains.kitchen_scene import add_plan, build_kitchen_scene, default_kitchen_config
-from cirl_mujoco.domains.office_scene import build_office_scene, default_scene_config, robot_plan
+from cirl_mujoco.domains.kitchen.scene import add_plan, build_kitchen_scene, default_kitchen_config
+from cirl_mujoco.domains.office.scene import build_office_scene, default_scene_config, robot_plan
 from cirl_mujoco.sim.executor import Executor
 from cirl_mujoco.sim.randomization import HandNoise, Perception, Ranges, stream
 

@@ -24,7 +24,7 @@ from contextlib import contextmanager
 import mujoco
 import numpy as np
 
-from cirl_mujoco.domains.office_scene import build_office_scene, default_scene_config, robot_plan
+from cirl_mujoco.domains.office.scene import build_office_scene, default_scene_config, robot_plan
 from cirl_mujoco.sim import controllers
 from cirl_mujoco.sim.executor import Executor
 from cirl_mujoco.sim.randomization import Perception, Ranges, stream

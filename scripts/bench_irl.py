@@ -37,7 +37,7 @@ from cirl_mujoco.core.demonstrations import expert_paths  # noqa: E402
 from cirl_mujoco.core.features import cell_centres, rbf_features  # noqa: E402
 from cirl_mujoco.core.irl import fit_maxent_irl, log_likelihood_gradient, path_feature_counts  # noqa: E402
 from cirl_mujoco.core.solvers.mdp import DeterministicMDP  # noqa: E402
-from cirl_mujoco.domains.navigation_game import MOVES  # noqa: E402
+from cirl_mujoco.domains.goal_reaching.navigation import MOVES  # noqa: E402
 from cirl_mujoco.results import package_versions, write_json  # noqa: E402
 
 if not hasattr(np, "float"):

@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 
-from cirl_mujoco.domains.kitchen_scene import add_plan, build_kitchen_scene, default_kitchen_config, pot_contents
-from cirl_mujoco.domains.reach_scene import build_reach_scene, default_reach_config, move_plan, start_plan
+from cirl_mujoco.domains.goal_reaching.scene import build_reach_scene, default_reach_config, move_plan, start_plan
+from cirl_mujoco.domains.kitchen.scene import add_plan, build_kitchen_scene, default_kitchen_config, pot_contents
 from cirl_mujoco.sim.executor import Executor
 from cirl_mujoco.sim.randomization import HandNoise, Perception, Ranges, stream
 

@@ -54,7 +54,7 @@ METHODS = {
 def build_game(spec: dict):
     """The game a job names: a ChefWorld, a task spec's game or a random stochastic game."""
     if spec["kind"] == "chef":
-        from cirl_mujoco.domains.chef_world_game import chef_world
+        from cirl_mujoco.domains.kitchen.game import chef_world
 
         return chef_world(spec["recipes"], spec["horizon"], first=spec.get("first", "human")).game
     if spec["kind"] == "task":
@@ -215,7 +215,7 @@ def main(argv=None) -> int:
         print(json.dumps(worker(json.loads(args.worker))))
         return 0
 
-    from cirl_mujoco.domains.chef_world_game import random_recipes
+    from cirl_mujoco.domains.kitchen.game import random_recipes
     from cirl_mujoco.experiments.office_general import compare, format_table
     from cirl_mujoco.results import package_versions, write_json
 

@@ -20,9 +20,9 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.image import imsave  # noqa: E402
 
-from cirl_mujoco.domains.kitchen_scene import add_plan, build_kitchen_scene, default_kitchen_config  # noqa: E402
-from cirl_mujoco.domains.office_scene import build_office_scene, default_scene_config, robot_plan  # noqa: E402
-from cirl_mujoco.domains.reach_scene import build_reach_scene, default_reach_config  # noqa: E402
+from cirl_mujoco.domains.goal_reaching.scene import build_reach_scene, default_reach_config  # noqa: E402
+from cirl_mujoco.domains.kitchen.scene import add_plan, build_kitchen_scene, default_kitchen_config  # noqa: E402
+from cirl_mujoco.domains.office.scene import build_office_scene, default_scene_config, robot_plan  # noqa: E402
 from cirl_mujoco.sim.executor import Executor  # noqa: E402
 from cirl_mujoco.sim.randomization import HandNoise, Perception, Ranges, stream  # noqa: E402
 

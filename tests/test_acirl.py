@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cirl_mujoco.core import CIRLGame, GameSpecError, acirl
-from cirl_mujoco.domains.office_game import (
+from cirl_mujoco.domains.office.game import (
     EXPERT_TIE_PREFERENCE,
     HUMAN_ACTIONS,
     ROBOT_ACTIONS,

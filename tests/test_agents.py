@@ -11,7 +11,7 @@ from cirl_mujoco.core import acirl
 from cirl_mujoco.core.belief import Belief
 from cirl_mujoco.core.solvers import solve
 from cirl_mujoco.core.solvers.bounds import full_information_values
-from cirl_mujoco.domains.office_game import EXPERT_TIE_PREFERENCE, START, after_human, office_supply_game
+from cirl_mujoco.domains.office.game import EXPERT_TIE_PREFERENCE, START, after_human, office_supply_game
 from cirl_mujoco.errors import UnknownNameError, UserError
 
 

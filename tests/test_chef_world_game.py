@@ -6,7 +6,7 @@ import pytest
 from cirl_mujoco.core import Belief, solve
 from cirl_mujoco.core.solvers.bounds import full_information_bound
 from cirl_mujoco.domains import registry
-from cirl_mujoco.domains.chef_world_game import WAIT, chef_world, random_recipes
+from cirl_mujoco.domains.kitchen.game import WAIT, chef_world, random_recipes
 from cirl_mujoco.errors import SpecError
 
 RECIPES = [[1, 1, 0], [0, 1, 1], [2, 0, 0]]

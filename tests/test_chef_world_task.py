@@ -83,9 +83,9 @@ def test_bad_input(tmp_path, capsys, extra, message):
 
 
 def _world(steps_units=2):
-    from cirl_mujoco.domains.chef_world_game import chef_world
-    from cirl_mujoco.domains.kitchen_scene import build_kitchen_scene, default_kitchen_config
-    from cirl_mujoco.domains.kitchen_world import KitchenWorld
+    from cirl_mujoco.domains.kitchen.game import chef_world
+    from cirl_mujoco.domains.kitchen.scene import build_kitchen_scene, default_kitchen_config
+    from cirl_mujoco.domains.kitchen.world import KitchenWorld
     from cirl_mujoco.sim.recorder import FrameRecorder
 
     chef = chef_world([[1, 1], [2, 0]], 4)
@@ -120,7 +120,7 @@ def test_moves_out_of_turn_ruin_the_dish_as_in_the_game(steps):
 def test_a_unit_r_knocks_in_is_rs_not_hs(monkeypatch):
     """R adds on its turn and, during its own plan, a second unit falls into the pot: H's observed
     action stays what H's own plan showed (a wait); the extra unit is R's doing."""
-    from cirl_mujoco.domains.kitchen_scene import stock, wait_plan
+    from cirl_mujoco.domains.kitchen.scene import stock, wait_plan
 
     chef, world = _world(steps_units=3)
     assert world.step(0, 0).human_action == 0  # H waits on its turn

@@ -15,7 +15,7 @@ from cirl_mujoco.core.demonstrations import (
 )
 from cirl_mujoco.core.features import cell_centres, rbf_features
 from cirl_mujoco.core.irl import path_feature_counts
-from cirl_mujoco.domains.navigation_game import grid_mdp
+from cirl_mujoco.domains.goal_reaching.navigation import grid_mdp
 
 W, H, T, START, K = 4, 4, 5, 5, 3
 

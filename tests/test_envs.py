@@ -8,7 +8,7 @@ from pettingzoo.test import parallel_api_test
 
 import cirl_mujoco
 import cirl_mujoco.errors
-from cirl_mujoco.domains.office_game import HUMAN_ACTIONS, ROBOT_ACTIONS
+from cirl_mujoco.domains.office.game import HUMAN_ACTIONS, ROBOT_ACTIONS
 from cirl_mujoco.envs.gym_env import gym_id
 from cirl_mujoco.envs.two_agent import TwoAgentEnv
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import cirl_mujoco
-from cirl_mujoco.domains.kitchen_scene import add_plan, build_kitchen_scene, default_kitchen_config, pot_contents
-from cirl_mujoco.domains.office_scene import build_office_scene, default_scene_config, human_plan, tray_counts
+from cirl_mujoco.domains.kitchen.scene import add_plan, build_kitchen_scene, default_kitchen_config, pot_contents
+from cirl_mujoco.domains.office.scene import build_office_scene, default_scene_config, human_plan, tray_counts
 from cirl_mujoco.sim.executor import Executor
 from cirl_mujoco.sim.randomization import HandFumble, HandNoise, Perception, Ranges, stream
 from cirl_mujoco.sim.readback import placements
@@ -84,7 +84,7 @@ def test_a_fumbling_hand_set_in_the_spec_fails_the_humans_actions_and_r_sees_wha
     human = next(s for s in result["statuses"] if s["actor"] == "human")
     assert human["status"] in ("missed", "dropped") and "fumbled" in human["detail"]
     assert result["config"]["scene"]["human"]["fumble_rate"] == 1.0
-    # What the hand made: R observes an action only when the trays changed by one (office_world).
+    # What the hand made: R observes an action only when the trays changed by one (office.world).
     made = (human["effect"].get("paperclips", 0), human["effect"].get("staples", 0))
     seen = result["steps"][0]["observed_human"]
     assert seen == (f"{made[0]},{made[1]}" if made in ((0, 2), (1, 1), (2, 0)) else None)

@@ -94,7 +94,7 @@ def test_the_cross_validated_eta_is_cached_and_says_so(tmp_path, monkeypatch):
     seed is another key; the instructive human cross-validates on seed 0's validation trials."""
     monkeypatch.setenv("CIRL_MUJOCO_CACHE_DIR", str(tmp_path / "cache"))
     small = {"instructive": {"validation_samples": 2, "eta_grid": [0.0, 1.0, 10.0]}}
-    from cirl_mujoco.domains import instructive_eta as episode
+    from cirl_mujoco.domains.goal_reaching import instructive_eta as episode
 
     task = cirl_mujoco.load("goal-reaching", seed=1, overrides=small)
     first = episode.cross_validated_eta(task.game, 2, task.config, 0)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import cirl_mujoco
-from cirl_mujoco.domains.navigation_view import MOVE_NAMES, STAY
+from cirl_mujoco.domains.goal_reaching.view import MOVE_NAMES, STAY
 from cirl_mujoco.episode import Session
 
 N, S, E, W = (MOVE_NAMES.index(m) for m in "NSEW")
@@ -86,7 +86,7 @@ def test_physics_and_the_abstraction_agree_when_physics_succeeds(task):
 
 def test_physical_rewards_are_the_rbf_of_the_pinch_site_and_the_teleport_takes_no_time(task):
     from cirl_mujoco.core.features import rbf_features
-    from cirl_mujoco.domains.reach_scene import cell_centre, grid_coords, index_cell
+    from cirl_mujoco.domains.goal_reaching.scene import cell_centre, grid_coords, index_cell
 
     seed = 2
     view, trial = task.info(seed).game, task.trial_of(seed)

@@ -17,7 +17,7 @@ from cirl_mujoco.core.irl import (
     path_feature_counts,
     trajectory_moments,
 )
-from cirl_mujoco.domains.navigation_game import grid_mdp
+from cirl_mujoco.domains.goal_reaching.navigation import grid_mdp
 
 W, H, T, START = 3, 3, 3, 4
 

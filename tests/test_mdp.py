@@ -14,7 +14,7 @@ from cirl_mujoco.core.solvers.mdp import (
     state_visitation,
     value_iteration,
 )
-from cirl_mujoco.domains.navigation_game import grid_mdp
+from cirl_mujoco.domains.goal_reaching.navigation import grid_mdp
 
 W, H, T = 3, 3, 3
 

@@ -7,7 +7,7 @@ from navigation_brute_force import all_paths, path_distribution
 
 from cirl_mujoco.core.metrics import deployment_kl, regret, regret_by_start, reward_l2
 from cirl_mujoco.core.solvers.mdp import rollout, value_iteration
-from cirl_mujoco.domains.navigation_game import grid_mdp
+from cirl_mujoco.domains.goal_reaching.navigation import grid_mdp
 
 W, H, T = 3, 3, 3
 

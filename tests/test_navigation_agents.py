@@ -10,7 +10,7 @@ import cirl_mujoco
 from cirl_mujoco.agents.protocol import Observation
 from cirl_mujoco.agents.registry import make_human, make_robot
 from cirl_mujoco.core.irl import fit_maxent_irl, path_feature_counts
-from cirl_mujoco.domains.navigation_view import MOVE_NAMES, STAY
+from cirl_mujoco.domains.goal_reaching.view import MOVE_NAMES, STAY
 
 SMALL = {"grid": {"width": 4, "height": 4}, "horizon": 6, "learning_steps": 3, "num_features": 2}
 
@@ -115,7 +115,7 @@ def test_the_random_robot_is_seeded_and_the_oracle_alone_is_told_theta(task, tmp
 
 
 def test_the_instructive_human_cross_validates_eta_when_none_is_given(tmp_path, monkeypatch):
-    from cirl_mujoco.domains.instructive_eta import cross_validated_eta
+    from cirl_mujoco.domains.goal_reaching.instructive_eta import cross_validated_eta
 
     monkeypatch.setenv("CIRL_MUJOCO_CACHE_DIR", str(tmp_path))
     small = {"instructive": {"validation_samples": 2, "eta_grid": [0.0, 10.0]}}

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from cirl_mujoco.domains import registry
-from cirl_mujoco.domains.navigation_game import NavigationGame
+from cirl_mujoco.domains.goal_reaching.navigation import NavigationGame
 
 
 @pytest.fixture(scope="module")

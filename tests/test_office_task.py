@@ -212,7 +212,7 @@ def test_the_rounds_office_in_physics_h_makes_three_items_and_r_reads_all_of_the
 
 
 def test_the_rounds_office_game_is_the_paper_s_when_h_plays_one_round_of_two():
-    from cirl_mujoco.domains.office_game import office_supply_game
+    from cirl_mujoco.domains.office.game import office_supply_game
 
     game = office_supply_game(101, human_rounds=3, items=1)
     assert game.horizon == 4 and game.num_human_actions == 2

@@ -13,7 +13,7 @@ from cirl_mujoco.agents import population
 from cirl_mujoco.agents.finite import full_information_q, softmax_over_range
 from cirl_mujoco.agents.protocol import Observation
 from cirl_mujoco.agents.registry import make_human, make_robot
-from cirl_mujoco.domains.office_game import HUMAN_ACTIONS, START
+from cirl_mujoco.domains.office.game import HUMAN_ACTIONS, START
 
 
 @pytest.fixture(scope="module")

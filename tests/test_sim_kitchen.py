@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import cirl_mujoco.paths
-from cirl_mujoco.domains.kitchen_scene import (
+from cirl_mujoco.domains.kitchen.scene import (
     PlanError,
     add_plan,
     bin_centres,

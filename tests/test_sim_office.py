@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import cirl_mujoco.paths
-from cirl_mujoco.domains.office_scene import (
+from cirl_mujoco.domains.office.scene import (
     PlanError,
     build_office_scene,
     default_scene_config,

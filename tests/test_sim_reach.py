@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import cirl_mujoco.paths
-from cirl_mujoco.domains.reach_scene import (
+from cirl_mujoco.domains.goal_reaching.scene import (
     build_reach_scene,
     cell_centre,
     cell_index,
@@ -195,7 +195,7 @@ def test_identical_runs_are_bit_identical():
 def test_path_executor_for_the_navigation_game_is_history_free():
     from types import SimpleNamespace
 
-    from cirl_mujoco.domains.reach_executor import make_executor
+    from cirl_mujoco.domains.goal_reaching.executor import make_executor
 
     run = make_executor({"grid": {"width": 10, "height": 10}}, seed=0)
     trial = SimpleNamespace(stream="test", index=0, centres=np.array(CENTRES), theta=np.array(THETA))

@@ -10,7 +10,7 @@ from solver_brute_force import brute_force_value, policy_return, random_game, sm
 from cirl_mujoco.core import Belief, CIRLGame, ImpossibleObservationError, solve
 from cirl_mujoco.core.solvers.bounds import full_information_bound
 from cirl_mujoco.core.solvers.pruning import EnvelopePruner, PointPruner
-from cirl_mujoco.domains.chef_world_game import chef_world
+from cirl_mujoco.domains.kitchen.game import chef_world
 from cirl_mujoco.errors import UnknownNameError, UserError
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -10,7 +10,7 @@ from solver_brute_force import brute_force_value, policy_return, random_game, sm
 
 from cirl_mujoco.core import Belief, CIRLGame, solve
 from cirl_mujoco.core.solvers.pruning import EnvelopePruner
-from cirl_mujoco.domains.chef_world_game import chef_world
+from cirl_mujoco.domains.kitchen.game import chef_world
 from cirl_mujoco.errors import UserError
 
 TINY = small_games(max_states=2, max_human=2, max_robot=2, max_theta=2, max_horizon=2)

@@ -7,7 +7,7 @@ from solver_brute_force import brute_force_value, policy_return
 from cirl_mujoco.core import Belief, solve
 from cirl_mujoco.core.solvers.bounds import full_information_bound
 from cirl_mujoco.domains import registry
-from cirl_mujoco.domains.chef_world_game import WAIT, chef_world
+from cirl_mujoco.domains.kitchen.game import WAIT, chef_world
 from cirl_mujoco.errors import SpecError
 
 MALIK = [[1, 2, 1, 0], [1, 0, 2, 1], [1, 1, 1, 0], [1, 0, 2, 0]]

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from cirl_mujoco.core import solve
-from cirl_mujoco.domains.office_game import office_supply_game
+from cirl_mujoco.domains.office.game import office_supply_game
 from cirl_mujoco.experiments.office_general import compare, format_table
 
 

@@ -5,7 +5,7 @@ import pytest
 
 from cirl_mujoco.core import CIRLGame, solve
 from cirl_mujoco.core.solvers.pomdp_py_bridge import policy_trees_log10, pomdp_py_value
-from cirl_mujoco.domains.chef_world_game import chef_world
+from cirl_mujoco.domains.kitchen.game import chef_world
 from cirl_mujoco.errors import UserError
 
 pytest.importorskip("pomdp_py")

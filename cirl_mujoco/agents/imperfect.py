@@ -135,7 +135,7 @@ class SoftmaxDemonstrator:
         self.rng = _rng(info, 0x5302)
 
     def act(self, observation: Observation) -> int:
-        from cirl_mujoco.domains.navigation_view import STAY
+        from cirl_mujoco.domains.goal_reaching.view import STAY
 
         if observation.t >= self.view.learning_steps:
             return STAY
@@ -154,7 +154,7 @@ class MyopicDemonstrator:
         self.reward = view.rewards(torch.as_tensor([info.theta], dtype=torch.float64))[0].numpy()
 
     def act(self, observation: Observation) -> int:
-        from cirl_mujoco.domains.navigation_view import STAY
+        from cirl_mujoco.domains.goal_reaching.view import STAY
 
         view, cell = self.view, observation.state
         if observation.t >= view.learning_steps or cell is None:

@@ -37,7 +37,7 @@ import torch
 from cirl_mujoco.agents.protocol import HumanInfo, Observation, TaskInfo
 from cirl_mujoco.core.irl import fit_maxent_irl, path_feature_counts
 from cirl_mujoco.core.solvers.mdp import value_iteration
-from cirl_mujoco.domains.navigation_view import STAY, NavigationView
+from cirl_mujoco.domains.goal_reaching.view import STAY, NavigationView
 from cirl_mujoco.errors import UserError
 
 
@@ -182,7 +182,7 @@ class DemonstratingHuman:
             return {"eta": None, "source": "not used (expert)"}
         if self.eta is not None:
             return {"eta": self.eta, "source": "given"}
-        from cirl_mujoco.domains.instructive_eta import cross_validated_eta
+        from cirl_mujoco.domains.goal_reaching.instructive_eta import cross_validated_eta
 
         return {"source": "cross-validation", **cross_validated_eta(view.navigation, view.num_features, view.config,
                                                                        0)}

@@ -27,7 +27,7 @@ import numpy as np
 from cirl_mujoco.core.game import CIRLGame
 
 if TYPE_CHECKING:
-    from cirl_mujoco.domains.navigation_view import NavigationView
+    from cirl_mujoco.domains.goal_reaching.view import NavigationView
 
 
 @dataclass(frozen=True)

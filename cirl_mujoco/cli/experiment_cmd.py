@@ -107,7 +107,7 @@ def run(args) -> int:
     _check(args, samples, features)
     executor = _physics_executor() if args.physics else None  # the PathExecutor that plays trials in MuJoCo
     from cirl_mujoco.domains import registry
-    from cirl_mujoco.domains.goal_reaching import KIND, check_num_features
+    from cirl_mujoco.domains.goal_reaching.task import KIND, check_num_features
 
     spec = registry.load_spec(args.task, parse_overrides(args.set))
     if spec.kind != KIND:
@@ -214,7 +214,7 @@ def _check(args, samples: int, features: list[int]) -> None:
 
 def _physics_executor() -> str:
     """The physics executor factory's name, once it is known to import (else a one-line error)."""
-    from cirl_mujoco.domains.goal_reaching import PHYSICS_EXECUTOR
+    from cirl_mujoco.domains.goal_reaching.task import PHYSICS_EXECUTOR
     from cirl_mujoco.experiments.navigation_units import load_executor_factory
 
     load_executor_factory(PHYSICS_EXECUTOR)

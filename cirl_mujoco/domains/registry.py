@@ -24,9 +24,9 @@ from cirl_mujoco.errors import SpecError, UnknownNameError, UserError
 from cirl_mujoco.paths import tasks_dir
 
 DOMAIN_MODULES = {
-    "office-supplies": "cirl_mujoco.domains.office_supplies",
-    "chef-world": "cirl_mujoco.domains.chef_world",
-    "goal-reaching": "cirl_mujoco.domains.goal_reaching",
+    "office-supplies": "cirl_mujoco.domains.office.task",
+    "chef-world": "cirl_mujoco.domains.kitchen.task",
+    "goal-reaching": "cirl_mujoco.domains.goal_reaching.task",
 }
 
 

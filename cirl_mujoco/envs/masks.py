@@ -1,6 +1,6 @@
 """Which of R's actions are worth considering in each state: the action mask a learner is given.
 
-In ChefWorld an agent that acts out of turn ruins the dish (domains/chef_world_game.py), and so does
+In ChefWorld an agent that acts out of turn ruins the dish (domains/kitchen/game.py), and so does
 an ingredient no recipe can take: the game goes to a sink from which nothing can be earned. A
 learner that is not told so spends most of its samples discovering it. An action is masked at a
 state when, whatever H does and whatever θ is, it pays nothing now and leads only to dead states

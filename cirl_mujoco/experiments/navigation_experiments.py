@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from cirl_mujoco.domains.navigation_game import NavigationGame
+from cirl_mujoco.domains.goal_reaching.navigation import NavigationGame
 from cirl_mujoco.errors import Interrupted
 from cirl_mujoco.experiments import experiment1_claims, factorial_stats, navigation_plots, navigation_units
 from cirl_mujoco.experiments.navigation_units import Unit, chunked

@@ -15,7 +15,7 @@ import json
 from dataclasses import dataclass
 from functools import partial
 
-from cirl_mujoco.domains.navigation_game import NavigationGame
+from cirl_mujoco.domains.goal_reaching.navigation import NavigationGame
 from cirl_mujoco.errors import UserError
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from cirl_mujoco.core import Belief, acirl, solve
-from cirl_mujoco.domains.office_game import (
+from cirl_mujoco.domains.office.game import (
     EXPERT_TIE_PREFERENCE,
     HUMAN_ACTIONS,
     ROBOT_ACTIONS,

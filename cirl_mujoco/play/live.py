@@ -75,7 +75,7 @@ class LiveEpisode:
         if self.done:
             return []
         if self.task.family == "navigation":
-            from cirl_mujoco.domains.navigation_view import STAY
+            from cirl_mujoco.domains.goal_reaching.view import STAY
 
             return list(range(self.game.num_human_actions)) if self.observation.t < self.game.learning_steps else [STAY]
         state = self.observation.state
@@ -167,7 +167,7 @@ class LiveEpisode:
         where = "" if state is None else f" (state {state})"
         if len(self.available()) == 1:
             return f"Step {t + 1} of {self.game.horizon}{where}: R's move — nothing you do changes it."
-        if state is not None and state.startswith("R:"):  # ChefWorld's turns: R's (chef_world_game)
+        if state is not None and state.startswith("R:"):  # ChefWorld's turns: R's (kitchen.game)
             return (f"Step {t + 1} of {self.game.horizon}{where}: R's turn — wait (adding out of turn ruins "
                     "the dish).")
         return f"Step {t + 1} of {self.game.horizon}{where}: your move."

@@ -173,7 +173,7 @@ def draw_layout(ranges: Ranges, rng: np.random.Generator, items: list[str], cont
 
 def draw_container(ranges: Ranges, rng: np.random.Generator) -> ContainerDraw:
     """One container's perturbation (uniform ± container_xy per axis, ± container_yaw); a scene
-    whose draws collide redraws with this from the same stream (kitchen_scene's bins)."""
+    whose draws collide redraws with this from the same stream (kitchen.scene's bins)."""
 
     def uniform(half: float) -> float:
         return float(rng.uniform(-half, half)) if half > 0 else 0.0

@@ -21,9 +21,9 @@ import torch
 
 from cirl_mujoco.core.metrics import deployment_kl, regret_by_start, reward_l2, theta_sq
 from cirl_mujoco.core.solvers.mdp import value_iteration
-from cirl_mujoco.domains.goal_reaching_world import DEMONSTRATION, DEPLOYMENT, GoalReachingWorld
-from cirl_mujoco.domains.navigation_game import Trial
-from cirl_mujoco.domains.navigation_view import NavigationView
+from cirl_mujoco.domains.goal_reaching.navigation import Trial
+from cirl_mujoco.domains.goal_reaching.view import NavigationView
+from cirl_mujoco.domains.goal_reaching.world import DEMONSTRATION, DEPLOYMENT, GoalReachingWorld
 from cirl_mujoco.episode import EpisodeTrace
 
 DEMO_COLOR, DEPLOY_COLOR = (230, 150, 60), (60, 140, 230)
@@ -91,7 +91,7 @@ def episode_result(view: NavigationView, trial: Trial, world: GoalReachingWorld,
 
 def log_episode(recording, view: NavigationView, trial: Trial, world: GoalReachingWorld, result: dict, robot) -> None:
     """Everything issue 3 asks the .rrd to show, after a physical episode (world.arm a ReachArm)."""
-    from cirl_mujoco.domains.reach_scene import cell_centre, index_cell
+    from cirl_mujoco.domains.goal_reaching.scene import cell_centre, index_cell
 
     arm = world.arm
     scene, frames = arm.scene, arm.runner.recorder.arrays()

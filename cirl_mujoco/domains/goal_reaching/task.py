@@ -4,12 +4,12 @@ The spec fixes the abstract game (grid, horizon split, σ, R's rationality λ), 
 search and η cross-validation grid, the IRL fit's tolerance and the episode's default robot and
 human model. An episode's trial (RBF centres, θ_GT, R's deployment start) is drawn from its seed.
 The task plays the same protocol as the finite-game tasks (issue 8): `info(seed)` is what R knows
-(a NavigationView of the episode, navigation_view.py), `sample_theta(seed)` the episode's θ,
-`new_world` its world (goal_reaching_world.py; physically, the Jaco over the reach scene), `agents`
+(a NavigationView of the episode, goal_reaching/view.py), `sample_theta(seed)` the episode's θ,
+`new_world` its world (goal_reaching/world.py; physically, the Jaco over the reach scene), `agents`
 the robot and human model by registry name (game family "navigation"), and `run_episode` plays it
-through episode.Session and reports issue 3's figures (goal_reaching_episode.py). The batched
+through episode.Session and reports issue 3's figures (goal_reaching/episode.py). The batched
 navigation experiments join physics through `PHYSICS_EXECUTOR` instead, the factory of a
-`navigation_game.PathExecutor`.
+`goal_reaching.navigation.PathExecutor`.
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ import numpy as np
 from cirl_mujoco.agents.protocol import HumanInfo, TaskInfo
 from cirl_mujoco.agents.registry import is_privileged, make_human, make_robot
 from cirl_mujoco.domains.episode_io import abandoned_on_failure, finish, reject_unknown_options, start_recording
-from cirl_mujoco.domains.navigation_game import NavigationGame, Trial
-from cirl_mujoco.domains.navigation_view import NavigationView
+from cirl_mujoco.domains.goal_reaching.navigation import NavigationGame, Trial
+from cirl_mujoco.domains.goal_reaching.view import NavigationView
 from cirl_mujoco.domains.spec import (
     EPISODE_SHARED,
     TaskSpec,
@@ -48,7 +48,7 @@ MAX_IRL_BOUND = 1000.0  # irl.bound: a ceiling far past the prior's support, so 
 
 # "module:function" of the physics executor factory, called in each worker process as
 # factory(config: dict, seed: int) -> PathExecutor; without that module, --physics says it is not available.
-PHYSICS_EXECUTOR = "cirl_mujoco.domains.reach_executor:make_executor"
+PHYSICS_EXECUTOR = "cirl_mujoco.domains.goal_reaching.executor:make_executor"
 
 
 def default_config() -> dict:
@@ -73,9 +73,9 @@ def default_config() -> dict:
 
 
 def scene_defaults() -> dict:
-    """The reach scene's tunables a spec may set (reach_scene.default_reach_config), less what the game
+    """The reach scene's tunables a spec may set (goal_reaching.scene.default_reach_config), less what the game
     fixes: the grid's rows and columns and the RBF markers' centres and θ come from the trial."""
-    from cirl_mujoco.domains.reach_scene import default_reach_config
+    from cirl_mujoco.domains.goal_reaching.scene import default_reach_config
 
     scene = default_reach_config()
     for key in ("rows", "cols"):
@@ -227,14 +227,14 @@ class GoalReachingTask:
     def new_world(self, seed: int, theta, physics: bool = True, record: bool = False, observer=None):
         """A fresh world for episode `seed` with θ: the reach scene (markers showing the trial's
         centres and θ, frames recorded when `record`) with the Jaco as its arm, or the abstraction."""
-        from cirl_mujoco.domains.goal_reaching_world import CellArm, GoalReachingWorld
+        from cirl_mujoco.domains.goal_reaching.world import CellArm, GoalReachingWorld
 
         view, trial = self.view(seed), self.trial_of(seed)
         if not physics:
             return GoalReachingWorld(view, theta, trial.deploy_start, CellArm(view))
-        from cirl_mujoco.domains.reach_arm import ReachArm
-        from cirl_mujoco.domains.reach_executor import reach_config_for
-        from cirl_mujoco.domains.reach_scene import build_reach_scene, set_rbf
+        from cirl_mujoco.domains.goal_reaching.arm import ReachArm
+        from cirl_mujoco.domains.goal_reaching.executor import reach_config_for
+        from cirl_mujoco.domains.goal_reaching.scene import build_reach_scene, set_rbf
         from cirl_mujoco.sim.recorder import FrameRecorder
 
         try:
@@ -268,7 +268,7 @@ class GoalReachingTask:
         if features is not None:
             return self.with_features(features).run_episode(
                 rrd, json_path, robot, human, None, eta, beta, physics, record, observer, agents, play)
-        from cirl_mujoco.domains import goal_reaching_episode
+        from cirl_mujoco.domains.goal_reaching import episode as goal_reaching_episode
 
         ep = self.config["episode"]
         robot_name, human_name = robot or ep["robot"], human or ep["human"]
@@ -320,6 +320,6 @@ class GoalReachingTask:
 
     @staticmethod
     def format_result(result: dict) -> str:
-        from cirl_mujoco.domains.goal_reaching_episode import format_result
+        from cirl_mujoco.domains.goal_reaching.episode import format_result
 
         return format_result(result)

@@ -1,7 +1,7 @@
-"""The Jaco over the reach scene's grid as the arm of a goal-reaching world (goal_reaching_world).
+"""The Jaco over the reach scene's grid as the arm of a goal-reaching world (goal_reaching.world).
 
-A placement puts the pinch site over a cell at once (reach_scene.start_plan: IK from home, no
-simulated time); a move sends it to a cell through the arm controller (reach_scene.move_plan), H
+A placement puts the pinch site over a cell at once (goal_reaching.scene.start_plan: IK from home, no
+simulated time); a move sends it to a cell through the arm controller (goal_reaching.scene.move_plan), H
 teleoperating or R driving: the same motion. What the world reads back is the physical pinch site:
 its grid position and the cell under it, or the nearest cell, flagged inexact, when a failed move
 left it off the grid. Plans run through physical_world.PlanRunner, so a failure is a status in the
@@ -13,8 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cirl_mujoco.domains.physical_world import PlanRunner
-from cirl_mujoco.domains.reach_scene import (
+from cirl_mujoco.domains.goal_reaching.scene import (
     cell_index,
     cell_of,
     grid_coords,
@@ -23,6 +22,7 @@ from cirl_mujoco.domains.reach_scene import (
     nearest_cell,
     start_plan,
 )
+from cirl_mujoco.domains.physical_world import PlanRunner
 from cirl_mujoco.episode import Execution
 
 

@@ -1,7 +1,7 @@
 """The office-supply task: the CIRL paper's worked example, solved abstractly and played in physics.
 
-The abstract game is `office_game.office_supply_game`; the physical world is the Jaco + hand-proxy
-scene of `office_scene`, seen through `office_world.OfficeWorld`. Scoring uses the physical counts,
+The abstract game is `office.game.office_supply_game`; the physical world is the Jaco + hand-proxy
+scene of `office.scene`, seen through `office.world.OfficeWorld`. Scoring uses the physical counts,
 so a dropped item costs reward.
 """
 
@@ -11,7 +11,7 @@ import functools
 from functools import cached_property
 
 from cirl_mujoco.domains.finite_task import FiniteGameTask, check_epsilon
-from cirl_mujoco.domains.office_game import (
+from cirl_mujoco.domains.office.game import (
     MAX_HUMAN_ROUNDS,
     MAX_ITEMS,
     ROBOT_ACTIONS,
@@ -26,7 +26,7 @@ KIND = "office-supplies"
 
 
 def default_config() -> dict:
-    from cirl_mujoco.domains.office_scene import default_scene_config
+    from cirl_mujoco.domains.office.scene import default_scene_config
 
     return {
         # human_rounds × items: H makes `items` items in each of `human_rounds` rounds before R's turn
@@ -40,7 +40,7 @@ def default_config() -> dict:
 
 
 def validate(config: dict, where: str) -> None:
-    from cirl_mujoco.domains.office_scene import MAX_TOKENS_PER_KIND
+    from cirl_mujoco.domains.office.scene import MAX_TOKENS_PER_KIND
     from cirl_mujoco.domains.scene_checks import check_scene
 
     game, ep = config["game"], config["episode"]
@@ -98,7 +98,7 @@ class OfficeSuppliesTask(FiniteGameTask):
 
     def build_scene(self, seed: int = 0):
         """A fresh physical scene for an episode of this seed (layout randomised by it)."""
-        from cirl_mujoco.domains.office_scene import build_office_scene
+        from cirl_mujoco.domains.office.scene import build_office_scene
 
         game = self.config["game"]
         return build_office_scene(self.config["scene"], seed, tokens_per_kind=game["human_rounds"] * game["items"])
@@ -108,7 +108,7 @@ class OfficeSuppliesTask(FiniteGameTask):
         return self.build_scene(self.seed)
 
     def make_world(self, scene, theta_index: int, seed: int, recorder, observer):
-        from cirl_mujoco.domains.office_world import OfficeWorld
+        from cirl_mujoco.domains.office.world import OfficeWorld
 
         return OfficeWorld(scene, self.game, self.human_actions, self.game.theta_values[theta_index], seed,
                            recorder, observer)
@@ -120,7 +120,7 @@ class OfficeSuppliesTask(FiniteGameTask):
     def outcome(self, world, trace, theta_index: int) -> dict:
         """The counts the trays hold: read back from physics, or on the abstract game the units H's
         actions in its rounds and R's action in its round make."""
-        from cirl_mujoco.domains.office_world import OfficeWorld
+        from cirl_mujoco.domains.office.world import OfficeWorld
 
         if isinstance(world, OfficeWorld):
             p, q = world.counts()

@@ -1,12 +1,12 @@
 """One goal-reaching episode seen as a game the episode loop and the environments step (issue 8).
 
-The navigation game (navigation_game.NavigationGame) is computed batched, as a demonstration, a fit
+The navigation game (goal_reaching.navigation.NavigationGame) is computed batched, as a demonstration, a fit
 and a deployment. To play it step by step through episode.Session, with any robot and human model,
 one episode is a two-player game of `horizon` = learning + deployment steps with discount 1: the
 states are the grid's cells (row-major, as the MDP numbers them) and both players have the moves N,
 S, E, W and stay. The view holds what is common knowledge: the grid and its phases, σ, R's
 rationality λ and the episode's RBF centres. θ is not in it (a human model gets it in
-HumanInfo.theta). What a step does is the world's (goal_reaching_world.GoalReachingWorld): while
+HumanInfo.theta). What a step does is the world's (goal_reaching.world.GoalReachingWorld): while
 t < learning_steps H's move is executed and R's ignored; then R is put at the episode's deployment
 start and its moves are executed, each paid θᵀφ of where it left the arm.
 """
@@ -21,9 +21,9 @@ import torch
 
 from cirl_mujoco.core.features import rbf_features
 from cirl_mujoco.core.solvers.mdp import DeterministicMDP
-from cirl_mujoco.domains.navigation_game import MOVES, NavigationGame
+from cirl_mujoco.domains.goal_reaching.navigation import MOVES, NavigationGame
 
-MOVE_NAMES = ("N", "S", "E", "W", "stay")  # the order of navigation_game.MOVES
+MOVE_NAMES = ("N", "S", "E", "W", "stay")  # the order of goal_reaching.navigation.MOVES
 STAY = MOVE_NAMES.index("stay")
 
 

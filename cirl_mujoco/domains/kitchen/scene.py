@@ -408,7 +408,7 @@ def wait_plan(scene: Scene, actor: str) -> Plan:
 
 
 def action_plan(scene: Scene, actor: str, action: int, hand: HandNoise, perception: Perception) -> Plan:
-    """The plan of a ChefWorld action index (chef_world_game's numbering): 0 waits, 1 + i adds one
+    """The plan of a ChefWorld action index (kitchen.game's numbering): 0 waits, 1 + i adds one
     unit of ingredient i."""
     if action == WAIT:
         return wait_plan(scene, actor)

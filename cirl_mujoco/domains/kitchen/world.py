@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cirl_mujoco.domains.chef_world_game import TURNS, WAIT, ChefWorld
-from cirl_mujoco.domains.kitchen_scene import action_plan, pot_contents
+from cirl_mujoco.domains.kitchen.game import TURNS, WAIT, ChefWorld
+from cirl_mujoco.domains.kitchen.scene import action_plan, pot_contents
 from cirl_mujoco.domains.physical_world import PlanRunner
 from cirl_mujoco.episode import StepOutcome
 

@@ -1,9 +1,9 @@
 """The chef-world task kind: the ChefWorld CIRL game built from a spec (tasks/chef-world-*.toml),
-played in the physical kitchen (`kitchen_scene`, seen through `kitchen_world.KitchenWorld`).
+played in the physical kitchen (`kitchen.scene`, seen through `kitchen.world.KitchenWorld`).
 
-The spec's `game` table defines the abstract game (`chef_world_game.chef_world`); its `episode`
+The spec's `game` table defines the abstract game (`kitchen.game.chef_world`); its `episode`
 table says which recipe H wants, which robot and human model play, and R's execution noise ε; its
-`scene` table is the kitchen's config (`kitchen_scene.default_kitchen_config`).
+`scene` table is the kitchen's config (`kitchen.scene.default_kitchen_config`).
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ from functools import cached_property
 
 import numpy as np
 
-from cirl_mujoco.domains.chef_world_game import DISCOUNT, FIRST, ChefWorld, check_recipes, chef_world
 from cirl_mujoco.domains.finite_task import FiniteGameTask, check_epsilon
+from cirl_mujoco.domains.kitchen.game import DISCOUNT, FIRST, ChefWorld, check_recipes, chef_world
 from cirl_mujoco.domains.spec import EPISODE_SHARED, TaskSpec, check_episode_shared, require
 from cirl_mujoco.errors import SpecError
 
@@ -22,7 +22,7 @@ KIND = "chef-world"
 
 
 def default_config() -> dict:
-    from cirl_mujoco.domains.kitchen_scene import default_kitchen_config
+    from cirl_mujoco.domains.kitchen.scene import default_kitchen_config
 
     return {
         "game": {
@@ -103,12 +103,12 @@ class ChefWorldTask(FiniteGameTask):
         return int(index)
 
     def build_scene(self, seed: int = 0):
-        from cirl_mujoco.domains.kitchen_scene import build_kitchen_scene
+        from cirl_mujoco.domains.kitchen.scene import build_kitchen_scene
 
         return build_kitchen_scene(self.config["scene"], self.world.ingredients, seed)
 
     def make_world(self, scene, theta_index: int, seed: int, recorder, observer):
-        from cirl_mujoco.domains.kitchen_world import KitchenWorld
+        from cirl_mujoco.domains.kitchen.world import KitchenWorld
 
         return KitchenWorld(self.world, scene, theta_index, seed, recorder, self.config["game"]["first"], observer)
 
@@ -118,16 +118,16 @@ class ChefWorldTask(FiniteGameTask):
         return chef_world_blueprint()
 
     def intended_effect(self, actor: str, action: int) -> dict:
-        from cirl_mujoco.domains.chef_world_game import WAIT
-        from cirl_mujoco.domains.kitchen_scene import INGREDIENTS
+        from cirl_mujoco.domains.kitchen.game import WAIT
+        from cirl_mujoco.domains.kitchen.scene import INGREDIENTS
 
         return {} if action == WAIT else {INGREDIENTS[action - 1][0]: 1}
 
     def outcome(self, world, trace, theta_index: int) -> dict:
         """The pot's contents (read back, or the abstract state's pot), and whether the dish is
         H's recipe, unruined."""
-        from cirl_mujoco.domains.kitchen_scene import INGREDIENTS
-        from cirl_mujoco.domains.kitchen_world import KitchenWorld
+        from cirl_mujoco.domains.kitchen.scene import INGREDIENTS
+        from cirl_mujoco.domains.kitchen.world import KitchenWorld
 
         names = [name for name, _ in INGREDIENTS[: self.world.ingredients]]
         if isinstance(world, KitchenWorld):

@@ -9,7 +9,7 @@ pays θᵀφ(x) of where the move left the pinch site, x in grid coordinates. A 
 the cell (the arm is sent to the cell it is in), as grid_mdp's next-state table has it.
 
 The arm is `CellArm`, the abstraction (the arm is wherever it was sent, x is the cell's centre), or
-`reach_arm.ReachArm`, the Jaco in the reach scene, where x is the physical pinch site and the cell
+`goal_reaching.arm.ReachArm`, the Jaco in the reach scene, where x is the physical pinch site and the cell
 is the one under it (the nearest, flagged inexact, when a failed move left it off the grid). A
 physical failure is a status in the Execution records; after an unstable one the episode stops.
 """
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cirl_mujoco.domains.navigation_view import NavigationView
+from cirl_mujoco.domains.goal_reaching.view import NavigationView
 from cirl_mujoco.episode import Execution, StepOutcome
 
 DEMONSTRATION, DEPLOYMENT = "demonstration", "deployment"

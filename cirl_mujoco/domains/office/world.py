@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cirl_mujoco.domains.office_game import ROBOT_ACTIONS, START, reward_of_counts
-from cirl_mujoco.domains.office_scene import human_plan, robot_plan, tray_counts
+from cirl_mujoco.domains.office.game import ROBOT_ACTIONS, START, reward_of_counts
+from cirl_mujoco.domains.office.scene import human_plan, robot_plan, tray_counts
 from cirl_mujoco.domains.physical_world import PlanRunner
 from cirl_mujoco.episode import StepOutcome
 

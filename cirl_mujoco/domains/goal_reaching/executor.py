@@ -1,18 +1,18 @@
-"""The goal-reaching task's physics hook: `make_executor(config, seed)` -> a navigation_game.PathExecutor.
+"""The goal-reaching task's physics hook: `make_executor(config, seed)` -> a goal_reaching.navigation.PathExecutor.
 
-The factory for domains/goal_reaching.py's PHYSICS_EXECUTOR ("cirl_mujoco.domains.reach_executor:
+The factory for domains/goal_reaching/task.py's PHYSICS_EXECUTOR ("cirl_mujoco.domains.goal_reaching.executor:
 make_executor"); the benchmark runner calls it once per worker process. The executor runs each
-abstract path in the reach scene (reach_scene.py): the arm is placed at the path's first cell
+abstract path in the reach scene (goal_reaching/scene.py): the arm is placed at the path's first cell
 (executor.PlaceArm, no simulated time), then every further cell is one `move_plan` through the arm
 controller, whoever "drives" (phase "demonstration": H teleoperates, Plan.actor "human";
 "deployment": R, actor "robot"). After each move the physical end-effector is read back and
-discretised with reach_scene.nearest_cell; those cells, not the commanded ones, are returned (an
+discretised with goal_reaching.scene.nearest_cell; those cells, not the commanded ones, are returned (an
 end-effector off the grid, only possible after a failed move, is reported as the nearest cell).
 
 Every call starts from a reset scene, so a path's outcome depends on the path and the trial only,
 never on which paths ran before in this process: results do not change with how trials are chunked
 across workers. Nothing here is random; `seed` is accepted for the factory signature and unused.
-The markers show the trial's centres and θ (reach_scene.set_rbf); one scene is built per feature count.
+The markers show the trial's centres and θ (goal_reaching.scene.set_rbf); one scene is built per feature count.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cirl_mujoco.domains.reach_scene import (
+from cirl_mujoco.domains.goal_reaching.scene import (
     build_reach_scene,
     cell_centre,
     cell_index,
@@ -107,7 +107,7 @@ class ReachPathExecutor:
 
     @property
     def last_statuses(self) -> list[str]:
-        """Executor status of each cell of the latest path (navigation_game.PathExecutor)."""
+        """Executor status of each cell of the latest path (goal_reaching.navigation.PathExecutor)."""
         return list(self.last.statuses) if self.last else []
 
     def __call__(self, trial, phase: str, path) -> np.ndarray:

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cirl_mujoco.domains.navigation_game import NavigationGame
+from cirl_mujoco.domains.goal_reaching.navigation import NavigationGame
 from cirl_mujoco.errors import UserError
 from cirl_mujoco.progress import progress
 from cirl_mujoco.results import write_json
@@ -41,9 +41,9 @@ def cache_dir() -> Path:
 def _code_digest() -> str:
     """A hash of the source the cross-validation runs (the game-theory core and the navigation game),
     so a cached η is never reused by code that would compute a different one."""
-    package = Path(__file__).resolve().parent.parent
+    package = Path(__file__).resolve().parent.parent.parent
     digest = hashlib.sha256()
-    for path in sorted([*package.glob("core/**/*.py"), package / "domains" / "navigation_game.py"]):
+    for path in sorted([*package.glob("core/**/*.py"), package / "domains" / "goal_reaching" / "navigation.py"]):
         digest.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
 

@@ -1,0 +1,1 @@
+"""The office-supplies task kind: its game, its MuJoCo scene, its physical world and its spec builder."""
