@@ -120,11 +120,18 @@ def test_office_episode_in_browser(tmp_path, browser):
         assert page.evaluate("sendAction('1,1')") == 409
         assert "R is still moving" in page.inner_text("#message")
         page.wait_for_function("() => !current.busy && current.episode.steps.length === 1", timeout=STEP_TIMEOUT_MS)
+        # the screenshot shows the scene after that step, not the one before it
+        page.wait_for_function("() => { const img = document.getElementById('scene');"
+                               " return img.src.includes('step=1&') && img.complete && img.naturalWidth === 640; }",
+                               timeout=STEP_TIMEOUT_MS)
         page.screenshot(path=tmp_path / "play.png", full_page=True)
         assert (tmp_path / "play.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         shown = page.inner_text("#steps tbody")
         assert first in shown and "ok" in shown  # what H did, what R did, and how physics went
+        # in H's round R's action changes nothing, so the table names none
+        assert page.inner_text("#steps tbody tr:first-child td:nth-child(3)") == "nothing (your move)"
         played = [first, *_play_out(page, lambda offered, t: offered[0])]
+        assert page.inner_text("#steps tbody tr:nth-child(2) td:nth-child(3)") != "nothing (your move)"  # R's round
         done = page.inner_text("#episode-done")
         assert "Return" in done and page.locator("#beliefs tr").count() == 1 + 2  # a row per step R acted
     finally:

@@ -102,13 +102,16 @@ class LiveEpisode:
         names = self.game.human_action_names
         action = self.check(name)
         before = len(self.session.trace.executions)
-        t = self.observation.t
+        t, state = self.observation.t, self.observation.state
         self.observation, reward, done = self.session.step(self._pending, human_action=action)
         trace = self.session.trace
         self.steps.append({
             "t": t,
             "human": name,
-            "robot": self.game.robot_action_names[trace.robot_actions[-1]],
+            # None where R's action changes nothing (H's rounds of the office): the table says so
+            # instead of naming an action R did not take
+            "robot": None if self.task.family == "finite" and _robot_action_moot(self.game, state)
+            else self.game.robot_action_names[trace.robot_actions[-1]],
             "seen_of_human": None if trace.observed_human_actions[-1] is None
             else names[trace.observed_human_actions[-1]],
             "reward": reward,
@@ -249,3 +252,10 @@ def _human_action_moot(game, state: int) -> bool:
     R does and whatever θ is (the office's R round)."""
     transition, reward = game.transition[state], game.reward[state]  # [A_H, A_R, S'], [A_H, A_R, Θ]
     return bool(np.all(transition == transition[:1]) and np.all(reward == reward[:1]))
+
+
+def _robot_action_moot(game, state: int) -> bool:
+    """Whether at `state` R's action changes neither where the game goes nor what it pays, whatever
+    H does and whatever θ is (the office's H rounds)."""
+    transition, reward = game.transition[state], game.reward[state]
+    return bool(np.all(transition == transition[:, :1]) and np.all(reward == reward[:, :1]))
