@@ -357,3 +357,19 @@ def test_the_rest_rule_measures_turns_and_moves_and_calls_045_rad_s_moving():
     rule = RestRule.of(default_scene_config())
     assert rule.window >= 0.1
     assert rule.resting(before, after).tolist() == [False, True]
+
+
+def test_the_rounds_scene_stocks_a_third_token_apart_from_the_others_and_on_its_pad():
+    """Three rounds need three tokens a kind: each new token goes outward from the outermost one
+    (a third token once landed on the first), and the visual stock pad stretches under all three."""
+    scene = build_office_scene(default_scene_config(), seed=0, tokens_per_kind=3)
+    for kind in ("paperclip", "staple"):
+        tokens = [it for it in scene.items if it.owner == "human" and it.kind == kind]
+        xy = np.array([scene.item_pos(it)[:2] for it in tokens])
+        assert len(tokens) == 3
+        gaps = [np.linalg.norm(a - b) for i, a in enumerate(xy) for b in xy[i + 1:]]
+        assert min(gaps) > 0.1, (kind, xy)
+        pad = scene.model.geom(f"human_{kind}_stock")
+        assert np.all(np.abs(xy[:, 1] - pad.pos[1]) < pad.size[1]), (kind, xy, pad.pos, pad.size)
+    paper = build_office_scene(default_scene_config(), seed=0)
+    assert paper.model.geom("human_paperclip_stock").size[1] == pytest.approx(0.10)  # the paper's pad as drawn

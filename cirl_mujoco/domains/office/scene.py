@@ -128,12 +128,29 @@ def _with_stock(config: dict, tokens_per_kind: int) -> None:
     for kind, sign in (("paperclip", -1.0), ("staple", 1.0)):
         tokens = [e for e in items if e["owner"] == "human" and e["kind"] == kind]
         for i in range(len(tokens), tokens_per_kind):
-            last = tokens[-1]["xy"]
-            tokens.append(_item(f"{kind}_token_{i}", kind, 1, "human", [last[0], last[1] + sign * _TOKEN_SPACING]))
+            outermost = max((e["xy"] for e in tokens), key=lambda xy: sign * xy[1])
+            tokens.append(_item(f"{kind}_token_{i}", kind, 1, "human",
+                                [outermost[0], outermost[1] + sign * _TOKEN_SPACING]))
             items.append(tokens[-1])
     slots = config["plan"]["token_slots"]
     if len(slots) < tokens_per_kind:
         slots.append(list(_EXTRA_TOKEN_SLOT))
+
+
+_PAD_MARGIN = 0.04  # m: how far a token stock pad reaches past its outermost tokens (the paper's pads)
+
+
+def _cover_stock(root, items: list[dict]) -> None:
+    """Stretch each kind's token stock pad (visual only: no contacts, no mass) over the tokens that
+    _with_stock added beyond the paper's two, so the third sits on its pad, not beside it; the
+    paper's scene keeps its pads as drawn."""
+    for kind in KINDS:
+        ys = [e["xy"][1] for e in items if e["owner"] == "human" and e["kind"] == kind]
+        if len(ys) <= 2:
+            continue
+        pad = root.find("geom", f"human_{kind}_stock")
+        pad.pos = [pad.pos[0], (min(ys) + max(ys)) / 2, pad.pos[2]]
+        pad.size = [pad.size[0], (max(ys) - min(ys)) / 2 + _PAD_MARGIN, pad.size[2]]
 
 
 def build_office_scene(config: dict | None = None, seed: int = 0, tokens_per_kind: int = 2) -> Scene:
@@ -168,6 +185,7 @@ def build_office_scene(config: dict | None = None, seed: int = 0, tokens_per_kin
         )
     root = load_root("office/table.xml")
     include_hand_proxy(root)
+    _cover_stock(root, layout["items"])
     for kind in KINDS:
         body = root.find("body", f"{kind}_tray")
         x, y = layout["trays"][kind]
