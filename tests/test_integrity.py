@@ -239,3 +239,28 @@ def test_closing_an_agent_stops_what_it_started(tmp_path):
         time.sleep(0.05)
     else:
         raise AssertionError(f"process {pid} outlived the agent that started it")
+
+
+@pytest.mark.parametrize("move", [0, 2, 4])  # always N, always E, always stay
+def test_on_goal_reaching_every_theta_blind_plan_earns_zero_in_expectation(move):
+    """Why goal reaching's floor needs no fixed-plan search: reward is linear in θ and θ ~ U([−1, 1]^k)
+    is symmetric, so any play that ignores θ earns under −θ exactly minus what it earns under θ, and
+    nothing in expectation (a step cost or a reward offset would break this and let a blind plan
+    beat random)."""
+    from cirl_mujoco.episode import Session
+
+    task = cirl_mujoco.load("goal-reaching-k10")
+    for index in range(3):
+        seed = episode_seed("test", index)
+        theta = task.sample_theta(seed)
+        returns = []
+        for sign in (1.0, -1.0):
+            session = Session(task.view(seed), task.new_world(seed, sign * theta, physics=False), None, sign * theta)
+            session.start()
+            rewards, done = [], False
+            while not done:
+                _, reward, done = session.step(move, human_action=move)
+                rewards.append(reward)
+            returns.append(np.array(rewards))
+        assert np.abs(returns[0]).max() > 0  # the plan earns something under θ
+        np.testing.assert_allclose(returns[0], -returns[1], rtol=0, atol=1e-12)
