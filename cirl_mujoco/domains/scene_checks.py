@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 from cirl_mujoco.domains.spec import require
+from cirl_mujoco.sim.objects import OBJECT_SETS
 from cirl_mujoco.sim.randomization import check_randomization
 from cirl_mujoco.sim.rest import MIN_WINDOW
 from cirl_mujoco.sim.scene import CONES
@@ -83,6 +84,9 @@ def check_scene(scene: dict, where: str) -> None:
         )
         tilt = readback["upright_tilt_deg"]
         require(0 < tilt < 90, where, "scene.readback.upright_tilt_deg", f"must lie in (0, 90) degrees, got {tilt}")
+    if "objects" in scene:
+        chosen = scene["objects"]
+        require(chosen in OBJECT_SETS, where, "scene.objects", f"must be one of {', '.join(OBJECT_SETS)}, got '{chosen}'")
     items = scene.get("items")
     if items is None:
         return

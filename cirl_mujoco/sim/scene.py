@@ -181,7 +181,10 @@ class ItemSpec:
     box geom named "shell" gives the item's half extents; the body rests with its bottom face at
     z = `base_z` at (x, y) = `xy`, turned by `yaw` (rad) about z. Every colliding geom gets
     `friction` and the item contact settings; every geom mass is multiplied by `mass_scale`.
-    The body is named `name + "/"` (dm_control's attachment naming), also its Rerun entity name."""
+    The body is named `name + "/"` (dm_control's attachment naming), also its Rerun entity name.
+    `shape` and `size`, when given, replace the shell's geom type and MuJoCo size (and those of the
+    template's other "shell*" geoms, its visual copies): "box" (half extents), "cylinder" (radius,
+    half height) or "sphere" (radius), standing on its base (sim/objects.py draws them)."""
 
     name: str
     kind: str
@@ -194,6 +197,18 @@ class ItemSpec:
     base_z: float = 0.0
     friction: float = 1.0
     mass_scale: float = 1.0
+    shape: str | None = None
+    size: tuple[float, ...] | None = None
+
+
+# Half extents (x, y, z) of a shell geom's bounding box, from its MuJoCo type and size.
+_HALF_EXTENTS = {
+    "box": lambda size: np.asarray(size[:3], dtype=float),
+    "cylinder": lambda size: np.array([size[0], size[0], size[1]], dtype=float),
+    "sphere": lambda size: np.full(3, float(size[0])),
+}
+SHAPES = tuple(_HALF_EXTENTS)
+_ROUND = ("cylinder", "sphere")
 
 
 @dataclass(frozen=True)
@@ -201,7 +216,9 @@ class Item:
     """One stocked item in the compiled model: a free body carrying `units` units of `kind`.
 
     owner says who takes it (office: "human" token, "robot" crate; kitchen: "shared"). half_size is
-    the shell box's half extents in the body frame; geoms are the body's colliding geom ids.
+    the half extents of the shell's bounding box in the body frame; geoms are the body's colliding
+    geom ids; shell_geom is the shell's geom id (its type and size are what a perception system would
+    report of the item's shape, sim/grasp_planner.py).
     """
 
     name: str
@@ -213,6 +230,7 @@ class Item:
     dof_adr: int
     half_size: np.ndarray
     geoms: tuple[int, ...]
+    shell_geom: int = -1
 
     @property
     def half_height(self) -> float:
@@ -434,7 +452,7 @@ def yaw_quat(yaw: float) -> list[float]:
 
 def _add_items(root: mjcf.RootElement, items: list[ItemSpec]) -> dict[str, np.ndarray]:
     """Attach one template copy per item on a free joint, with its physical properties; returns
-    each item's shell half extents."""
+    each item's shell half extents (of its bounding box)."""
     half_sizes = {}
     for spec in items:
         model = load_root(spec.template)
@@ -443,15 +461,19 @@ def _add_items(root: mjcf.RootElement, items: list[ItemSpec]) -> dict[str, np.nd
         for geom in model.find_all("geom"):
             if geom.name and geom.name.startswith("shell"):
                 geom.rgba = spec.rgba
+                if spec.shape is not None:
+                    geom.type, geom.size = spec.shape, list(spec.size)
             if geom.mass is not None:
                 geom.mass = float(geom.mass) * spec.mass_scale
             if geom.contype != 0 or geom.conaffinity != 0:
                 geom.priority = 1
-                geom.condim = 4
+                # Round items also resist rolling (condim 6, rolling friction 0.1 mm: a 2 cm ball
+                # rolling at 1 cm/s stops in about 0.3 s); without it a released ball rolls on.
+                geom.condim = 6 if spec.shape in _ROUND else 4
                 geom.friction = [spec.friction, 0.005, 0.0001]
                 geom.solref = list(ITEM_SOLREF)
                 geom.solimp = list(ITEM_SOLIMP)
-        half = np.asarray(shell.size, dtype=float)
+        half = _HALF_EXTENTS[shell.type or "sphere"](shell.size)
         frame = root.attach(model)
         frame.pos = [spec.xy[0], spec.xy[1], spec.base_z + half[2]]
         frame.quat = yaw_quat(spec.yaw)
@@ -535,6 +557,7 @@ def compose_scene(
                 dof_adr=int(model.jnt_dofadr[jnt]),
                 half_size=half_sizes[spec.name],
                 geoms=body_geoms(body_id),
+                shell_geom=model.geom(f"{spec.name}/shell").id,
             )
         )
     scene_containers = {}

@@ -18,8 +18,9 @@ from itertools import combinations
 
 import numpy as np
 
-from cirl_mujoco.sim.controllers import grasp_yaw
 from cirl_mujoco.sim.executor import MoveArmHome, MoveHand, Plan, PlanError, Primitive, Settle, pick_and_place
+from cirl_mujoco.sim.grasp_planner import estimate_shape, plan_grasp
+from cirl_mujoco.sim.objects import ObjectDraw, draw_objects
 from cirl_mujoco.sim.randomization import HandNoise, Perception, Ranges, default_randomization, draw_layout, stream
 from cirl_mujoco.sim.readback import placements
 from cirl_mujoco.sim.scene import (
@@ -38,6 +39,7 @@ KINDS = ("paperclip", "staple")
 OWNERS = ("human", "robot")
 COUNT_KEYS = {"paperclip": "paperclips", "staple": "staples"}
 _ITEM_TEMPLATE = {"human": "office/token.xml", "robot": "office/crate.xml"}
+_OBJECT_TEMPLATE, _OBJECT_TEMPLATE_MASS = "office/object.xml", 0.1  # kg, the template shell's mass
 _KIND_RGBA = {"paperclip": (0.55, 0.75, 1.0, 1.0), "staple": (1.0, 0.55, 0.45, 1.0)}
 TRAY_DEPTH = 0.10
 
@@ -92,6 +94,9 @@ def default_scene_config() -> dict:
         "slot_clearance": 0.05,
     }
     config["randomization"] = default_randomization()
+    # R's crates: the template box ("boxes") or boxes, cylinders and spheres drawn per episode
+    # ("mixed", sim/objects.py); H's tokens are the same in both.
+    config["objects"] = "boxes"
     return config
 
 
@@ -100,6 +105,14 @@ class OfficeInfo:
     """Scene.extra of the office: the layout draws the scene was built with (for the results)."""
 
     draws: dict
+
+
+def _robot_objects(config: dict, seed: int) -> dict[str, ObjectDraw]:
+    """The mixed set's draw for each of R's crates (none for "boxes": the template as it is)."""
+    if config["objects"] == "boxes":
+        return {}
+    names = [e["name"] for e in config["layout"]["items"] if e["owner"] == "robot"]
+    return draw_objects(seed, names)
 
 
 def _check_items(items: list[dict]) -> None:
@@ -149,21 +162,28 @@ def build_office_scene(config: dict | None = None, seed: int = 0, tokens_per_kin
         ranges, stream(seed, "layout"), [e["name"] for e in layout["items"]], list(KINDS)
     )
     props = config["items"]
+    objects = _robot_objects(config, seed)
     items = []
     for entry in layout["items"]:
         draw = item_draws[entry["name"]]
+        shaped = objects.get(entry["name"])
+        # A drawn object weighs what was drawn (times items.mass_scale); the template's 0.1 kg is
+        # scaled to it. The level's friction factor applies to every item.
+        mass_scale = draw.mass_scale if shaped is None else shaped.mass / _OBJECT_TEMPLATE_MASS
         items.append(
             ItemSpec(
                 name=entry["name"],
                 kind=entry["kind"],
                 units=entry["units"],
                 owner=entry["owner"],
-                template=_ITEM_TEMPLATE[entry["owner"]],
+                template=_ITEM_TEMPLATE[entry["owner"]] if shaped is None else _OBJECT_TEMPLATE,
                 rgba=_KIND_RGBA[entry["kind"]],
                 xy=(entry["xy"][0] + draw.dx, entry["xy"][1] + draw.dy),
                 yaw=draw.dyaw,
                 friction=props["friction"] * draw.friction_scale,
-                mass_scale=props["mass_scale"] * draw.mass_scale,
+                mass_scale=props["mass_scale"] * mass_scale,
+                shape=None if shaped is None else shaped.shape,
+                size=None if shaped is None else shaped.size,
             )
         )
     root = load_root("office/table.xml")
@@ -179,6 +199,8 @@ def build_office_scene(config: dict | None = None, seed: int = 0, tokens_per_kin
         "items": {name: d.as_dict() for name, d in item_draws.items()},
         "trays": {name: d.as_dict() for name, d in tray_draws.items()},
     }
+    if objects:
+        draws["objects"] = {name: d.as_dict() for name, d in objects.items()}
     return compose_scene(root, config, items, trays, kind="office", extra=lambda m, d: OfficeInfo(draws))
 
 
@@ -246,8 +268,9 @@ def _crates_for(stock: list, units: int) -> list:
 
 def robot_plan(scene: Scene, action: tuple[int, int], perception: Perception) -> Plan:
     """The arm puts crates holding exactly pa paperclips and qa staples into their trays, then goes
-    home. Grasp points and yaws, and which tray slots are free, come from R's pose estimates
-    (`perception`) of the items, not from the truth; the trays' own poses R knows."""
+    home. Grasps are chosen from each crate's shape (sim/grasp_planner.py) at R's pose estimates
+    (`perception`) of the items, not the truth, as is which tray slots are free; the trays' own poses
+    R knows. A crate the hand cannot hold makes the action a PlanError (refused)."""
     cfg = scene.config["plan"]
     primitives: list[Primitive] = []
     for kind, units in zip(KINDS, action, strict=True):
@@ -258,9 +281,9 @@ def robot_plan(scene: Scene, action: tuple[int, int], perception: Perception) ->
         seen = [perception.pose(it)[0] for it in scene.items]
         for crate, slot in zip(crates, _free_slots(scene, kind, "robot", len(crates), seen), strict=True):
             position, yaw = perception.pose(crate)
-            tool_yaw = grasp_yaw(yaw, cfg["grasp_yaw"])
-            release = [slot[0], slot[1], floor + cfg["release_gap"] + crate.half_height]
-            primitives += pick_and_place("arm", crate.name, position, release, kind, cfg["arm_transit"], tool_yaw)
+            grasp = plan_grasp(estimate_shape(scene, crate), position, yaw, cfg["grasp_yaw"])
+            release = [slot[0], slot[1], floor + cfg["release_gap"] + grasp.lift]
+            primitives += pick_and_place("arm", crate.name, grasp.point, release, kind, cfg["arm_transit"], grasp.yaw)
     primitives.append(Primitive("home", (MoveArmHome(),)))
     primitives.append(Primitive("settle", (Settle(),)))
     return Plan(actor="robot", primitives=tuple(primitives))

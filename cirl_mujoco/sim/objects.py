@@ -1,0 +1,94 @@
+"""Object sets: what the Jaco's items are made of, chosen in the spec as `scene.objects`.
+
+- "boxes" (the default): every item is its task template's box, as sized for the hand (the 4 cm
+  office crate); nothing is drawn, so a scene is bit for bit what it was before object sets existed.
+- "mixed": each of R's items is drawn, from the episode's own `objects` stream (so the layout,
+  placement and perception streams draw what they drew before), as a box, an upright cylinder or a
+  sphere with equal probability, sized from about 2.5 to 7 cm and weighing 20 to 400 g:
+    box       the side the fingers close across 2.5–5 cm, the other 2.5–7 cm (the body's x axis,
+              the longer), height 2.5–6 cm;
+    cylinder  diameter 2.5–5 cm, height 2.5–7 cm;
+    sphere    diameter 2.5–5 cm.
+  The widest thing the Jaco's three fingers close across is about 5.5 cm (sim/grasp_planner.py), so
+  no drawn item is wider than 5 cm across its narrowest horizontal side. Mass is log-uniform between
+  what 0.3 and 8 g/cm³ (cork to steel) give the item's volume, within 20–400 g, so a 2.5 cm sphere is
+  never 400 g. Friction stays the scene's `items.friction` times the randomization level's
+  per-item friction factor (sim/randomization.py), so frictions are randomised per level as for
+  boxes; the level's mass factor is not applied on top of the drawn mass.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+OBJECT_SETS = ("boxes", "mixed")
+CLASSES = ("box", "cylinder", "sphere")
+# The episode's stream for object draws: a spawn key of its own, apart from sim/randomization's.
+_STREAM_KEY = 0x0B1EC7
+# Sizes (m): the narrow horizontal width, the other horizontal width, and the height of each class.
+GRASP_WIDTH = (0.025, 0.05)
+LONG_SIDE = 0.07
+BOX_HEIGHT = (0.025, 0.06)
+CYLINDER_HEIGHT = (0.025, 0.07)
+MASS = (0.02, 0.4)  # kg
+DENSITY = (300.0, 8000.0)  # kg/m³
+
+
+@dataclass(frozen=True)
+class ObjectDraw:
+    """One drawn item: its class, its MuJoCo geom size (box half extents; cylinder radius and half
+    height; sphere radius) and its mass (kg)."""
+
+    shape: str
+    size: tuple[float, ...]
+    mass: float
+
+    @property
+    def volume(self) -> float:
+        return volume(self.shape, self.size)
+
+    def as_dict(self) -> dict:
+        return {"shape": self.shape, "size": list(self.size), "mass": self.mass}
+
+
+def volume(shape: str, size) -> float:
+    """Volume (m³) of a MuJoCo box, cylinder or sphere of geom size `size`."""
+    if shape == "box":
+        return 8.0 * size[0] * size[1] * size[2]
+    if shape == "cylinder":
+        return np.pi * size[0] ** 2 * 2.0 * size[1]
+    return 4.0 / 3.0 * np.pi * size[0] ** 3
+
+
+def objects_stream(seed: int) -> np.random.Generator:
+    """The episode's generator for the mixed set's draws."""
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(_STREAM_KEY,)))
+
+
+def draw_object(rng: np.random.Generator) -> ObjectDraw:
+    """One item of the mixed set (see the module docstring). Five draws whatever the class, so one
+    item's class never shifts the next item's draws."""
+    pick, a, b, c, m = rng.random(5)
+    width = GRASP_WIDTH[0] + a * (GRASP_WIDTH[1] - GRASP_WIDTH[0])
+    shape = CLASSES[int(pick * len(CLASSES))]
+    if shape == "box":
+        long_side = width + b * (LONG_SIDE - width)
+        height = BOX_HEIGHT[0] + c * (BOX_HEIGHT[1] - BOX_HEIGHT[0])
+        size: tuple[float, ...] = (long_side / 2, width / 2, height / 2)
+    elif shape == "cylinder":
+        height = CYLINDER_HEIGHT[0] + c * (CYLINDER_HEIGHT[1] - CYLINDER_HEIGHT[0])
+        size = (width / 2, height / 2)
+    else:
+        size = (width / 2,)
+    v = volume(shape, size)
+    low, high = max(MASS[0], DENSITY[0] * v), min(MASS[1], DENSITY[1] * v)
+    mass = float(np.exp(np.log(low) + m * (np.log(high) - np.log(low)))) if high > low else low
+    return ObjectDraw(shape, tuple(float(s) for s in size), mass)
+
+
+def draw_objects(seed: int, names: list[str]) -> dict[str, ObjectDraw]:
+    """One mixed-set draw per item name, in the given order, from the seed's objects stream."""
+    rng = objects_stream(seed)
+    return {name: draw_object(rng) for name in names}
