@@ -17,11 +17,13 @@ def test_wilson_matches_statsmodels(k, n):
     assert figure["low"] == pytest.approx(low, abs=1e-12) and figure["high"] == pytest.approx(high, abs=1e-12)
 
 
-def _row(seed, effect, intended, status="ok", agree=True, picks=(True,)):
+def _row(seed, effect, intended, status="ok", agree=True, picks=(True,), classes=None):
+    classes = classes or ["box"] * len(picks)
     return {
         "seed": seed, "theta": 0.5, "return_physical": 1.0 if agree else 0.0, "return_abstract": 1.0,
         "agree": agree, "stopped_early": None, "max_deviation_m": 0.003,
-        "primitives": [{"actor": "robot", "kind": "pick", "success": s} for s in picks],
+        "primitives": [{"actor": "robot", "kind": "pick", "success": s, "item": f"item_{i}", "class": c}
+                       for i, (s, c) in enumerate(zip(picks, classes, strict=True))],
         "actions": [{"actor": "robot", "status": status, "effect": effect, "intended": intended}],
     }
 
@@ -35,6 +37,14 @@ def test_summary_counts_an_ok_whose_read_back_disagrees():
     assert figures["outcome_agreement"]["rate"] == pytest.approx(2 / 3)
     assert figures["return_gap"]["mean"] == pytest.approx(-1 / 3) and figures["statuses"] == {"missed": 1, "ok": 2}
     assert figures["human_success"]["n"] == 0
+
+
+def test_pick_success_is_reported_by_object_class():
+    rows = [_row(0, {}, {}, picks=(True, False, True), classes=["sphere", "sphere", "box"]),
+            _row(1, {}, {}, picks=(True, True), classes=["cylinder", "sphere"])]
+    rows[1]["primitives"].append({"actor": "human", "kind": "pick", "success": False, "item": "t", "class": "box"})
+    by_class = summarize(rows)["pick_success_by_class"]
+    assert by_class == {"box": wilson(1, 1), "cylinder": wilson(1, 1), "sphere": wilson(2, 3)}
 
 
 def test_human_success_counts_the_hands_actions_that_meant_to_move_something():

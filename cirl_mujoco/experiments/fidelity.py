@@ -7,6 +7,7 @@ seed and agents, on the abstract game. Its row records every primitive's outcome
 status with the counts it changed (read back) beside the counts it meant to change, both returns
 and both outcomes. From the rows:
 - success rate per primitive kind (pick, place, move) of the Jaco, and of the hand proxy;
+- the Jaco's pick success by object class (box, cylinder, sphere: `scene.objects`, sim/objects.py);
 - human success: the share of H's actions meant to move something (a wait is not counted) whose
   status is ok, the rate at which the hand proxy did what H chose (below 1 only where it can
   fail: `scene.human.fumble_rate`, docs/physics.md);
@@ -57,6 +58,16 @@ def bootstrap_mean(values, seed: int = 0, draws: int = 2000) -> dict:
             "high": float(np.quantile(means, 0.975)), "n": int(values.size)}
 
 
+def object_class(physical: dict, item: str | None) -> str | None:
+    """The class ("box", "cylinder", "sphere") of the item a primitive handled: as the mixed object
+    set drew it (the scene's recorded draws), else its template's, a box in every task; None for a
+    primitive without an item (a move, home, settle)."""
+    if item is None:
+        return None
+    drawn = physical.get("randomization", {}).get("draws", {}).get("objects", {})
+    return drawn[item]["shape"] if item in drawn else "box"
+
+
 def episode_row(task_name: str, overrides: dict, seed: int, robot: str, human: str, beta=None) -> dict:
     """One fidelity episode (physics and abstraction, same seed and agents) as a JSON-ready row."""
     task = registry.load(task_name, seed=seed, overrides=overrides)
@@ -75,7 +86,9 @@ def episode_row(task_name: str, overrides: dict, seed: int, robot: str, human: s
         "outcome_abstract": {k: abstract[k] for k in keys},
         "agree": all(physical[k] == abstract[k] for k in keys),
         "primitives": [
-            {"actor": p["actor"], "kind": p["kind"], "success": p["success"]} for p in physical["primitives"]
+            {"actor": p["actor"], "kind": p["kind"], "success": p["success"], "item": p["item"],
+             "class": object_class(physical, p["item"])}
+            for p in physical["primitives"]
         ],
         "actions": [{"actor": s["actor"], "status": s["status"], "effect": s["effect"], "intended": s["intended"]}
                     for s in physical["statuses"]],
@@ -94,6 +107,11 @@ def summarize(rows: list[dict], seed: int = 0) -> dict:
     primitives = {actor: {kind: wilson(sum(v), len(v)) for kind, v in kinds.items() if kind in KINDS}
                   for actor, kinds in sorted(by_actor.items())}
     robot = by_actor.get("robot", {})
+    picks_by_class: dict[str, list[bool]] = {}
+    for row in rows:
+        for p in row["primitives"]:
+            if p["actor"] == "robot" and p["kind"] == "pick":
+                picks_by_class.setdefault(p["class"], []).append(p["success"])
     actions = [a for row in rows for a in row["actions"]]
     ok = [a for a in actions if a["status"] == "ok"]
     statuses: dict[str, int] = {}
@@ -106,6 +124,7 @@ def summarize(rows: list[dict], seed: int = 0) -> dict:
         "pick_success": wilson(sum(robot.get("pick", [])), len(robot.get("pick", []))),
         "place_success": wilson(sum(robot.get("place", [])), len(robot.get("place", []))),
         "move_success": wilson(sum(robot.get("move", [])), len(robot.get("move", []))),
+        "pick_success_by_class": {cls: wilson(sum(v), len(v)) for cls, v in sorted(picks_by_class.items())},
         "primitives": primitives,
         "human_success": wilson(sum(a["status"] == "ok" for a in human), len(human)),
         "outcome_agreement": wilson(sum(row["agree"] for row in rows), len(rows)),
@@ -203,16 +222,20 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     return result
 
 
+def _rate(f: dict) -> str:
+    return "n/a" if not f["n"] else f"{f['rate']:.3f} [{f['low']:.3f}, {f['high']:.3f}] (n={f['n']})"
+
+
 def format_summary(result: dict) -> str:
     def rate(name: str) -> str:
-        f = result[name]
-        return "n/a" if not f["n"] else f"{f['rate']:.3f} [{f['low']:.3f}, {f['high']:.3f}] (n={f['n']})"
+        return _rate(result[name])
 
     gap = result["return_gap"]
     return "\n".join([
         f"fidelity of {result['task']} at level {result['level']}, {result['episodes']} episodes "
         "(95% Wilson intervals):",
         f"  pick success (Jaco):   {rate('pick_success')}",
+        *(f"    {cls + ':':<19}{_rate(f)}" for cls, f in result["pick_success_by_class"].items()),
         f"  place success (Jaco):  {rate('place_success')}",
         f"  human success (hand):  {rate('human_success')}",
         f"  outcome agreement:     {rate('outcome_agreement')}",
