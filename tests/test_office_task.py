@@ -225,3 +225,29 @@ def test_the_rounds_office_game_is_the_paper_s_when_h_plays_one_round_of_two():
     assert set(best[(theta > 0.45) & (theta < 0.55)]) == {1} and set(best[theta > 0.56]) == {2}
     with pytest.raises(cirl_mujoco.errors.UserError, match="game.human_rounds × game.items"):
         cirl_mujoco.load("office-supplies-rounds", overrides={"game": {"human_rounds": 2, "items": 2}})
+
+
+@pytest.mark.parametrize(
+    "seed, theta, robot, classes",
+    [
+        (2, 0.9, "90,0", {"cylinder", "sphere"}),  # a 392 g cylinder and a 4.7 cm, 319 g sphere
+        (7, 0.1, "0,90", {"box", "cylinder"}),  # a 4.8 x 3.3 x 5 cm box and a 6.3 cm tall cylinder
+    ],
+)
+def test_a_mixed_object_episode_is_carried_by_contact_and_counted_from_physics(seed, theta, robot, classes):
+    task = cirl_mujoco.load("office-supplies", seed=seed, overrides={"scene": {"objects": "mixed"}})
+    invariants = GraspInvariants()
+    result = task.run_episode(theta=theta, human="expert", robot="oracle", observer=invariants)
+    drawn = result["randomization"]["draws"]["objects"]
+    picked = [p["item"] for p in result["primitives"] if p["actor"] == "robot" and p["kind"] == "pick"]
+    assert {drawn[name]["shape"] for name in picked} == classes
+    assert [s["status"] for s in result["statuses"]] == ["ok", "ok"], result["statuses"]
+    assert result["steps"][1]["robot"] == robot
+    h = tuple(map(int, result["steps"][0]["human"].split(",")))
+    r = tuple(map(int, robot.split(",")))
+    assert result["counts"] == {"paperclips": h[0] + r[0], "staples": h[1] + r[1]}
+    # Held by the fingers' contacts alone, whatever the shape.
+    assert invariants.active_arm_equalities == 0
+    assert set(invariants.carry_ticks) == set(picked) and all(n > 10 for n in invariants.carry_ticks.values())
+    assert min(invariants.fewest_fingers.values()) >= 2
+    assert all(p["success"] for p in result["primitives"]) and result["max_deviation_m"] < 0.01
