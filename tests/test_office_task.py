@@ -116,6 +116,7 @@ def test_impossible_physics_fails_honestly_and_is_recorded(tmp_path, override):
         (["run", "office-supplies", "--set", "scene.items.friction=-1"], "'scene.items.friction' must be in"),
         (["run", "office-supplies", "--set", "scene.randomization.level=chaos"], "level must be one of"),
         (["run", "office-supplies", "--set", "scene.physics.timestep=-0.1"], "'scene.physics.timestep'"),
+        (["run", "office-supplies", "--set", "scene.objects=jelly"], "'scene.objects' must be one of boxes, mixed"),
         (["reproduce", "office-supplies", "--resolution", "1"], "--resolution must be ≥ 2"),
         (["reproduce", "chess"], "unknown reproduction 'chess'"),
     ],
