@@ -11,6 +11,7 @@ from cirl_mujoco.domains.office.scene import build_office_scene, default_scene_c
 from cirl_mujoco.sim.controllers import grasp_yaw
 from cirl_mujoco.sim.executor import PlanError
 from cirl_mujoco.sim.grasp_planner import (
+    LOW_PINCH,
     MAX_WIDTH,
     MIN_WIDTH,
     PALM_CLEARANCE,
@@ -54,7 +55,7 @@ def test_a_long_box_is_taken_across_its_narrow_side(size, across):
         assert grasp.opening == pytest.approx(across)
 
 
-@pytest.mark.parametrize("estimate", [ShapeEstimate("cylinder", (0.015, 0.035)), ShapeEstimate("sphere", (0.02,))])
+@pytest.mark.parametrize("estimate", [ShapeEstimate("cylinder", (0.015, 0.02)), ShapeEstimate("sphere", (0.025,))])
 def test_round_items_ignore_their_estimated_yaw_and_are_pinched_at_the_centre(estimate):
     grasps = [plan_grasp(estimate, CENTRE, item_yaw, PREFERRED) for item_yaw in (-2.0, 0.0, 0.7)]
     assert {g.yaw for g in grasps} == {PREFERRED}
@@ -62,7 +63,25 @@ def test_round_items_ignore_their_estimated_yaw_and_are_pinched_at_the_centre(es
     assert grasps[0].opening == pytest.approx(2 * estimate.size[0])
 
 
-def test_a_tall_cylinder_is_taken_below_its_top_where_the_palm_clears_it():
+@pytest.mark.parametrize("shape", ["box", "cylinder"])
+@pytest.mark.parametrize("height, lower", [(0.03, 0.0), (0.04, 0.0), (0.045, 0.005), (0.06, LOW_PINCH), (0.07, LOW_PINCH)])
+def test_tall_boxes_and_cylinders_are_pinched_below_their_centre(shape, height, lower):
+    size = (0.02, 0.015, height / 2) if shape == "box" else (0.015, height / 2)
+    centre = np.array([0.3, 0.1, height / 2])
+    grasp = plan_grasp(ShapeEstimate(shape, size), centre, 0.0, PREFERRED)
+    assert centre[2] - grasp.point[2] == pytest.approx(lower, abs=1e-12)
+    assert grasp.lift == pytest.approx(height / 2 - lower, abs=1e-12)  # the pinch's height above the bottom
+    assert np.array_equal(grasp.point[:2], centre[:2])
+
+
+def test_a_sphere_is_pinched_at_its_equator_whatever_its_size():
+    for radius in (0.0125, 0.025, 0.03):
+        centre = np.array([0.3, 0.1, radius])
+        grasp = plan_grasp(ShapeEstimate("sphere", (radius,)), centre, 0.0, PREFERRED)
+        assert np.array_equal(grasp.point, centre) and grasp.lift == radius
+
+
+def test_a_very_tall_cylinder_is_taken_below_its_top_where_the_palm_clears_it():
     half = 0.07  # 14 cm tall: pinched at its centre, its top would stand 7 cm into the hand
     centre = np.array([0.3, 0.1, half])
     grasp = plan_grasp(ShapeEstimate("cylinder", (0.015, half)), centre, 0.0, PREFERRED)

@@ -8,9 +8,12 @@ these `plan_grasp` chooses a top-down pinch with the Jaco's three fingers:
   side (either of two tool yaws; a square box any of four); an upright cylinder or a sphere is
   round about the vertical, so its estimated yaw is ignored. Of the yaws that fit, the one nearest
   the scene's preferred yaw.
-- height: the pinch site at the item's centre (a sphere's equator), but never more than
-  PALM_CLEARANCE below its top, where the palm would land on it; the place lowers the item to the
-  same height above the floor it was taken at (`GraspChoice.lift`).
+- height: the pinch site at a sphere's equator; at a box's or a cylinder's centre, lowered by as
+  much as the item is taller than REFERENCE_HEIGHT, at most LOW_PINCH (the fingertips touch up to
+  about 2 cm above the pinch site, so a tall item pinched at its centre hangs from contacts above its
+  centre of mass and can pivot out of the grip); never more than PALM_CLEARANCE below the top, where
+  the palm would land on it. The place lowers the item to the same height above the floor it was
+  taken at (`GraspChoice.lift`).
 - opening: the width the fingers must close across, which must lie within what the hand holds
   (MIN_WIDTH to MAX_WIDTH); anything else is refused with a PlanError naming the item's size, as is
   a shape the planner does not know or a size that is not positive and finite.
@@ -39,6 +42,13 @@ MIN_WIDTH, MAX_WIDTH = 0.02, 0.06
 # the knuckles and palm start about 6 cm above the pinch site (read from the Jaco's geoms), 5 mm
 # kept clear.
 PALM_CLEARANCE = 0.055
+# A tall box or cylinder is pinched below its centre by its height over REFERENCE_HEIGHT, at most
+# LOW_PINCH (m). Measured with a 5 x 4.2 x 5.4 cm, 328 g box (scripts/bench_objects.py, docs/physics.md
+# §7): held in 14 of 16 picks pinched at its centre, 16 of 16 7 mm lower, 11 of 16 7 mm higher. The
+# 4 cm office crate, at the reference height, is pinched at its centre as before (every pick of the
+# 100-episode nominal fidelity run held).
+REFERENCE_HEIGHT = 0.04
+LOW_PINCH = 0.007
 # Boxes whose horizontal sides differ by less than this (m) are square: four yaws fit.
 SQUARE_TOLERANCE = 0.002
 _GEOM_SHAPES = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
@@ -114,9 +124,14 @@ def plan_grasp(estimate: ShapeEstimate, position, item_yaw: float, preferred_yaw
     half_height = estimate.half_height()
     point = np.array(position, dtype=float)
     lift = half_height
-    if half_height > PALM_CLEARANCE:
-        # Tall: the palm would land on the top; take it PALM_CLEARANCE below the top instead.
-        lift = 2.0 * half_height - PALM_CLEARANCE
-        point[2] += lift - half_height
-        rule += ", below the top (tall)"
+    lower = 0.0 if estimate.shape == "sphere" else min(max(2.0 * half_height - REFERENCE_HEIGHT, 0.0), LOW_PINCH)
+    if half_height + lower > PALM_CLEARANCE:
+        # Very tall: the palm would land on the top; take it PALM_CLEARANCE below the top instead.
+        lower = PALM_CLEARANCE - half_height
+        rule += ", below the top (the palm clears it)"
+    elif lower > 0.0:
+        rule += f", {lower * 1000:.0f} mm below the centre (tall)"
+    if lower != 0.0:
+        lift = half_height - lower
+        point[2] -= lower
     return GraspChoice(point=point, yaw=yaw, lift=lift, opening=width, rule=rule)

@@ -1,0 +1,62 @@
+"""Picks and places one object of a given class, size and mass in the office scene, over seeds.
+
+`python scripts/bench_objects.py --shape sphere --size 0.02 --mass 0.1 --seeds 5 [--level hard]`
+builds the office scene with `scene.objects = "mixed"` at each seed, but with every one of R's
+crates replaced by the object given (MuJoCo size: box half extents x y z, cylinder radius and half
+height, sphere radius; mass in kg), and runs R's (90, 0): two picks and places, grasps chosen by
+sim/grasp_planner.py from the object's geom. Prints the statuses. For measuring the sizes the
+planner accepts (docs/physics.md); the objects the mixed set draws come from sim/objects.py.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import cirl_mujoco.domains.office.scene as office  # noqa: E402
+from cirl_mujoco.sim.executor import Executor, PlanError  # noqa: E402
+from cirl_mujoco.sim.objects import ObjectDraw  # noqa: E402
+from cirl_mujoco.sim.randomization import Perception, Ranges, stream  # noqa: E402
+
+
+def trial(draw: ObjectDraw, seed: int, level: str) -> str:
+    config = office.default_scene_config()
+    config["objects"] = "mixed"
+    config["randomization"]["level"] = level
+    names = [e["name"] for e in config["layout"]["items"] if e["owner"] == "robot"]
+    real = office.draw_objects
+    office.draw_objects = lambda seed, names_: {name: draw for name in names}
+    try:
+        scene = office.build_office_scene(config, seed)
+    finally:
+        office.draw_objects = real
+    seen = Perception(scene, Ranges.of(config["randomization"]), stream(seed, "perception"))
+    try:
+        plan = office.robot_plan(scene, (90, 0), seen)
+    except PlanError as err:
+        return f"refused ({err})"
+    result = Executor(scene).run(plan)
+    return result.status if result.status == "ok" else f"{result.status} ({result.detail[:80]})"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--shape", choices=("box", "cylinder", "sphere"), required=True)
+    parser.add_argument("--size", type=float, nargs="+", required=True)
+    parser.add_argument("--mass", type=float, required=True)
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--level", default="nominal", choices=("none", "nominal", "hard"))
+    args = parser.parse_args(argv)
+    draw = ObjectDraw(args.shape, tuple(args.size), args.mass)
+    statuses = [trial(draw, seed, args.level) for seed in range(args.seeds)]
+    ok = sum(s == "ok" for s in statuses)
+    print(f"{args.shape} {args.size} {args.mass} kg, {args.level}: {ok}/{len(statuses)} actions ok "
+          f"(two picks each); {[s for s in statuses if s != 'ok']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
