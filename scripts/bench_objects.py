@@ -4,13 +4,16 @@
 builds the office scene with `scene.objects = "mixed"` at each seed, but with every one of R's
 crates replaced by the object given (MuJoCo size: box half extents x y z, cylinder radius and half
 height, sphere radius; mass in kg), and runs R's (90, 0): two picks and places, grasps chosen by
-sim/grasp_planner.py from the object's geom. Prints the statuses. For measuring the sizes the
-planner accepts (docs/physics.md); the objects the mixed set draws come from sim/objects.py.
+sim/grasp_planner.py from the object's geom. Prints the statuses. `--pinch-offset M` moves every
+chosen pinch point M metres up (negative: down) from where the planner put it, for measuring the
+planner's height rule. For measuring the sizes and heights the planner uses (docs/physics.md §7);
+the objects the mixed set draws come from sim/objects.py.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 
@@ -18,11 +21,24 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import cirl_mujoco.domains.office.scene as office  # noqa: E402
 from cirl_mujoco.sim.executor import Executor, PlanError  # noqa: E402
+from cirl_mujoco.sim.grasp_planner import plan_grasp  # noqa: E402
 from cirl_mujoco.sim.objects import ObjectDraw  # noqa: E402
 from cirl_mujoco.sim.randomization import Perception, Ranges, stream  # noqa: E402
 
 
-def trial(draw: ObjectDraw, seed: int, level: str) -> str:
+def _offset_planner(offset: float):
+    """The planner's grasps with the pinch point `offset` m higher (the place follows: lift too)."""
+
+    def plan(estimate, position, item_yaw, preferred):
+        grasp = plan_grasp(estimate, position, item_yaw, preferred)
+        point = grasp.point.copy()
+        point[2] += offset
+        return dataclasses.replace(grasp, point=point, lift=grasp.lift + offset)
+
+    return plan
+
+
+def trial(draw: ObjectDraw, seed: int, level: str, offset: float) -> str:
     config = office.default_scene_config()
     config["objects"] = "mixed"
     config["randomization"]["level"] = level
@@ -34,10 +50,13 @@ def trial(draw: ObjectDraw, seed: int, level: str) -> str:
     finally:
         office.draw_objects = real
     seen = Perception(scene, Ranges.of(config["randomization"]), stream(seed, "perception"))
+    office.plan_grasp = _offset_planner(offset)
     try:
         plan = office.robot_plan(scene, (90, 0), seen)
     except PlanError as err:
         return f"refused ({err})"
+    finally:
+        office.plan_grasp = plan_grasp
     result = Executor(scene).run(plan)
     return result.status if result.status == "ok" else f"{result.status} ({result.detail[:80]})"
 
@@ -49,12 +68,13 @@ def main(argv=None) -> int:
     parser.add_argument("--mass", type=float, required=True)
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--level", default="nominal", choices=("none", "nominal", "hard"))
+    parser.add_argument("--pinch-offset", type=float, default=0.0)
     args = parser.parse_args(argv)
     draw = ObjectDraw(args.shape, tuple(args.size), args.mass)
-    statuses = [trial(draw, seed, args.level) for seed in range(args.seeds)]
+    statuses = [trial(draw, seed, args.level, args.pinch_offset) for seed in range(args.seeds)]
     ok = sum(s == "ok" for s in statuses)
-    print(f"{args.shape} {args.size} {args.mass} kg, {args.level}: {ok}/{len(statuses)} actions ok "
-          f"(two picks each); {[s for s in statuses if s != 'ok']}")
+    print(f"{args.shape} {args.size} {args.mass} kg, {args.level}, pinch offset {args.pinch_offset} m: "
+          f"{ok}/{len(statuses)} actions ok (two picks each); {[s for s in statuses if s != 'ok']}")
     return 0
 
 

@@ -34,9 +34,10 @@ from cirl_mujoco.sim.controllers import grasp_yaw
 from cirl_mujoco.sim.executor import PlanError
 from cirl_mujoco.sim.scene import SHAPES, Item, Scene
 
-# Widths (m) across which the fingers close and hold, measured in the office scene (3 of 3 picks
-# placed at each end, boxes and spheres: docs/physics.md): from 2 cm (fingers near their 1.35 rad
-# limit) to 6 cm (the open hand's aperture).
+# Widths (m) across which the fingers close and hold, measured in the office scene
+# (scripts/bench_objects.py, docs/physics.md §7): from 2 cm (fingers near their 1.35 rad limit; 4 of
+# 5 box actions and 5 of 5 sphere actions ok) to 6 cm (the open hand's aperture; 4 of 5 box and 5
+# of 5 sphere actions ok). The mixed object set stays within 2.5–5 cm.
 MIN_WIDTH, MAX_WIDTH = 0.02, 0.06
 # Distance (m) from the pinch site up to the lowest part of the hand above it between the fingers:
 # the knuckles and palm start about 6 cm above the pinch site (read from the Jaco's geoms), 5 mm
@@ -44,9 +45,8 @@ MIN_WIDTH, MAX_WIDTH = 0.02, 0.06
 PALM_CLEARANCE = 0.055
 # A tall box or cylinder is pinched below its centre by its height over REFERENCE_HEIGHT, at most
 # LOW_PINCH (m). Measured with a 5 x 4.2 x 5.4 cm, 328 g box (scripts/bench_objects.py, docs/physics.md
-# §7): held in 14 of 16 picks pinched at its centre, 16 of 16 7 mm lower, 11 of 16 7 mm higher. The
-# 4 cm office crate, at the reference height, is pinched at its centre as before (every pick of the
-# 100-episode nominal fidelity run held).
+# §7): 12 of 16 actions ok pinched at its centre or 7 mm higher, 16 of 16 7 mm lower. The 4 cm office
+# crate, at the reference height, is pinched at its centre as before.
 REFERENCE_HEIGHT = 0.04
 LOW_PINCH = 0.007
 # Boxes whose horizontal sides differ by less than this (m) are square: four yaws fit.
