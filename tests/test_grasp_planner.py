@@ -64,7 +64,9 @@ def test_round_items_ignore_their_estimated_yaw_and_are_pinched_at_the_centre(es
 
 
 @pytest.mark.parametrize("shape", ["box", "cylinder"])
-@pytest.mark.parametrize("height, lower", [(0.03, 0.0), (0.04, 0.0), (0.045, 0.005), (0.06, LOW_PINCH), (0.07, LOW_PINCH)])
+@pytest.mark.parametrize(
+    "height, lower", [(0.03, 0.0), (0.04, 0.0), (0.045, 0.005), (0.06, LOW_PINCH), (0.07, LOW_PINCH)]
+)
 def test_tall_boxes_and_cylinders_are_pinched_below_their_centre(shape, height, lower):
     size = (0.02, 0.015, height / 2) if shape == "box" else (0.015, height / 2)
     centre = np.array([0.3, 0.1, height / 2])

@@ -86,7 +86,8 @@ def check_scene(scene: dict, where: str) -> None:
         require(0 < tilt < 90, where, "scene.readback.upright_tilt_deg", f"must lie in (0, 90) degrees, got {tilt}")
     if "objects" in scene:
         chosen = scene["objects"]
-        require(chosen in OBJECT_SETS, where, "scene.objects", f"must be one of {', '.join(OBJECT_SETS)}, got '{chosen}'")
+        message = f"must be one of {', '.join(OBJECT_SETS)}, got '{chosen}'"
+        require(chosen in OBJECT_SETS, where, "scene.objects", message)
     items = scene.get("items")
     if items is None:
         return
