@@ -230,7 +230,7 @@ class Item:
     dof_adr: int
     half_size: np.ndarray
     geoms: tuple[int, ...]
-    shell_geom: int = -1
+    shell_geom: int
 
     @property
     def half_height(self) -> float:
@@ -473,7 +473,10 @@ def _add_items(root: mjcf.RootElement, items: list[ItemSpec]) -> dict[str, np.nd
                 geom.friction = [spec.friction, 0.005, 0.0001]
                 geom.solref = list(ITEM_SOLREF)
                 geom.solimp = list(ITEM_SOLIMP)
-        half = _HALF_EXTENTS[shell.type or "sphere"](shell.size)
+        shape = shell.type or "sphere"  # MJCF's default geom type
+        if shape not in _HALF_EXTENTS:
+            raise ValueError(f"item '{spec.name}': its shell must be one of {', '.join(SHAPES)}, got a {shape}")
+        half = _HALF_EXTENTS[shape](shell.size)
         frame = root.attach(model)
         frame.pos = [spec.xy[0], spec.xy[1], spec.base_z + half[2]]
         frame.quat = yaw_quat(spec.yaw)
