@@ -72,6 +72,7 @@ def test_fidelity_runs_resumes_and_reports_every_figure(tmp_path, capsys):
     for key in ("pick_success", "human_success", "outcome_agreement", "ok_but_wrong"):
         assert set(first[key]) == {"rate", "low", "high", "n"}
     assert first["ok_but_wrong"]["rate"] == 0.0 and first["episodes"] == 2 and first["level"] == "hard"
+    assert first["pick_success_by_class"] == {"box": first["pick_success"]}  # the kitchen's units are boxes
     assert {"mean", "low", "high", "n"} <= set(first["return_gap"])
     assert (out / "fidelity.png").stat().st_size > 0
     assert first["config"]["overrides"] == {"scene": {"randomization": {"level": "hard"}}}
