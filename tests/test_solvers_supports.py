@@ -2,9 +2,11 @@
 
 import numpy as np
 import pytest
+from solver_brute_force import random_game
+from threadpoolctl import threadpool_info, threadpool_limits
 
-from cirl_mujoco.core import CIRLGame
-from cirl_mujoco.core.solvers import supports
+from cirl_mujoco.core import CIRLGame, solve
+from cirl_mujoco.core.solvers import generalized, supports
 from cirl_mujoco.core.solvers.alpha import distinct
 from cirl_mujoco.core.solvers.supports import SupportPoints, convolve, unpack
 
@@ -60,3 +62,23 @@ def test_distinct_is_exact_and_maps_every_row():
     np.testing.assert_array_equal(rows[first][position], rows)
     assert first.size == 50 + 1 + 5  # copies merged, -0.0 and 0.0 merged, a 1e-15 shift kept apart
     np.testing.assert_array_equal(distinct(rows), first)
+
+
+def _blas_threads() -> set[int]:
+    return {pool["num_threads"] for pool in threadpool_info() if pool["user_api"] == "blas"}
+
+
+def test_the_support_solve_runs_blas_on_one_thread_and_gives_the_caller_its_threads_back(monkeypatch):
+    seen = []
+    backup = generalized.SupportBackup.__call__
+
+    def spy(self, s, after):
+        seen.append(_blas_threads())
+        return backup(self, s, after)
+
+    monkeypatch.setattr(generalized.SupportBackup, "__call__", spy)
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = _blas_threads()
+        solve(random_game(0), "generalized", beliefs="reachable")
+        assert _blas_threads() == before == {2}
+    assert seen and all(threads == {1} for threads in seen)

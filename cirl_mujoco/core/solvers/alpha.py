@@ -110,15 +110,17 @@ def cross_sum(
 
 
 def distinct(vectors: np.ndarray, inverse: bool = False):
-    """Indices (ascending) of the first occurrence of each distinct row: exact, no tolerance; with
-    `inverse`, also each row's position among them.
+    """Indices (ascending) of the first occurrence of each distinct row of a float64 or int64 array:
+    exact, no tolerance; with `inverse`, also each row's position among them.
 
     Rows are grouped by an exact integer hash of their bits, then compared in full, which is several
     times faster than np.unique(axis=0) on large sets. Two rows that collide in the hash may leave a
     copy of a third unmerged; a surplus copy of a vector changes no value, so that is harmless.
     """
     n = vectors.shape[0]
-    bits = np.ascontiguousarray(vectors + 0.0).view(np.uint64)  # + 0.0 turns -0.0 into 0.0
+    if vectors.dtype.kind == "f":
+        vectors = vectors + 0.0  # turns -0.0 into 0.0
+    bits = np.ascontiguousarray(vectors).view(np.uint64)
     key = (bits * _multipliers(bits.shape[1])).sum(axis=1)  # wraps around modulo 2^64, exactly
     order = np.argsort(key, kind="stable")
     rows, keys = vectors[order], key[order]

@@ -32,6 +32,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from cirl_mujoco.core.game import CIRLGame
 from cirl_mujoco.core.solvers.alpha import AlphaSet, Observations, cross_sum, distinct
@@ -39,33 +40,47 @@ from cirl_mujoco.core.solvers.supports import SupportPoints, convolve, unpack
 
 
 class SupportBackup:
-    """Γ_t(s) as the best plan at every support point, by convolution over subsets of Θ."""
+    """Γ_t(s) as the best plan at every support point, by convolution over subsets of Θ.
+
+    Its BLAS products are matrix-vector products over the subsets (2^m × |Θ| by |Θ|), too small for
+    threads to help and slowed by them when the cores are busy: one 2^15 × 15 product took 18.6 ms on
+    two threads with both cores loaded against 1.6 ms on one (1.7 ms against 0.6 ms idle). So a solve
+    runs inside `one_blas_thread()`.
+    """
 
     def __init__(self, game: CIRLGame, points: SupportPoints):
         self.game, self.points = game, points
         self.obs = Observations(game.transition)
 
     def __call__(self, s: int, after: dict[int, AlphaSet]) -> AlphaSet:
-        game, k = self.game, self.game.num_theta
+        game = self.game
         width = self.obs.width(s)
-        rows = []
+        robot, follow, plans = [], [], {}
         for r, weights in enumerate(self.points.weights):
             splits = [self._split(s, a_r, after, r, weights) for a_r in range(game.num_robot_actions)]
             winner = np.argmax([table for table, _ in splits], axis=0)  # first robot action on ties
-            vectors, actions = np.zeros((winner.size, k)), np.zeros((winner.size, k), dtype=np.int64)
-            follow = np.full((winner.size, width), -1, dtype=np.int64)
+            columns = np.full((winner.size, width), -1, dtype=np.int64)
             for a_r, (_, plan) in enumerate(splits):
                 us = np.flatnonzero(winner[1:] == a_r) + 1  # U = ∅ (row 0) holds no belief
                 if us.size:
-                    vectors[us], actions[us], follow[us, : plan.width] = self._rebuild(s, a_r, after, r, plan, us)
-            rows.append((vectors[1:], winner[1:], actions[1:], follow[1:]))
-        vectors, robot, actions, follow = (np.concatenate(part) for part in zip(*rows, strict=True))
+                    columns[us, : plan.width] = self._continuations(s, a_r, after, r, plan, us)
+                    plans.setdefault(a_r, plan)  # its fixed Q and stages do not depend on the root
+            robot.append(winner[1:])
+            follow.append(columns[1:])
+        robot, follow = np.concatenate(robot), np.concatenate(follow)
+        # A plan's vector is a function of its robot action and continuations, and the subsets share
+        # few plans (at |Θ| = 16 a state's 65,535 subsets hold 128 distinct plans on average, 8,473 at
+        # most): build each distinct plan once, then merge the plans whose vectors coincide.
+        plan_rows, plan_of = distinct(np.column_stack([robot, follow]), inverse=True)
+        vectors, actions = self._vectors(s, after, plans, robot[plan_rows], follow[plan_rows])
         pick, position = distinct(vectors, inverse=True)
+        keep = plan_rows[pick]
         best_at = np.zeros(self.points.offsets[-1], dtype=np.int64)
-        for r in range(len(rows)):
+        at = position[plan_of]
+        for r in range(len(self.points.weights)):
             lo, hi = self.points.offsets[r], self.points.offsets[r + 1]
-            best_at[lo + 1 : hi] = position[lo - r : hi - r - 1]
-        return AlphaSet(vectors[pick], robot[pick], np.eye(game.num_human_actions)[actions[pick]], follow[pick],
+            best_at[lo + 1 : hi] = at[lo - r : hi - r - 1]
+        return AlphaSet(vectors[pick], robot[keep], np.eye(game.num_human_actions)[actions[pick]], follow[keep],
                         best_at)
 
     def _split(self, s, a_r, after, r, weights) -> tuple[np.ndarray, _Split]:
@@ -103,35 +118,54 @@ class SupportBackup:
             splits.append(split)
         return table, _Split(stages, fixed, splits, int(offsets[-1]))
 
-    def _rebuild(self, s, a_r, after, r, plan: _Split, us: np.ndarray):
-        """The vectors, human actions and continuations of the best split's plan at the subsets `us`.
+    def _continuations(self, s, a_r, after, r, plan: _Split, us: np.ndarray) -> np.ndarray:
+        """The continuation columns of the best split's plan at each subset of `us` [len(us), width].
 
-        The human of type θ plays its best action under the plan's continuations (for θ in U that is
-        the action the split gave it, or one as good); an action no θ of U takes continues with the
-        best vector at U.
+        After a_H the plan continues with the best vector at the successor for the set S_a of θ in U
+        the split gave a_H; an action no θ of U takes continues with the best vector at U. The fixed
+        actions' successors hold one vector, index 0.
+        """
+        succ, offsets = self.obs.successors(s, a_r)
+        parts = unpack(plan.splits, us)
+        follow = np.zeros((us.size, plan.width), dtype=np.int64)
+        size = self.points.weights[r].shape[0]
+        for j, a_h in enumerate(plan.stages):
+            where = np.where(parts[j] == 0, us, parts[j])
+            for i, n in enumerate(succ[a_h]):
+                follow[:, offsets[a_h] + i] = _best(after[int(n)], self.points, r, size)[where]
+        return follow
+
+    def _vectors(self, s, after, plans: dict[int, _Split], robot: np.ndarray, follow: np.ndarray):
+        """The vectors and per-θ human actions of the plans (robot[i], follow[i]).
+
+        The human of type θ plays its best action under the plan's continuations (first on ties).
         """
         game = self.game
         T, R, gamma = game.transition, game.reward, game.discount
-        succ, offsets = self.obs.successors(s, a_r)
-        parts = unpack(plan.splits, us)
-        q = np.empty((game.num_human_actions, us.size, game.num_theta))
-        follow = np.zeros((us.size, plan.width), dtype=np.int64)
-        for a_h in range(game.num_human_actions):
-            if a_h in plan.fixed:
-                q[a_h] = plan.fixed[a_h]
-                continue
-            part = parts[plan.stages.index(a_h)]
-            where = np.where(part == 0, us, part)
-            q[a_h] = R[s, a_h, a_r]
-            for i, n in enumerate(succ[a_h]):
-                pick = _best(after[int(n)], self.points, r, self.points.weights[r].shape[0])[where]
-                q[a_h] += gamma * T[s, a_h, a_r, n] * after[int(n)].vectors[pick]
-                follow[:, offsets[a_h] + i] = pick
-        vectors, actions = q[0], np.zeros((us.size, game.num_theta), dtype=np.int64)
-        for a_h in range(1, game.num_human_actions):  # per-θ max and first argmax (numpy's argmax over a
-            better = q[a_h] > vectors  # leading axis is several times slower than this)
-            vectors[better], actions[better] = q[a_h][better], a_h
-        return vectors, actions, follow
+        vectors = np.empty((robot.size, game.num_theta))
+        actions = np.empty((robot.size, game.num_theta), dtype=np.int64)
+        for a_r, plan in plans.items():
+            rows = np.flatnonzero(robot == a_r)
+            succ, offsets = self.obs.successors(s, a_r)
+            q = np.empty((game.num_human_actions, rows.size, game.num_theta))
+            for a_h in range(game.num_human_actions):
+                if a_h in plan.fixed:
+                    q[a_h] = plan.fixed[a_h]
+                    continue
+                q[a_h] = R[s, a_h, a_r]
+                for i, n in enumerate(succ[a_h]):
+                    q[a_h] += gamma * T[s, a_h, a_r, n] * after[int(n)].vectors[follow[rows, offsets[a_h] + i]]
+            best, chosen = q[0], np.zeros((rows.size, game.num_theta), dtype=np.int64)
+            for a_h in range(1, game.num_human_actions):  # per-θ max and first argmax (numpy's argmax over
+                better = q[a_h] > best  # a leading axis is several times slower than this)
+                best[better], chosen[better] = q[a_h][better], a_h
+            vectors[rows], actions[rows] = best, chosen
+        return vectors, actions
+
+
+def one_blas_thread():
+    """A context that runs BLAS on one thread and restores the caller's thread counts on exit."""
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ out-of-range value is a one-line UserError, not a crash minutes into a solve.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
@@ -81,7 +82,9 @@ def solve(
 
     start = time.perf_counter()
     backup, stats, pruner = _backup(game, method, human, beta, options)
-    sets = backward_induction(game, backup)
+    one_thread = isinstance(backup, generalized.SupportBackup)  # its products are small (generalized.py)
+    with generalized.one_blas_thread() if one_thread else contextlib.nullcontext():
+        sets = backward_induction(game, backup)
     value = initial_value(game, sets[0])
     if method == "point-based":
         bound = full_information_bound(game)
