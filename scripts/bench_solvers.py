@@ -15,10 +15,11 @@ says when each starts, and another every 15 s while it runs):
   office      the office-supply game solved as a general game (|Θ| = 101: the envelope path)
 Ratios are between solves of the same run; the machine and package versions go into the JSON.
 
-    .venv/bin/python scripts/bench_solvers.py [--json PATH] [--full]
+    .venv/bin/python scripts/bench_solvers.py [--json PATH] [--full] [--sections curve,stochastic,...]
 
 The default run takes about twenty minutes, most of it the slow baselines running out of time; --full
-runs naive to |Θ| = 7, gives the slow baselines ten minutes each, and solves five stochastic games.
+runs naive to |Θ| = 7, gives the slow baselines ten minutes each, and solves five stochastic games;
+--sections runs only the sections named (the floors need them all).
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ MEMORY_LIMIT = 8 * 2**30
 HEARTBEAT_S = 15.0
 STOCHASTIC = {"states": 3, "human_actions": 2, "robot_actions": 3, "theta": 4, "horizon": 4, "discount": 0.9}
 # label: (method, options); "envelope" is the generalized update pruned to the whole upper envelope
+SECTIONS = ("sweep", "curve", "pomdp-py", "stochastic", "specs", "boltzmann", "office")
 METHODS = {
     "generalized": ("generalized", {}),
     "envelope": ("generalized", {"beliefs": "all"}),
@@ -209,11 +211,16 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", metavar="PATH", help="write the figures here")
     parser.add_argument("--full", action="store_true", help="naive to |Θ| = 7, 10 minutes for slow baselines")
+    parser.add_argument("--sections", default=",".join(SECTIONS), help=f"comma-separated, of {', '.join(SECTIONS)}")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
         print(json.dumps(worker(json.loads(args.worker))))
         return 0
+    run = args.sections.split(",")
+    unknown = sorted(set(run) - set(SECTIONS))
+    if unknown:
+        parser.error(f"unknown section(s) {', '.join(unknown)} (known: {', '.join(SECTIONS)})")
 
     from cirl_mujoco.domains.chef_world_game import random_recipes
     from cirl_mujoco.experiments.office_general import compare, format_table
@@ -223,46 +230,56 @@ def main(argv=None) -> int:
     limits = {"default": 60.0, "naive": slow, "envelope": slow, "pomdp-py": 120.0}
     sections: dict = {"sweep": [], "curve": [], "pomdp_py": [], "stochastic": [], "specs": {}, "boltzmann": {}}
 
-    print("sweep: 3 ingredients, recipes of 3 units, horizon 6", flush=True)
-    for k in range(2, 11):
+    if "sweep" in run:
+        print("sweep: 3 ingredients, recipes of 3 units, horizon 6", flush=True)
+    for k in range(2, 11) if "sweep" in run else ():
         labels = ["generalized", "envelope", "pomdp-py"] + (["naive"] if k <= (7 if args.full else 5) else [])
         sections["sweep"].append(measure(chef_spec(random_recipes(3, k, 3, seed=0), 6), labels, limits, f"|Θ|={k}"))
 
-    print("curve: 4 ingredients, recipes of 3 units, horizon 6", flush=True)
+    if "curve" in run:
+        print("curve: 4 ingredients, recipes of 3 units, horizon 6", flush=True)
     envelope_finishes = True
-    for k in range(8, 17):
+    for k in range(8, 17) if "curve" in run else ():
         labels = ["generalized"] + (["envelope"] if envelope_finishes else [])
         row = measure(chef_spec(random_recipes(4, k, 3, seed=0), 6), labels, limits, f"|Θ|={k}")
         envelope_finishes = "envelope" in row["seconds"]
         sections["curve"].append(row)
 
-    print("pomdp-py's reach: one-unit recipes, horizon 1", flush=True)
-    for n in (2, 3, 4):
+    if "pomdp-py" in run:
+        print("pomdp-py's reach: one-unit recipes, horizon 1", flush=True)
+    for n in (2, 3, 4) if "pomdp-py" in run else ():
         recipes = [[int(i == j) for i in range(n)] for j in range(n)]
         sections["pomdp_py"].append(
             measure(chef_spec(recipes, 1), ["generalized", "naive", "pomdp-py"], limits, f"{n} ingredients")
         )
 
-    print("stochastic: 3 states, |A_H| = 2, |A_R| = 3, |Θ| = 4, horizon 4, γ = 0.9", flush=True)
-    for seed in range(5 if args.full else 2):
+    if "stochastic" in run:
+        print("stochastic: 3 states, |A_H| = 2, |A_R| = 3, |Θ| = 4, horizon 4, γ = 0.9", flush=True)
+    for seed in range(5 if args.full else 2) if "stochastic" in run else ():
         labels = ["generalized", "naive", "point-based", "envelope"]
         sections["stochastic"].append(measure({"kind": "stochastic", "seed": seed}, labels, limits, f"seed {seed}"))
 
-    print("specs: every chef-world task", flush=True)
-    for name in ("chef-world-small", "chef-world", "chef-world-large", "chef-world-shared", "chef-world-malik"):
+    if "specs" in run:
+        print("specs: every chef-world task", flush=True)
+    for name in ("chef-world-small", "chef-world", "chef-world-large", "chef-world-shared", "chef-world-malik") \
+            if "specs" in run else ():
         spec = {"kind": "task", "name": name}
         sections["specs"][name] = measure(spec, ["generalized", "point-based", "naive"], limits, name)
 
-    print("boltzmann: β = 5", flush=True)
-    for name in ("chef-world-small", "chef-world", "chef-world-shared", "chef-world-malik"):
+    if "boltzmann" in run:
+        print("boltzmann: β = 5", flush=True)
+    for name in ("chef-world-small", "chef-world", "chef-world-shared", "chef-world-malik") \
+            if "boltzmann" in run else ():
         spec = {"kind": "task", "name": name}  # exact refuses all but the smallest, and says why
         sections["boltzmann"][name] = measure(spec, ["generalized", "point-based"], limits, name, "boltzmann", 5.0)
 
-    office = compare(101)
-    print(format_table(office))
+    office = compare(101) if "office" in run else None
+    if office is not None:
+        print(format_table(office))
     result = {
         **sections,
-        "floors": floors(sections),
+        "sections_run": run,
+        "floors": floors(sections) if set(run) == set(SECTIONS) else {},
         "office": office,
         "limits_s": limits,
         "machine": {"platform": platform.platform(), "processor": platform.processor() or platform.machine()},

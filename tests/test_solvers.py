@@ -1,6 +1,7 @@
 """The coordination-POMDP solvers for a rational human, against each other and against brute force."""
 
 import dataclasses
+import time
 
 import numpy as np
 import pytest
@@ -8,8 +9,9 @@ from hypothesis import HealthCheck, given, settings
 from solver_brute_force import brute_force_value, policy_return, random_game, small_games
 
 from cirl_mujoco.core import Belief, CIRLGame, ImpossibleObservationError, solve
+from cirl_mujoco.core.solvers import pruning
 from cirl_mujoco.core.solvers.bounds import full_information_bound
-from cirl_mujoco.core.solvers.pruning import EnvelopePruner, PointPruner
+from cirl_mujoco.core.solvers.pruning import EnvelopePruner, EnvelopeTooLarge, PointPruner
 from cirl_mujoco.domains.chef_world_game import chef_world
 from cirl_mujoco.errors import UnknownNameError, UserError
 
@@ -73,6 +75,35 @@ def test_stochastic_game_that_was_pathologically_slow(seed):
     supports = np.vstack([_restrictions(game.initial[s]) for s in range(game.num_states)])
     assert solve(game, "point-based", points=supports).value == pytest.approx(exact.value, abs=1e-12)
     assert solve(game, "point-based", points=8).value < exact.value - 1e-6  # the few points miss some
+
+
+def test_the_envelope_refuses_the_pathological_game_quickly_with_what_solves_it():
+    """The envelope path did not finish this game in 395 s; it now stops at the first step it cannot
+    prune in about a minute, seconds into the solve, and says what solves the game instead."""
+    game = random_game(0, n_s=3, n_h=2, n_r=3, k=4, horizon=4)
+    start = time.perf_counter()
+    with pytest.raises(UserError, match=r"^the LP envelope \(beliefs='all'\) cannot finish in about a minute: "
+                                        r"one step leaves 2,246 candidate vectors .*; beliefs='reachable' solves "
+                                        r"it exactly over its 45 reachable beliefs$"):
+        solve(game, "generalized", beliefs="all")
+    assert time.perf_counter() - start < 30  # 5.5 s at load 3 on 2 cores, 11.6 s at load 7
+
+
+def test_the_envelope_still_solves_the_pathological_game_at_a_shorter_horizon():
+    game = random_game(0, n_s=3, n_h=2, n_r=3, k=4, horizon=2)
+    envelope = solve(game, "generalized", beliefs="all")
+    assert envelope.stats["beliefs"] == "all" and envelope.stats["lp_calls"] > 0
+    assert envelope.value == pytest.approx(solve(game, "generalized").value, abs=1e-12)
+
+
+def test_the_envelope_refuses_a_step_too_big_to_prune_before_pruning_it():
+    too_many = np.random.default_rng(0).random((pruning.MAX_DISTINCT + 1, 3))
+    start = time.perf_counter()
+    with pytest.raises(EnvelopeTooLarge, match=r"35,001 distinct candidate vectors to prune \(at most 35,000\)"):
+        EnvelopePruner(1.0).prune(too_many)
+    assert time.perf_counter() - start < 5  # the pairwise test alone would take about a minute
+    with pytest.raises(EnvelopeTooLarge, match=r"would build 10,000,000 candidate vectors of 3 numbers"):
+        EnvelopePruner(1.0).admit(10_000_000, 3)
 
 
 def _restrictions(weights):

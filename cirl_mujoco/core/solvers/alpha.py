@@ -92,15 +92,18 @@ class Observations:
 
 
 def cross_sum(
-    base: np.ndarray, follow: np.ndarray, terms: list[tuple[int, np.ndarray]], prune
+    base: np.ndarray, follow: np.ndarray, terms: list[tuple[int, np.ndarray]], prune, admit=None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Every sum base_i + Σ_j term_j[c_j] with its continuation choices: follow[:, column_j] = c_j.
 
     base [n, K] with follow [n, M]; terms: (column, vectors [n_j, K]) to add one after another.
-    `prune(vectors) -> kept indices` runs after each addition (exact de-duplication when None).
+    `prune(vectors) -> kept indices` runs after each addition (exact de-duplication when None);
+    `admit(rows)`, when given, runs before each addition builds its rows (it may refuse them).
     """
     for column, term in terms:
         n, m = base.shape[0], term.shape[0]
+        if admit is not None:
+            admit(n * m)
         base = (base[:, None, :] + term[None, :, :]).reshape(n * m, -1)
         follow = np.repeat(follow, m, axis=0)
         follow[:, column] = np.tile(np.arange(m), n)

@@ -215,11 +215,12 @@ def envelope_backup(game: CIRLGame, s: int, after: dict[int, AlphaSet], pruner, 
         vectors = follow = actions = None
         for a_h in range(n_h):
             g, f = _successor_sum(R[s, a_h, a_r], T[s, a_h, a_r], gamma, after, succ[a_h], offsets[a_h], width,
-                                  pruner.prune)
+                                  pruner)
             if vectors is None:
                 vectors, follow, actions = g, f, np.full(g.shape, a_h)
                 continue
             n, m = vectors.shape[0], g.shape[0]
+            pruner.admit(n * m, k)
             actions = np.where(g[None, :, :] > vectors[:, None, :], a_h, actions[:, None, :]).reshape(-1, k)
             vectors = np.maximum(vectors[:, None, :], g[None, :, :]).reshape(-1, k)
             follow = np.maximum(follow[:, None, :], f[None, :, :]).reshape(n * m, width)
@@ -230,7 +231,7 @@ def envelope_backup(game: CIRLGame, s: int, after: dict[int, AlphaSet], pruner, 
     return union.take(pruner.prune(union.vectors))
 
 
-def _successor_sum(reward, row, gamma, after, successors, first_column, width, prune):
+def _successor_sum(reward, row, gamma, after, successors, first_column, width, pruner):
     """{r + γ Σ_s' T(s') α_s' : α_s' ∈ Γ(s')} with each vector's continuation per s'. The first
     successor needs no pruning: a positive scaling plus a constant keeps an envelope."""
     follow = np.full((1, width), -1, dtype=np.int64)
@@ -241,4 +242,4 @@ def _successor_sum(reward, row, gamma, after, successors, first_column, width, p
     follow = np.repeat(follow, base.shape[0], axis=0)
     follow[:, first_column] = np.arange(base.shape[0])
     terms = [(first_column + i, gamma * row[int(n)] * after[int(n)].vectors) for i, n in enumerate(successors)]
-    return cross_sum(base, follow, terms[1:], prune)
+    return cross_sum(base, follow, terms[1:], pruner.prune, lambda rows: pruner.admit(rows, reward.size))

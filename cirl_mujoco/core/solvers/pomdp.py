@@ -24,7 +24,7 @@ from cirl_mujoco.core.solvers import boltzmann, generalized, naive, point_based
 from cirl_mujoco.core.solvers.alpha import Observations
 from cirl_mujoco.core.solvers.bounds import full_information_bound
 from cirl_mujoco.core.solvers.induction import backward_induction, initial_value
-from cirl_mujoco.core.solvers.pruning import EnvelopePruner, PointPruner, value_scale
+from cirl_mujoco.core.solvers.pruning import EnvelopePruner, EnvelopeTooLarge, PointPruner, value_scale
 from cirl_mujoco.core.solvers.result import AlphaPolicy, SolveResult
 from cirl_mujoco.core.solvers.supports import MAX_POINTS, SupportPoints
 from cirl_mujoco.errors import UnknownNameError, UserError
@@ -83,8 +83,11 @@ def solve(
     start = time.perf_counter()
     backup, stats, pruner = _backup(game, method, human, beta, options)
     one_thread = isinstance(backup, generalized.SupportBackup)  # its products are small (generalized.py)
-    with generalized.one_blas_thread() if one_thread else contextlib.nullcontext():
-        sets = backward_induction(game, backup)
+    try:
+        with generalized.one_blas_thread() if one_thread else contextlib.nullcontext():
+            sets = backward_induction(game, backup)
+    except EnvelopeTooLarge as error:
+        raise UserError(_too_large(game, error)) from None
     value = initial_value(game, sets[0])
     if method == "point-based":
         bound = full_information_bound(game)
@@ -134,6 +137,17 @@ def _backup(game: CIRLGame, method: str, human: str, beta: float | None, options
 
 def _envelope(game: CIRLGame) -> EnvelopePruner:
     return EnvelopePruner(value_scale(game))
+
+
+def _too_large(game: CIRLGame, error: EnvelopeTooLarge) -> str:
+    """The refusal of an envelope solve that cannot finish in about a minute, with what can solve it."""
+    count = SupportPoints.count(game)
+    if count <= MAX_POINTS:
+        advice = f"beliefs='reachable' solves it exactly over its {count:,} reachable beliefs"
+    else:
+        advice = (f"it has {count:,} reachable beliefs, over the {MAX_POINTS:,} of beliefs='reachable'; "
+                  "solver 'point-based' gives a lower bound")
+    return f"the LP envelope (beliefs='all') cannot finish in about a minute: {error}; {advice}"
 
 
 def _resolve_beliefs(game: CIRLGame, beliefs) -> str:

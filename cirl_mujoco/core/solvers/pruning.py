@@ -12,6 +12,15 @@ alike in any unit of reward. Exact duplicates and pointwise-dominated vectors go
 comparisons); then the clear winners at the simplex corners and a fixed sample of interior beliefs
 are kept without an LP; a candidate that a mixture of two kept vectors covers is dropped in closed
 form; only the rest costs a small LP (scipy's HiGHS, about a millisecond a call).
+
+Its cost grows with the candidates of one step faster than with anything else, so it refuses, with
+`EnvelopeTooLarge`, a step with more than it can prune in about a minute, each size checked before
+the work it measures: the rows to de-duplicate (sorting 6.25 million of |Θ| = 4 took 77 s), the
+distinct rows for the pairwise dominance test (20,000 of |Θ| = 4 took 17.6 s, so 35,000 take about a
+minute), and the candidates the corners and the sample leave open, which are settled one at a time by
+a mixture test over the kept vectors and mostly an LP (the largest such step of a game that finishes,
+ChefWorld with |Θ| = 12, had 390 and took 34 s; the pathological stochastic game of
+scripts/bench_solvers.py has 2,246 in a step that took 52 s, in a solve that did not finish in 395 s).
 """
 
 from __future__ import annotations
@@ -19,8 +28,12 @@ from __future__ import annotations
 import numpy as np
 
 from cirl_mujoco.core.game import CIRLGame
+from cirl_mujoco.errors import UserError
 
 DEFAULT_TOL = 1e-10  # relative to the game's value scale
+MAX_DISTINCT = 35_000  # distinct candidates one prune takes (about a minute of pairwise dominance)
+MAX_OPEN = 2_000  # candidates one prune settles one at a time (2,246 took 52 s)
+MAX_ELEMENTS = 20_000_000  # candidate rows × |Θ| one step may build (5 million rows of 4: about a minute to sort)
 _LP_OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
 _DOMINANCE_BUDGET = 4_000_000  # booleans per block of the pairwise comparison
 _POINT_BLOCK = 4096  # belief points per block of the argmax
@@ -59,6 +72,10 @@ def _seed_beliefs(k: int) -> np.ndarray:
     return np.vstack([np.eye(k), np.full((1, k), 1.0 / k), rng.dirichlet(np.ones(k), size=64 * k)])
 
 
+class EnvelopeTooLarge(UserError):
+    """One step of the envelope path has more candidate vectors than it can prune in about a minute."""
+
+
 class EnvelopePruner:
     """Removes α-vectors that are nowhere strictly best; counts the LPs it had to solve."""
 
@@ -68,12 +85,22 @@ class EnvelopePruner:
         self.lp_calls = 0
         self._seeds: dict[int, np.ndarray] = {}
 
+    def admit(self, rows: int, k: int) -> None:
+        """Refuses, before they are built, `rows` candidates of |Θ| = k that could not be pruned in time."""
+        if rows * k > MAX_ELEMENTS:
+            raise EnvelopeTooLarge(f"one step would build {rows:,} candidate vectors of {k} numbers "
+                                   f"(at most {MAX_ELEMENTS:,} numbers)")
+
     def prune(self, vectors: np.ndarray) -> np.ndarray:
         """Indices (ascending) of the vectors that make up the upper envelope of `vectors`."""
         n, k = vectors.shape
         if n <= 1:
             return np.arange(n)
+        self.admit(n, k)
         index = np.sort(np.unique(vectors, axis=0, return_index=True)[1])
+        if index.size > MAX_DISTINCT:
+            raise EnvelopeTooLarge(f"one step has {index.size:,} distinct candidate vectors to prune "
+                                   f"(at most {MAX_DISTINCT:,})")
         index = index[~_pointwise_dominated(vectors[index])]
         if index.size <= 1:
             return index
@@ -96,6 +123,9 @@ class EnvelopePruner:
         clear = top - values.max(axis=1) > self.tol
         kept = set(best[clear].tolist()) or {int(best[0])}
         open_ = [i for i in range(len(index)) if i not in kept]
+        if len(open_) > MAX_OPEN:
+            raise EnvelopeTooLarge(f"one step leaves {len(open_):,} candidate vectors to settle one LP at a time "
+                                   f"(at most {MAX_OPEN:,})")
         while open_:
             c = open_.pop()
             basis = candidates[sorted(kept)]
