@@ -82,3 +82,9 @@ def test_the_support_solve_runs_blas_on_one_thread_and_gives_the_caller_its_thre
         solve(random_game(0), "generalized", beliefs="reachable")
         assert _blas_threads() == before == {2}
     assert seen and all(threads == {1} for threads in seen)
+
+
+def test_distinct_merges_integer_rows_exactly():
+    rows = np.array([[0, -1, 3], [2, 5, -1], [0, -1, 3], [0, -1, 4], [2, 5, -1]], dtype=np.int64)
+    first, position = distinct(rows, inverse=True)
+    assert first.tolist() == [0, 1, 3] and position.tolist() == [0, 1, 0, 2, 1]
