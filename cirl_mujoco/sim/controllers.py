@@ -23,11 +23,14 @@ at once (the start of a goal-reaching phase), never for motion.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from operator import truediv
 
 import mink
 import mujoco
 import numpy as np
+from numpy.linalg import _umath_linalg
 
 from cirl_mujoco.sim.scene import ARM_JOINTS, FINGER_JOINTS, HAND_PREFIX, Scene, build_arm_model
 
@@ -40,6 +43,21 @@ def min_jerk(s: float) -> tuple[float, float]:
     """Minimum-jerk phase and its time derivative (per unit of s) at normalised time s in [0, 1]."""
     s = min(max(s, 0.0), 1.0)
     return s**3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2
+
+
+def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with a x = b for a square float64 `a` and a vector `b`: the LAPACK routine np.linalg.solve
+    calls, without its argument checks and error-state setup (a third of the arm's control update).
+    A singular `a` gives NaNs, which the executor reports as unstable; the arm's damped matrix is
+    positive definite."""
+    return _umath_linalg.solve1(a, b, signature="dd->d")
+
+
+def distance(a, b) -> float:
+    """Euclidean distance of two 3-sequences of floats, as np.linalg.norm(a - b) computes it: the
+    squares summed in order, then the root (math.dist rounds differently)."""
+    dx, dy, dz = a[0] - b[0], a[1] - b[1], a[2] - b[2]
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
 def wrap_angle(angle: float) -> float:
@@ -57,20 +75,24 @@ def grasp_yaw(item_yaw: float, preferred: float) -> float:
 def tool_rotation(yaw: float) -> np.ndarray:
     """The pinch-site orientation with its z axis pointing down and its x axis at `yaw` about world z
     (the fingers close along the site's x axis)."""
-    c, s = np.cos(yaw), np.sin(yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])
 
 
-def _orientation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
+def _orientation_error(current: np.ndarray, target: np.ndarray) -> tuple[float, float, float]:
     """Small-angle rotation vector taking `current` to `target` (both 3x3, columns are axes): the
     axial part of target · currentᵀ, which equals ½ Σ_i current_i × target_i."""
-    e = target @ current.T
-    return 0.5 * np.array([e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]])
+    (_, e01, e02), (e10, _, e12), (e20, e21, _) = (target @ current.T).tolist()
+    return 0.5 * (e21 - e12), 0.5 * (e02 - e20), 0.5 * (e10 - e01)
 
 
 @dataclass
 class Segment:
-    """A straight tool-point segment p0 -> p1 with yaw ψ0 -> ψ1, starting at t0, lasting `duration`."""
+    """A straight tool-point segment p0 -> p1 with yaw ψ0 -> ψ1, starting at t0, lasting `duration`.
+
+    The reference and the deviation run at every control update, so they work on Python floats:
+    a handful of numpy calls on 3-vectors cost more than the arithmetic (each is one IEEE operation
+    either way, so the floats are the same ones numpy gave)."""
 
     p0: np.ndarray
     p1: np.ndarray
@@ -79,27 +101,39 @@ class Segment:
     t0: float
     duration: float
 
-    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+    def __post_init__(self):
+        self._start = tuple(float(v) for v in self.p0)
+        self._axis = tuple(float(b) - a for a, b in zip(self._start, self.p1, strict=True))
+        self._length2 = sum(a * a for a in self._axis)
+
+    def reference(self, t: float) -> tuple[tuple[float, float, float], tuple[float, float, float], float, float]:
         """(position, velocity, yaw, yaw rate) of the reference at time t."""
         phase, rate = min_jerk((t - self.t0) / self.duration)
         rate /= self.duration
+        (x0, y0, z0), (ax, ay, az) = self._start, self._axis
+        dyaw = self.yaw1 - self.yaw0
         return (
-            self.p0 + phase * (self.p1 - self.p0),
-            rate * (self.p1 - self.p0),
-            self.yaw0 + phase * (self.yaw1 - self.yaw0),
-            rate * (self.yaw1 - self.yaw0),
+            (x0 + phase * ax, y0 + phase * ay, z0 + phase * az),
+            (rate * ax, rate * ay, rate * az),
+            self.yaw0 + phase * dyaw,
+            rate * dyaw,
         )
 
-    def deviation(self, point: np.ndarray) -> float:
+    def deviation(self, point) -> float:
         """Distance of `point` from the segment (the straight line between p0 and p1, clamped)."""
-        axis = self.p1 - self.p0
-        length2 = float(axis @ axis)
-        u = 0.0 if length2 < 1e-18 else min(1.0, max(0.0, float((point - self.p0) @ axis) / length2))
-        return float(np.linalg.norm(point - (self.p0 + u * axis)))
+        (x0, y0, z0), (ax, ay, az) = self._start, self._axis
+        dx, dy, dz = point[0] - x0, point[1] - y0, point[2] - z0
+        length2 = self._length2
+        u = 0.0 if length2 < 1e-18 else min(1.0, max(0.0, (dx * ax + dy * ay + dz * az) / length2))
+        return distance(point, (x0 + u * ax, y0 + u * ay, z0 + u * az))
 
 
 class CartesianArm:
-    """Straight-segment Cartesian control of the pinch site (see the module docstring)."""
+    """Straight-segment Cartesian control of the pinch site (see the module docstring).
+
+    apply() runs at every control update: it reads the site through views of mjData made once, and
+    does its 3-vector arithmetic on Python floats; the matrix products and the solve stay numpy
+    (BLAS and LAPACK), so every float is the one the plain numpy expressions gave."""
 
     def __init__(self, scene: Scene):
         self.scene = scene
@@ -109,8 +143,13 @@ class CartesianArm:
         self.damping = float(cfg["damping"])
         self.min_time = float(cfg["min_move_time"])
         self.limits = scene.model.actuator_ctrlrange[scene.arm_actuators, 1].copy()
+        self._limits = self.limits.tolist()
         self._jac = np.zeros((6, scene.model.nv))
+        self._jacp, self._jacr = self._jac[:3], self._jac[3:]
         self._eye = self.damping * np.eye(6)
+        d, site = scene.data, scene.ee_site_id
+        self._site_pos, self._site_mat = d.site_xpos[site], d.site_xmat[site].reshape(3, 3)
+        self._ctrl = d.ctrl
         self.segment: Segment | None = None
         self.max_deviation = 0.0  # of the tool point from the present segment
 
@@ -134,22 +173,23 @@ class CartesianArm:
         self.max_deviation = 0.0
 
     def apply(self, t_now: float) -> None:
-        scene, m, d = self.scene, self.scene.model, self.scene.data
-        p_ref, v_ref, yaw_ref, yaw_rate = self.segment.reference(t_now)
-        site = scene.ee_site_id
-        position = d.site_xpos[site]
-        self.max_deviation = max(self.max_deviation, self.segment.deviation(position))
-        mujoco.mj_jacSite(m, d, self._jac[:3], self._jac[3:], site)
+        scene = self.scene
+        (rx, ry, rz), (vx, vy, vz), yaw_ref, yaw_rate = self.segment.reference(t_now)
+        px, py, pz = position = self._site_pos.tolist()
+        deviation = self.segment.deviation(position)
+        if deviation > self.max_deviation:
+            self.max_deviation = deviation
+        mujoco.mj_jacSite(scene.model, scene.data, self._jacp, self._jacr, scene.ee_site_id)
         jacobian = self._jac[:, scene.arm_dof_adr]
-        twist = np.empty(6)
-        twist[:3] = v_ref + self.position_gain * (p_ref - position)
-        twist[3:] = self.orientation_gain * _orientation_error(
-            d.site_xmat[site].reshape(3, 3), tool_rotation(yaw_ref)
-        )
-        twist[5] += yaw_rate
-        qd = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + self._eye, twist)
-        excess = float(np.max(np.abs(qd) / self.limits))
-        d.ctrl[scene.arm_actuators] = qd / excess if excess > 1.0 else qd
+        kp, ko = self.position_gain, self.orientation_gain
+        (ex, ey, ez) = _orientation_error(self._site_mat, tool_rotation(yaw_ref))
+        twist = np.array([vx + kp * (rx - px), vy + kp * (ry - py), vz + kp * (rz - pz),
+                          ko * ex, ko * ey, ko * ez + yaw_rate])
+        gram = jacobian @ jacobian.T
+        gram += self._eye
+        qd = jacobian.T @ solve(gram, twist)
+        excess = max(map(abs, map(truediv, qd.tolist(), self._limits)))
+        self._ctrl[scene.arm_actuators] = qd / excess if excess > 1.0 else qd
 
 
 class Fingers:
@@ -171,6 +211,8 @@ class Fingers:
         self.squeeze_gain = float(cfg["squeeze_gain"])
         self.velocity = np.zeros(3)
         self.grip_target: np.ndarray | None = None
+        d = scene.data
+        self._ctrl, self._qpos, self._qvel = d.ctrl, d.qpos, d.qvel
 
     def set(self, velocity: float) -> None:
         """The same velocity command for all three fingers (closing or opening)."""
@@ -186,14 +228,16 @@ class Fingers:
         return self.grip_target is not None or bool(np.any(self.velocity > 0))
 
     def apply(self) -> None:
-        d, scene = self.scene.data, self.scene
+        scene = self.scene
         if self.grip_target is None:
-            d.ctrl[scene.finger_actuators] = self.velocity
+            self._ctrl[scene.finger_actuators] = self.velocity
         else:
-            d.ctrl[scene.finger_actuators] = self.squeeze_gain * (self.grip_target - d.qpos[scene.finger_qpos_adr])
+            error = self.grip_target - self._qpos[scene.finger_qpos_adr]
+            self._ctrl[scene.finger_actuators] = self.squeeze_gain * error
 
     def speed(self) -> float:
-        return float(np.max(np.abs(self.scene.data.qvel[self.scene.finger_dof_adr])))
+        """The fastest finger's speed (rad/s)."""
+        return max(map(abs, self._qvel[self.scene.finger_dof_adr].tolist()))
 
 
 class HandProxy:
@@ -211,6 +255,7 @@ class HandProxy:
         self.dp = np.zeros(3)
         self.duration = self.min_time
         self.t0 = 0.0
+        self._mocap = scene.data.mocap_pos[scene.hand_mocap_id] if scene.has_hand else None
 
     def move_to(self, target: np.ndarray, t_now: float) -> float:
         self.p0 = self.scene.hand_pos()
@@ -225,10 +270,10 @@ class HandProxy:
             self.move_to(self.scene.hand_pos(), t_now)
 
     def apply(self, t_now: float) -> None:
-        if not self.scene.has_hand:
+        if self._mocap is None:
             return
         phase, _ = min_jerk((t_now - self.t0) / self.duration)
-        self.scene.data.mocap_pos[self.scene.hand_mocap_id] = self.p0 + phase * self.dp
+        self._mocap[:] = self.p0 + phase * self.dp
 
 
 @dataclass(frozen=True)

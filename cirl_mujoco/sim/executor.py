@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from cirl_mujoco.sim.controllers import CartesianArm, Fingers, HandProxy, PlacementIK
+from cirl_mujoco.sim.controllers import CartesianArm, Fingers, HandProxy, PlacementIK, distance
 from cirl_mujoco.sim.readback import Placement, placements
 from cirl_mujoco.sim.recorder import FrameRecorder
 from cirl_mujoco.sim.rest import Poses, RestRule
@@ -276,14 +276,21 @@ class Executor:
         free = [j for j in range(scene.model.njnt) if scene.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
         self._free_bodies = np.array([scene.model.jnt_bodyid[j] for j in free], dtype=np.int64)
         self._rest = RestRule.of(cfg)
-        self._finger_lookup = np.zeros(scene.model.ngeom, dtype=bool)
-        self._finger_lookup[list(scene.finger_geoms)] = True
-        self._owner_lookup = np.full(scene.model.ngeom, -1, dtype=np.int64)
-        for it in scene.items:
-            self._owner_lookup[list(it.geoms)] = it.body_id
+        self._item_geoms = {it.name: frozenset(it.geoms) for it in scene.items}
         self._placement_ik: PlacementIK | None = None
         self._home_pose = self._tool_pose_at(scene.home_qpos)
         self._recorder: FrameRecorder | None = None
+        # Views of mjData made once (its buffers never move): what every control update reads.
+        d = scene.data
+        self._warning_numbers = d.warning.number
+        self._unstable_warnings = tuple(int(w) for w in _UNSTABLE_WARNINGS)
+        self._qacc, self._qvel = d.qacc, d.qvel
+        self._dt = scene.model.opt.timestep
+        self._chunk_seconds = self.chunk * self._dt
+        self._carry_tolerance = cfg["grasp"]["carry_tolerance"]
+        self._frames = {"arm": (d.site_xpos[scene.ee_site_id], d.site_xmat[scene.ee_site_id].reshape(3, 3))}
+        if scene.has_hand:
+            self._frames["hand"] = (d.xpos[scene.hand_body_id], d.xmat[scene.hand_body_id].reshape(3, 3))
         self._warnings0 = self._warning_count()
         self._steps = 0
         self._max_deviation = 0.0
@@ -392,10 +399,13 @@ class Executor:
         d, cfg = self.scene.data, self._cfg["arm"]
         self._run_for(self.arm.move_to(target, yaw, self._speeds[speed], d.time), kind)
         deadline = d.time + cfg["settle_timeout"]
+        tolerance, settle_speed = cfg["position_tolerance"], cfg["settle_speed"]
+        goal = target.tolist()
+        site = d.site_xpos[self.scene.ee_site_id]
         while True:
-            error = float(np.linalg.norm(self.scene.ee_pos() - target))
-            still = float(np.max(np.abs(d.qvel[self.scene.arm_dof_adr]))) < cfg["settle_speed"]
-            if error < cfg["position_tolerance"] and still:
+            error = distance(site.tolist(), goal)
+            still = max(map(abs, self._qvel[self.scene.arm_dof_adr].tolist())) < settle_speed
+            if error < tolerance and still:
                 break
             if d.time >= deadline:
                 self._max_deviation = max(self._max_deviation, self.arm.max_deviation)
@@ -426,15 +436,9 @@ class Executor:
         if error >= self._cfg["arm"]["position_tolerance"]:
             raise _Failure("timeout", f"arm placed {error:.4f} m from {target.round(3).tolist()}")
 
-    def _carrier_frame(self, carrier: str) -> tuple[np.ndarray, np.ndarray]:
-        d = self.scene.data
-        if carrier == "arm":
-            return d.site_xpos[self.scene.ee_site_id], d.site_xmat[self.scene.ee_site_id].reshape(3, 3)
-        body = self.scene.hand_body_id
-        return d.xpos[body], d.xmat[body].reshape(3, 3)
-
     def _offset_in(self, carrier: str, item: Item) -> np.ndarray:
-        origin, rotation = self._carrier_frame(carrier)
+        """The item's position in the carrier's frame (the pinch site's, the hand proxy's body's)."""
+        origin, rotation = self._frames[carrier]
         return rotation.T @ (self.scene.data.xpos[item.body_id] - origin)
 
     def _grasp(self, step: Grasp) -> None:
@@ -514,14 +518,12 @@ class Executor:
     def _finger_contacts(self, item: Item) -> int:
         """How many distinct finger geoms touch `item` now."""
         d = self.scene.data
-        if d.ncon == 0:
+        n = d.ncon
+        if n == 0:
             return 0
-        g1, g2 = d.contact.geom1[: d.ncon], d.contact.geom2[: d.ncon]
-        owner, finger = self._owner_lookup, self._finger_lookup
-        touching = np.concatenate(
-            [g2[(owner[g1] == item.body_id) & finger[g2]], g1[(owner[g2] == item.body_id) & finger[g1]]]
-        )
-        return int(np.unique(touching).size)
+        mine, fingers = self._item_geoms[item.name], self.scene.finger_geoms
+        return len({b if a in mine else a for a, b in d.contact.geom[:n].tolist()
+                    if (a in mine and b in fingers) or (b in mine and a in fingers)})
 
     def _check_pick(self, primitive: Primitive) -> None:
         """After the lift: the item is still in the hand (see the module docstring)."""
@@ -595,15 +597,17 @@ class Executor:
         self.arm.apply(d.time)
         self.fingers.apply()
         self.hand.apply(d.time)
-        remaining = self.chunk
         recorder = self._recorder
-        dt = scene.model.opt.timestep
-        t_end = d.time + self.chunk * dt
-        while remaining:
-            n = remaining if recorder is None else min(remaining, recorder.steps_to_next())
-            mujoco.mj_step(scene.model, d, nstep=n)
-            remaining -= n
-            if recorder is not None:
+        dt = self._dt
+        t_end = d.time + self._chunk_seconds
+        if recorder is None:
+            mujoco.mj_step(scene.model, d, nstep=self.chunk)
+        else:
+            remaining = self.chunk
+            while remaining:
+                n = min(remaining, recorder.steps_to_next())
+                mujoco.mj_step(scene.model, d, nstep=n)
+                remaining -= n
                 recorder.advanced(n)
         self._steps += self.chunk
         # On a bad qpos/qvel/qacc MuJoCo resets mjData (time back to 0, warning counters cleared and
@@ -611,13 +615,13 @@ class Executor:
         # fell behind catches that case.
         if d.time < t_end - 0.5 * dt:
             raise _Failure("unstable", f"MuJoCo reset the simulation after an instability before t={t_end:.3f} s")
-        if self._warning_count() != self._warnings0 or not np.isfinite(d.qacc).all():
+        if self._warning_count() != self._warnings0 or not np.isfinite(self._qacc).all():
             raise _Failure("unstable", f"MuJoCo reported instability at t={d.time:.3f} s")
-        tolerance = self._cfg["grasp"]["carry_tolerance"]
+        tolerance = self._carry_tolerance
         for carrier, held in self.carried.items():
             if carrier == "arm":
                 held.min_contacts = min(held.min_contacts, self._finger_contacts(held.item))
-            moved = float(np.linalg.norm(self._offset_in(carrier, held.item) - held.offset))
+            moved = distance(self._offset_in(carrier, held.item).tolist(), held.offset.tolist())
             if moved > tolerance:
                 status = "missed" if kind == "pick" else "dropped"
                 how = "H's hand fumbled and let go: " if held.fumbled else ""
@@ -626,7 +630,7 @@ class Executor:
             self.observer(self)
 
     def _warning_count(self) -> int:
-        return int(sum(self.scene.data.warning[w].number for w in _UNSTABLE_WARNINGS))
+        return sum(map(self._warning_numbers.item, self._unstable_warnings))
 
     # --- outcome ----------------------------------------------------------------------------------
 
