@@ -72,20 +72,6 @@ def grasp_yaw(item_yaw: float, preferred: float) -> float:
     return float(candidates[np.argmin(np.abs(np.angle(np.exp(1j * (candidates - preferred)))))])
 
 
-def tool_rotation(yaw: float) -> np.ndarray:
-    """The pinch-site orientation with its z axis pointing down and its x axis at `yaw` about world z
-    (the fingers close along the site's x axis)."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])
-
-
-def _orientation_error(current: np.ndarray, target: np.ndarray) -> tuple[float, float, float]:
-    """Small-angle rotation vector taking `current` to `target` (both 3x3, columns are axes): the
-    axial part of target · currentᵀ, which equals ½ Σ_i current_i × target_i."""
-    (_, e01, e02), (e10, _, e12), (e20, e21, _) = (target @ current.T).tolist()
-    return 0.5 * (e21 - e12), 0.5 * (e02 - e20), 0.5 * (e10 - e01)
-
-
 @dataclass
 class Segment:
     """A straight tool-point segment p0 -> p1 with yaw ψ0 -> ψ1, starting at t0, lasting `duration`.
@@ -148,8 +134,10 @@ class CartesianArm:
         self._jacp, self._jacr = self._jac[:3], self._jac[3:]
         self._eye = self.damping * np.eye(6)
         d, site = scene.data, scene.ee_site_id
-        self._site_pos, self._site_mat = d.site_xpos[site], d.site_xmat[site].reshape(3, 3)
+        self._site_pos, self._site_mat_t = d.site_xpos[site], d.site_xmat[site].reshape(3, 3).T
         self._ctrl = d.ctrl
+        self._target = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
+        self._product = np.empty((3, 3))
         self.segment: Segment | None = None
         self.max_deviation = 0.0  # of the tool point from the present segment
 
@@ -182,7 +170,7 @@ class CartesianArm:
         mujoco.mj_jacSite(scene.model, scene.data, self._jacp, self._jacr, scene.ee_site_id)
         jacobian = self._jac[:, scene.arm_dof_adr]
         kp, ko = self.position_gain, self.orientation_gain
-        (ex, ey, ez) = _orientation_error(self._site_mat, tool_rotation(yaw_ref))
+        ex, ey, ez = self._orientation_error(yaw_ref)
         twist = np.array([vx + kp * (rx - px), vy + kp * (ry - py), vz + kp * (rz - pz),
                           ko * ex, ko * ey, ko * ez + yaw_rate])
         gram = jacobian @ jacobian.T
@@ -190,6 +178,16 @@ class CartesianArm:
         qd = jacobian.T @ solve(gram, twist)
         excess = max(map(abs, map(truediv, qd.tolist(), self._limits)))
         self._ctrl[scene.arm_actuators] = qd / excess if excess > 1.0 else qd
+
+    def _orientation_error(self, yaw: float) -> tuple[float, float, float]:
+        """Small-angle rotation vector taking the pinch site's orientation R to the tool orientation
+        at `yaw` (z axis down, x axis at `yaw` about world z: the fingers close along the site's x
+        axis): the axial part of R_ref · Rᵀ, which equals ½ Σ_i R_i × R_ref_i over their columns."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        target = self._target
+        target[0, 0], target[0, 1], target[1, 0], target[1, 1] = c, s, s, -c
+        (_, e01, e02), (e10, _, e12), (e20, e21, _) = np.matmul(target, self._site_mat_t, out=self._product).tolist()
+        return 0.5 * (e21 - e12), 0.5 * (e02 - e20), 0.5 * (e10 - e01)
 
 
 class Fingers:
@@ -222,6 +220,7 @@ class Fingers:
     def grip(self) -> None:
         """Hold what the fingers closed on: squeeze each `squeeze` rad past its present angle."""
         self.grip_target = self.scene.data.qpos[self.scene.finger_qpos_adr] + self.squeeze
+        self._grip = self.grip_target.tolist()
 
     @property
     def closing(self) -> bool:
@@ -232,8 +231,8 @@ class Fingers:
         if self.grip_target is None:
             self._ctrl[scene.finger_actuators] = self.velocity
         else:
-            error = self.grip_target - self._qpos[scene.finger_qpos_adr]
-            self._ctrl[scene.finger_actuators] = self.squeeze_gain * error
+            k, angles = self.squeeze_gain, self._qpos[scene.finger_qpos_adr].tolist()
+            self._ctrl[scene.finger_actuators] = [k * (g - q) for g, q in zip(self._grip, angles, strict=True)]
 
     def speed(self) -> float:
         """The fastest finger's speed (rad/s)."""
@@ -255,6 +254,7 @@ class HandProxy:
         self.dp = np.zeros(3)
         self.duration = self.min_time
         self.t0 = 0.0
+        self._end = (self.p0 + 1.0 * self.dp).tolist()
         self._mocap = scene.data.mocap_pos[scene.hand_mocap_id] if scene.has_hand else None
 
     def move_to(self, target: np.ndarray, t_now: float) -> float:
@@ -262,6 +262,7 @@ class HandProxy:
         self.dp = np.asarray(target, dtype=float) - self.p0
         self.duration = max(self.min_time, MIN_JERK_PEAK * float(np.linalg.norm(self.dp)) / self.speed)
         self.t0 = t_now
+        self._end = (self.p0 + 1.0 * self.dp).tolist()
         return self.duration
 
     def stop(self, t_now: float) -> None:
@@ -271,6 +272,11 @@ class HandProxy:
 
     def apply(self, t_now: float) -> None:
         if self._mocap is None:
+            return
+        if t_now - self.t0 >= self.duration:
+            # The move is over (phase 1): the end point, written only where the mocap is elsewhere.
+            if self._mocap.tolist() != self._end:
+                self._mocap[:] = self._end
             return
         phase, _ = min_jerk((t_now - self.t0) / self.duration)
         self._mocap[:] = self.p0 + phase * self.dp

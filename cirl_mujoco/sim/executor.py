@@ -239,6 +239,9 @@ class _Held:
     # The hand proxy let go by fumbling (reported with the drop that follows).
     fumbled: bool = False
 
+    def __post_init__(self):
+        self.offset_floats = self.offset.tolist()  # for the carry check at every control update
+
 
 # --- the executor -------------------------------------------------------------------------------
 
@@ -621,7 +624,7 @@ class Executor:
         for carrier, held in self.carried.items():
             if carrier == "arm":
                 held.min_contacts = min(held.min_contacts, self._finger_contacts(held.item))
-            moved = distance(self._offset_in(carrier, held.item).tolist(), held.offset.tolist())
+            moved = distance(self._offset_in(carrier, held.item).tolist(), held.offset_floats)
             if moved > tolerance:
                 status = "missed" if kind == "pick" else "dropped"
                 how = "H's hand fumbled and let go: " if held.fumbled else ""

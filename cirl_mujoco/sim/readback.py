@@ -47,7 +47,8 @@ def _contact_pairs(scene: Scene) -> list[tuple[int, int]]:
     m, d = scene.model, scene.data
     if not m.opt.enableflags & mujoco.mjtEnableBit.mjENBL_SLEEP:
         return [(int(c.geom1), int(c.geom2)) for c in d.contact[: d.ncon]]
-    awake = mujoco.MjData(m)
+    awake = scene.scratch("awake")
+    mujoco.mj_resetData(m, awake)  # as a new mjData: the state below on defaults
     awake.qpos[:], awake.qvel[:] = d.qpos, d.qvel
     awake.mocap_pos[:], awake.mocap_quat[:] = d.mocap_pos, d.mocap_quat
     awake.eq_active[:] = d.eq_active
@@ -85,7 +86,8 @@ def placements(scene: Scene) -> dict[str, Placement]:
     standing = {name: c for name, c in scene.containers.items() if c.normal(d)[2] >= upright}
     rule = RestRule.of(scene.config)
     bodies = np.array([item.body_id for item in scene.items], dtype=np.int64)
-    resting = rule.resting(*watch(m, d, bodies, rule)) if bodies.size else np.zeros(0, dtype=bool)
+    resting = (rule.resting(*watch(m, d, bodies, rule, scene.scratch("watch"))) if bodies.size
+               else np.zeros(0, dtype=bool))
     candidate: dict[str, Placement] = {}
     for index, item in enumerate(scene.items):
         inside = [name for name, c in standing.items() if c.holds_point(d, d.xpos[item.body_id])]

@@ -327,9 +327,18 @@ class Scene:
     kind: str
     extra: object = None
     _items_by_name: dict = field(default_factory=dict, repr=False)
+    _scratch: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self):
         self._items_by_name = {item.name: item for item in self.items}
+
+    def scratch(self, purpose: str) -> mujoco.MjData:
+        """A spare mjData of this model for `purpose`, made once: for look-aheads on a copy of the
+        state (the read-back's awake collision pass, its rest watch), which would otherwise allocate
+        a new mjData on every read. Whoever takes it overwrites all of it first."""
+        if purpose not in self._scratch:
+            self._scratch[purpose] = mujoco.MjData(self.model)
+        return self._scratch[purpose]
 
     @property
     def has_hand(self) -> bool:
@@ -477,6 +486,10 @@ def _set_physics_options(root: mjcf.RootElement, physics: dict) -> None:
     root.option.cone = CONES[physics["cone"]]
     root.option.impratio = physics["impratio"]
     root.option.noslip_iterations = int(physics["noslip_iterations"])
+    # Nothing reads the Jaco's six joint-torque sensors, and computing them costs MuJoCo an extra
+    # dynamics pass (mj_rnePostConstraint) every step, 9% of a step mid-carry; sensors feed nothing
+    # back, so the motion is the same bit for bit without them.
+    root.option.flag.sensor = "disable"
     if physics["sleep"]:
         # MuJoCo's island sleeping: bodies at rest stop being integrated and collided until
         # something touches them. The read-back takes its contacts from an awake copy (readback.py).
