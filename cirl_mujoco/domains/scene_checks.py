@@ -13,7 +13,7 @@ import math
 from cirl_mujoco.domains.spec import require
 from cirl_mujoco.sim.randomization import check_randomization
 from cirl_mujoco.sim.rest import MIN_WINDOW
-from cirl_mujoco.sim.scene import CONES
+from cirl_mujoco.sim.scene import CONES, CONTROLLERS
 
 # MuJoCo timesteps a scene may use: above 5 ms the Jaco's stiff contacts (solref 0.01) go unstable,
 # below 0.1 ms an episode needs over 40 times the default's physics steps.
@@ -25,6 +25,9 @@ def _positive(value) -> bool:
 
 
 def check_scene(scene: dict, where: str) -> None:
+    controller = scene["controller"]
+    require(controller in CONTROLLERS, where, "scene.controller",
+            f"must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
     physics = scene["physics"]
     low, high = TIMESTEP_RANGE
     step = physics["timestep"]

@@ -45,6 +45,16 @@ def min_jerk(s: float) -> tuple[float, float]:
     return s**3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2
 
 
+def min_jerk_acceleration(segment: Segment, t: float) -> tuple[float, float, float]:
+    """The reference acceleration (m/s²) of `segment` at time t (zero before and after it)."""
+    s = (t - segment.t0) / segment.duration
+    if not 0.0 < s < 1.0:
+        return 0.0, 0.0, 0.0
+    scale = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (segment.duration * segment.duration)
+    ax, ay, az = segment._axis
+    return scale * ax, scale * ay, scale * az
+
+
 def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """x with a x = b for a square float64 `a` and a vector `b`: the LAPACK routine np.linalg.solve
     calls, without its argument checks and error-state setup (a third of the arm's control update).

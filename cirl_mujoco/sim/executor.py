@@ -36,6 +36,7 @@ import mujoco
 import numpy as np
 
 from cirl_mujoco.sim.controllers import CartesianArm, Fingers, HandProxy, PlacementIK, distance
+from cirl_mujoco.sim.osc import OperationalSpaceArm
 from cirl_mujoco.sim.readback import Placement, placements
 from cirl_mujoco.sim.recorder import FrameRecorder
 from cirl_mujoco.sim.rest import Poses, RestRule
@@ -52,6 +53,8 @@ _UNSTABLE_WARNINGS = (
 STATUSES = ("ok", "timeout", "missed", "dropped", "misplaced", "unstable")
 PRIMITIVE_KINDS = ("pick", "place", "move", "home", "settle")
 SPEEDS = ("travel", "approach", "carry")
+# scene.controller -> how the arm tracks its segments (sim.scene.CONTROLLERS).
+ARM_CONTROLLERS = {"diff-ik": CartesianArm, "osc": OperationalSpaceArm}
 
 
 # --- steps --------------------------------------------------------------------------------------
@@ -265,7 +268,7 @@ class Executor:
         self._missed_note = ""
         cfg = scene.config
         self.chunk = max(1, round(cfg["physics"]["control_period"] / scene.model.opt.timestep))
-        self.arm = CartesianArm(scene)
+        self.arm = ARM_CONTROLLERS[cfg["controller"]](scene)
         self.fingers = Fingers(scene)
         self.hand = HandProxy(scene)
         self.observer = observer

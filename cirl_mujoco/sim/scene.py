@@ -50,6 +50,7 @@ HAND_PREFIX = "jaco_arm/jaco_hand/"
 ITEM_SOLREF = (0.01, 1.0)
 ITEM_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
 CONES = {"elliptic": "elliptic", "pyramidal": "pyramidal"}
+CONTROLLERS = ("diff-ik", "osc")
 
 
 def common_config() -> dict:
@@ -63,6 +64,10 @@ def common_config() -> dict:
     items: the stocked items' physical properties (scaled per item by scene randomization).
     """
     return {
+        # How the arm tracks its Cartesian segments (CONTROLLERS): "diff-ik", differential IK into
+        # the Jaco's velocity servos (kv 500), or "osc", operational-space torque control with the
+        # servos turned into torque motors (controllers.OperationalSpaceArm).
+        "controller": "diff-ik",
         "physics": {
             # 4 ms steps with the implicitfast integrator: the Jaco's stiff contacts (solref 0.01)
             # need timestep <= 5 ms; 2 ms gives the same outcomes at half the speed.
@@ -101,6 +106,13 @@ def common_config() -> dict:
             "settle_speed": 0.05,
             # Time allowed after the segment's nominal end before the move is a timeout (s).
             "settle_timeout": 1.5,
+            # controller "osc": the tool point's closed-loop natural frequency (rad/s) in position
+            # and in orientation, their damping ratio, and the joints' own viscous damping (N·m·s/rad,
+            # applied by the motors at every physics step).
+            "osc_frequency": 15.0,
+            "osc_orientation_frequency": 10.0,
+            "osc_damping_ratio": 1.0,
+            "osc_joint_damping": 5.0,
         },
         "fingers": {
             # Finger velocity commands (rad/s) to close and open; the actuators' force limit caps
@@ -523,6 +535,9 @@ def compose_scene(
     if has_hand:
         _add_hand_welds(root, items)
     model, xml, assets = _compile(root)
+    arm_actuators = np.array([model.actuator(ARM_PREFIX + n).id for n in ARM_JOINTS])
+    if config["controller"] == "osc":
+        _torque_motors(model, arm_actuators, config["arm"]["osc_joint_damping"])
     data = mujoco.MjData(model)
 
     def body_geoms(body_id: int, colliding_only: bool = True) -> tuple[int, ...]:
@@ -590,7 +605,7 @@ def compose_scene(
         hand_geoms=frozenset(body_geoms(hand_body)) if has_hand else frozenset(),
         arm_qpos_adr=model.jnt_qposadr[arm_joints].copy(),
         arm_dof_adr=model.jnt_dofadr[arm_joints].copy(),
-        arm_actuators=np.array([model.actuator(ARM_PREFIX + n).id for n in ARM_JOINTS]),
+        arm_actuators=arm_actuators,
         finger_qpos_adr=model.jnt_qposadr[finger_joints].copy(),
         finger_dof_adr=model.jnt_dofadr[finger_joints].copy(),
         finger_actuators=np.array([model.actuator(HAND_PREFIX + n).id for n in FINGER_JOINTS]),
@@ -606,6 +621,22 @@ def compose_scene(
     if extra is not None:
         scene.extra = extra(model, data)
     return scene
+
+
+def _torque_motors(model: mujoco.MjModel, actuators: np.ndarray, damping: float) -> None:
+    """Turn the Jaco's arm velocity servos into torque motors for operational-space control: force =
+    ctrl − damping · q̇, ctrl limited to the servos' own force range (±30.5 N·m on the big joints,
+    ±6.8 on the small). The damping acts at every physics step, where a controller updated at 50 Hz
+    cannot."""
+    for a in actuators:
+        model.actuator_gaintype[a] = mujoco.mjtGain.mjGAIN_FIXED
+        model.actuator_gainprm[a, :] = 0.0
+        model.actuator_gainprm[a, 0] = 1.0
+        model.actuator_biastype[a] = mujoco.mjtBias.mjBIAS_AFFINE
+        model.actuator_biasprm[a, :] = 0.0
+        model.actuator_biasprm[a, 2] = -damping
+        model.actuator_ctrlrange[a] = model.actuator_forcerange[a]
+        model.actuator_ctrllimited[a] = 1
 
 
 def _settle_built_scene(scene: Scene) -> None:
