@@ -221,9 +221,11 @@ class FiniteGameTask:
         if physics:
             from cirl_mujoco.domains.physical_world import physics_figures
 
+            draws = dict(world.scene.extra.draws)
+            if world.runner.arm_draw is not None:
+                draws["arm"] = world.runner.arm_draw.as_dict()
             result.update(
                 physics_figures(trace.executions, world.results, world.scene),
-                randomization={"level": self.config["scene"]["randomization"]["level"],
-                               "draws": world.scene.extra.draws},
+                randomization={"level": self.config["scene"]["randomization"]["level"], "draws": draws},
             )
         return result

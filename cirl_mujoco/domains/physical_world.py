@@ -17,7 +17,7 @@ from collections.abc import Callable
 
 from cirl_mujoco.episode import Execution
 from cirl_mujoco.sim.executor import ExecutionResult, Executor, Plan, PlanError
-from cirl_mujoco.sim.randomization import HandFumble, HandNoise, Perception, Ranges, stream
+from cirl_mujoco.sim.randomization import ArmDraw, HandFumble, HandNoise, Perception, Ranges, stream
 from cirl_mujoco.sim.scene import Scene
 
 REFUSED = "refused"
@@ -26,10 +26,15 @@ REFUSED = "refused"
 class PlanRunner:
     def __init__(self, scene: Scene, seed: int, recorder, counts: Callable[[], dict[str, int]], observer=None):
         self.scene = scene
+        ranges = Ranges.of(scene.config["randomization"]) if "randomization" in scene.config else Ranges()
+        # The arm's dynamics for this episode (None: dm_control's Jaco as shipped), set before any
+        # controller reads the model.
+        self.arm_draw = ArmDraw.draw(ranges, stream(seed, "arm"), len(scene.arm_dof_adr))
+        if self.arm_draw is not None:
+            self.arm_draw.apply(scene)
         fumble = HandFumble(scene.config["human"]["fumble_rate"], stream(seed, "fumble")) if scene.has_hand else None
         self.executor = Executor(scene, observer=observer, fumble=fumble)
         self.recorder = recorder
-        ranges = Ranges.of(scene.config["randomization"]) if "randomization" in scene.config else Ranges()
         self.hand = HandNoise(ranges, stream(seed, "hand"))
         self.perception = Perception(scene, ranges, stream(seed, "perception"))
         self.counts = counts

@@ -11,7 +11,11 @@ three independent streams are drawn (so changing one noise source never shifts a
   point where it lets an item go;
 - fumble: whether the human-hand proxy fumbles each take (HandFumble, `scene.human.fumble_rate`);
 - perception: R's estimates of item poses, Gaussian with σ = pose_noise_xy (m) per axis and
-  pose_noise_yaw_deg on the yaw. R plans its grasps from these estimates, never from the true poses.
+  pose_noise_yaw_deg on the yaw. R plans its grasps from these estimates, never from the true poses;
+- arm: the Jaco's dynamics, per arm joint a log-uniform factor on its damping (arm_damping_scale),
+  its armature (arm_armature_scale) and its actuator's gains (arm_gain_scale: the velocity servo's
+  kv, or the torque motor's gain and damping under `scene.controller = "osc"`). Unit at nominal,
+  so the nominal arm is dm_control's, untouched; drawn at hard (ArmDraw).
 The same seed gives the same draws, bit for bit; a different seed gives different physics.
 """
 
@@ -19,12 +23,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 from cirl_mujoco.sim.scene import Item, Scene
 
 LEVELS = ("none", "nominal", "hard")
-_STREAMS = {"layout": 0, "hand": 1, "perception": 2, "fumble": 3}
+_STREAMS = {"layout": 0, "hand": 1, "perception": 2, "fumble": 3, "arm": 4}
 RANGE_KEYS = (
     "item_xy",
     "item_yaw_deg",
@@ -35,6 +40,9 @@ RANGE_KEYS = (
     "hand_noise",
     "pose_noise_xy",
     "pose_noise_yaw_deg",
+    "arm_damping_scale",
+    "arm_armature_scale",
+    "arm_gain_scale",
 )
 
 
@@ -52,6 +60,9 @@ def default_randomization() -> dict:
             "hand_noise": 0.003,
             "pose_noise_xy": 0.002,
             "pose_noise_yaw_deg": 2.0,
+            "arm_damping_scale": [1.0, 1.0],
+            "arm_armature_scale": [1.0, 1.0],
+            "arm_gain_scale": [1.0, 1.0],
         },
         "hard": {
             "item_xy": 0.02,
@@ -63,6 +74,9 @@ def default_randomization() -> dict:
             "hand_noise": 0.008,
             "pose_noise_xy": 0.006,
             "pose_noise_yaw_deg": 6.0,
+            "arm_damping_scale": [0.5, 2.0],
+            "arm_armature_scale": [0.7, 1.4],
+            "arm_gain_scale": [0.6, 1.5],
         },
     }
 
@@ -105,6 +119,9 @@ class Ranges:
     hand_noise: float = 0.0
     pose_noise_xy: float = 0.0
     pose_noise_yaw: float = 0.0
+    arm_damping_scale: tuple[float, float] = (1.0, 1.0)
+    arm_armature_scale: tuple[float, float] = (1.0, 1.0)
+    arm_gain_scale: tuple[float, float] = (1.0, 1.0)
 
     @classmethod
     def of(cls, table: dict) -> Ranges:
@@ -121,6 +138,8 @@ class Ranges:
             hand_noise=float(r["hand_noise"]),
             pose_noise_xy=float(r["pose_noise_xy"]),
             pose_noise_yaw=float(np.radians(r["pose_noise_yaw_deg"])),
+            **{key: (float(r[key][0]), float(r[key][1]))
+               for key in ("arm_damping_scale", "arm_armature_scale", "arm_gain_scale")},
         )
 
 
@@ -179,6 +198,46 @@ def draw_container(ranges: Ranges, rng: np.random.Generator) -> ContainerDraw:
         return float(rng.uniform(-half, half)) if half > 0 else 0.0
 
     return ContainerDraw(uniform(ranges.container_xy), uniform(ranges.container_xy), uniform(ranges.container_yaw))
+
+
+def _log_uniform(rng: np.random.Generator, bounds: tuple[float, float], size: int) -> tuple[float, ...]:
+    lo, hi = bounds
+    if hi <= lo:
+        return (lo,) * size
+    return tuple(float(v) for v in np.exp(rng.uniform(np.log(lo), np.log(hi), size=size)))
+
+
+@dataclass(frozen=True)
+class ArmDraw:
+    """Factors on each arm joint's damping, armature and actuator gains (joint_1..joint_6 order)."""
+
+    damping: tuple[float, ...]
+    armature: tuple[float, ...]
+    gain: tuple[float, ...]
+
+    @classmethod
+    def draw(cls, ranges: Ranges, rng: np.random.Generator, joints: int) -> ArmDraw | None:
+        """The arm's draw from its own stream; None when every range is a single value of 1 (the
+        nominal arm: nothing drawn, nothing changed)."""
+        bounds = (ranges.arm_damping_scale, ranges.arm_armature_scale, ranges.arm_gain_scale)
+        if all(b == (1.0, 1.0) for b in bounds):
+            return None
+        return cls(*(_log_uniform(rng, b, joints) for b in bounds))
+
+    def apply(self, scene: Scene) -> None:
+        """Scale the scene's model in place and refresh MuJoCo's constants that depend on it (the
+        armature enters the inverse inertia that scales every constraint)."""
+        m, dofs, actuators = scene.model, scene.arm_dof_adr, scene.arm_actuators
+        m.dof_damping[dofs] *= self.damping
+        m.dof_armature[dofs] *= self.armature
+        gain = np.asarray(self.gain)
+        m.actuator_gainprm[actuators, 0] *= gain  # force per unit ctrl
+        m.actuator_biasprm[actuators, 2] *= gain  # force per unit joint velocity (−kv, or −damping)
+        mujoco.mj_setConst(m, mujoco.MjData(m))  # on scratch data: mj_setConst works at qpos0
+        mujoco.mj_forward(m, scene.data)
+
+    def as_dict(self) -> dict:
+        return {"damping": list(self.damping), "armature": list(self.armature), "gain": list(self.gain)}
 
 
 class HandNoise:
