@@ -65,10 +65,17 @@ def test_fidelity_runs_resumes_and_reports_every_figure(tmp_path, capsys):
     assert {"mean", "low", "high", "n"} <= set(first["return_gap"])
     assert (out / "fidelity.png").stat().st_size > 0
     assert first["config"]["overrides"] == {"scene": {"randomization": {"level": "hard"}}}
-    capsys.readouterr()
+    assert first["controller"] == "diff-ik" and 0 < first["median_deviation_m"] <= first["max_deviation_m"]
+    assert "controller diff-ik" in capsys.readouterr().out
     _, more = _fidelity(tmp_path, "f", 3, "--level", "hard")
     assert "found 2 of 3 episodes done" in capsys.readouterr().err
     assert more["episodes"] == 3
+
+
+def test_fidelity_names_the_arm_controller_it_ran(tmp_path, capsys):
+    _, result = _fidelity(tmp_path, "osc", 1, "--set", "scene.controller=osc")
+    assert result["controller"] == "osc" and result["pick_success"]["n"] > 0
+    assert "controller osc" in capsys.readouterr().out
 
 
 def test_ray_gives_the_rows_local_processes_give(tmp_path):

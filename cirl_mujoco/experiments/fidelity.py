@@ -15,7 +15,10 @@ and both outcomes. From the rows:
 - ok-but-wrong: the share of "ok" statuses whose read-back effect differs from the intended one
   (an honest executor keeps this at 0);
 - the return gap, physical minus abstract, with a bootstrap 95% interval;
-each rate with its Wilson 95% interval and n.
+- the tool point's largest distance from its straight segments: the largest over the episodes and
+  the median of each episode's largest;
+each rate with its Wilson 95% interval and n. The result names the arm's controller
+(`scene.controller`, e.g. `--set scene.controller=osc`) beside the level.
 """
 
 from __future__ import annotations
@@ -118,6 +121,7 @@ def summarize(rows: list[dict], seed: int = 0) -> dict:
         "statuses": dict(sorted(statuses.items())),
         "stopped_early": sum(row["stopped_early"] is not None for row in rows),
         "max_deviation_m": max((row["max_deviation_m"] for row in rows), default=0.0),
+        "median_deviation_m": float(np.median([row["max_deviation_m"] for row in rows])) if rows else None,
     }
 
 
@@ -194,10 +198,11 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
                       workers, executor, address)
     ordered = [row for unit in units for row in rows[unit.uid]]
     figures = summarize(ordered, config["seed"])
+    controller = registry.load(config["task"], overrides=config["overrides"]).config["scene"]["controller"]
     result = stamp({"experiment": "fidelity", "task": config["task"], "level": config["level"],
-                    **figures, "rows": f"{out}/trials.jsonl"}, config, config["seed"])
+                    "controller": controller, **figures, "rows": f"{out}/trials.jsonl"}, config, config["seed"])
     write_json(out / "fidelity.json", result)
-    plot(figures, f"fidelity of {config['task']} at level {config['level']}: "
+    plot(figures, f"fidelity of {config['task']} at level {config['level']}, {controller}: "
                   f"{config['robot']} robot, {config['human']} human, n = {len(ordered)} episodes",
          out / "fidelity.png")
     return result
@@ -210,8 +215,8 @@ def format_summary(result: dict) -> str:
 
     gap = result["return_gap"]
     return "\n".join([
-        f"fidelity of {result['task']} at level {result['level']}, {result['episodes']} episodes "
-        "(95% Wilson intervals):",
+        f"fidelity of {result['task']} at level {result['level']}, controller {result['controller']}, "
+        f"{result['episodes']} episodes (95% Wilson intervals):",
         f"  pick success (Jaco):   {rate('pick_success')}",
         f"  place success (Jaco):  {rate('place_success')}",
         f"  human success (hand):  {rate('human_success')}",
@@ -219,5 +224,7 @@ def format_summary(result: dict) -> str:
         f"  ok but wrong:          {rate('ok_but_wrong')}",
         f"  return gap (phys − abstract): {gap['mean']:+.4f} [{gap['low']:+.4f}, {gap['high']:+.4f}] "
         f"(bootstrap 95%); physical mean {gap['physical_mean']:.4f}, abstract {gap['abstract_mean']:.4f}",
+        f"  tool off its segment:  largest {result['max_deviation_m'] * 1000:.1f} mm, "
+        f"median of the episodes' largest {result['median_deviation_m'] * 1000:.1f} mm",
         f"  statuses: {result['statuses']}",
     ])
