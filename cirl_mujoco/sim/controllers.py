@@ -10,7 +10,8 @@ velocity actuators (kv 500), scaled down as a whole when a joint would exceed it
 the direction of motion is kept. This is the measured recipe of docs/physics.md: it holds the tool
 point within a millimetre or two of the segment, and costs a few numpy operations per update, so
 physics still runs in long chunks between updates. The arm's links are gravity-compensated in the
-model, so the servos carry only inertia and payload.
+model, so the servos carry only inertia and payload. With `scene.controller = "osc"` the same
+segments are tracked by operational-space torques instead (sim/osc.py).
 
 Fingers (`Fingers`): the three finger velocity actuators get one command: close (+) or open (−).
 The actuators' force limit is what grips.

@@ -44,7 +44,7 @@ class OperationalSpaceArm(CartesianArm):
         m = scene.model
         self._minv_jt = np.zeros((6, m.nv))
         self._regularisation = _LAMBDA_REGULARISATION * np.eye(6)
-        self.limits = m.actuator_ctrlrange[scene.arm_actuators, 1].copy()  # torque limits (N·m)
+        # self.limits (CartesianArm's: the actuators' ctrl range) are the motors' torque limits here.
 
     def apply(self, t_now: float) -> None:
         scene, m, d = self.scene, self.scene.model, self.scene.data
