@@ -10,8 +10,12 @@ Prints, and with --json writes:
 - logging_share: median over logged episodes of (wall time inside the Rerun recording) / (that
   episode's wall time). A logged episode records frames and writes the full .rrd;
 - resting_sleep_steps_per_s / resting_awake_steps_per_s: raw mj_step on the scene at rest with
-  MuJoCo's island sleeping on (as shipped) and off, in the same run.
-Floors from the issues: episode < 5 s, executor_to_raw ≥ 0.5 with contacts on, logging_share < 0.25.
+  MuJoCo's island sleeping on (as shipped) and off, in the same run;
+- the same executor and raw figures in this thread's CPU time (executor_cpu_steps_per_s,
+  raw_cpu_steps_per_s, executor_to_raw_cpu): on a machine shared with other work, wall-clock rates
+  measured a minute apart see different loads, CPU time does not (R's executor runs are timed by
+  wrapping Executor.run here).
+Targets from the issues: episode ≤ 1 s, executor_to_raw ≥ 0.8 with contacts on, logging_share < 0.25.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import os
 import statistics
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -29,7 +34,26 @@ import mujoco  # noqa: E402
 
 import cirl_mujoco  # noqa: E402
 from cirl_mujoco.results import package_versions, write_json  # noqa: E402
-from cirl_mujoco.sim.executor import raw_steps_per_second  # noqa: E402
+from cirl_mujoco.sim.executor import Executor, raw_steps_per_second  # noqa: E402
+
+
+class RobotCPU:
+    """Thread CPU time and physics steps of R's executor runs, by wrapping Executor.run."""
+
+    def __init__(self):
+        self.seconds, self.steps = 0.0, 0
+        self._run = Executor.run
+        cpu = self
+
+        def run(executor, plan, recorder=None):
+            start = time.thread_time()
+            result = cpu._run(executor, plan, recorder)
+            if plan.actor == "robot":
+                cpu.seconds += time.thread_time() - start
+                cpu.steps += result.steps
+            return result
+
+        Executor.run = run
 
 
 def carry_state(task) -> tuple:
@@ -55,13 +79,16 @@ def main(argv=None) -> int:
     parser.add_argument("--json", metavar="PATH")
     args = parser.parse_args(argv)
 
-    plain, logged, shares, step_rates = [], [], [], []
+    plain, logged, shares, step_rates, cpu_rates = [], [], [], [], []
+    robot_cpu = RobotCPU()
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(args.episodes):
             task = cirl_mujoco.load("office-supplies", seed=seed)
+            seconds, steps = robot_cpu.seconds, robot_cpu.steps
             r = task.run_episode(theta=args.theta, human=args.human, record=False)
             plain.append(r["wall_seconds"])
             step_rates.append(r["robot_steps_per_second"])
+            cpu_rates.append((robot_cpu.steps - steps) / (robot_cpu.seconds - seconds))
             r = task.run_episode(theta=args.theta, human=args.human, rrd=Path(tmp) / f"ep{seed}.rrd")
             logged.append(r["wall_seconds"])
             shares.append(r["logging_seconds"] / r["wall_seconds"])
@@ -71,6 +98,7 @@ def main(argv=None) -> int:
     mujoco.mj_forward(scene.model, d)
     contacts = int(d.ncon)
     raw = statistics.median(raw_steps_per_second(scene, steps=2000) for _ in range(3))
+    raw_cpu = statistics.median(raw_steps_per_second(scene, steps=2000, clock=time.thread_time) for _ in range(3))
     resting = {}
     for sleep in (True, False):
         config = cirl_mujoco.load("office-supplies", seed=0, overrides={"scene": {"physics": {"sleep": sleep}}})
@@ -89,15 +117,22 @@ def main(argv=None) -> int:
         "logged_episode_wall_s": statistics.median(logged),
         "resting_sleep_steps_per_s": resting[True],
         "resting_awake_steps_per_s": resting[False],
+        "executor_cpu_steps_per_s": statistics.median(cpu_rates),
+        "raw_cpu_steps_per_s": raw_cpu,
+        "executor_to_raw_cpu": statistics.median(cpu_rates) / raw_cpu,
+        "load_average": os.getloadavg(),
     }
-    print(f"episode wall (median of {args.episodes} seeds, no logging): {episode:.3f} s   [floor < 5 s]")
+    print(f"episode wall (median of {args.episodes} seeds, no logging): {episode:.3f} s   [target ≤ 1 s]")
     print(f"episode wall with Rerun logging:                  {figures['logged_episode_wall_s']:.3f} s")
     print(f"executor physics steps/s in R's actions:           {executor:,.0f}")
     print(f"raw mj_step steps/s, same model, mid-carry state:  {raw:,.0f}  ({contacts} contacts)")
-    print(f"executor / raw:                                    {figures['executor_to_raw']:.3f}   [floor ≥ 0.5]")
+    print(f"executor / raw:                                    {figures['executor_to_raw']:.3f}   [target ≥ 0.8]")
+    print(f"the same in CPU time: executor {figures['executor_cpu_steps_per_s']:,.0f}, raw {raw_cpu:,.0f} steps/s: "
+          f"{figures['executor_to_raw_cpu']:.3f}")
     print(f"logging share of a logged episode:                 {figures['logging_share']:.3f}   [floor < 0.25]")
     print(f"raw mj_step at rest, island sleeping on / off:     {resting[True]:,.0f} / {resting[False]:,.0f}"
           f"  ({resting[True] / resting[False]:.1f}x)")
+    print("load average (1, 5, 15 min) at the end: " + ", ".join(f"{v:.2f}" for v in figures["load_average"]))
     if args.json:
         write_json(args.json, {**figures, "episodes": args.episodes, "versions": package_versions()})
         print(f"wrote {args.json}")

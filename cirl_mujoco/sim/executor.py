@@ -670,10 +670,11 @@ class Executor:
         return ("misplaced", "; ".join(problems)) if problems else ("ok", "")
 
 
-def raw_steps_per_second(scene: Scene, steps: int = 2000) -> float:
+def raw_steps_per_second(scene: Scene, steps: int = 2000, clock=time.perf_counter) -> float:
     """Throughput of bare mj_step (one nstep call) on the scene's compiled model, from a copy of the
     present state (its contacts, grasps and controls included): the yardstick for executor
-    throughput."""
+    throughput. `clock` times it: wall time by default, time.thread_time for this thread's CPU time
+    (which other processes' load does not inflate)."""
     data = mujoco.MjData(scene.model)
     data.qpos[:] = scene.data.qpos
     data.qvel[:] = scene.data.qvel
@@ -682,6 +683,6 @@ def raw_steps_per_second(scene: Scene, steps: int = 2000) -> float:
     data.mocap_quat[:] = scene.data.mocap_quat
     data.eq_active[:] = scene.data.eq_active
     mujoco.mj_forward(scene.model, data)
-    start = time.perf_counter()
+    start = clock()
     mujoco.mj_step(scene.model, data, nstep=steps)
-    return steps / (time.perf_counter() - start)
+    return steps / (clock() - start)
