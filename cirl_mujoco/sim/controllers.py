@@ -10,7 +10,8 @@ velocity actuators (kv 500), scaled down as a whole when a joint would exceed it
 the direction of motion is kept. This is the measured recipe of docs/physics.md: it holds the tool
 point within a millimetre or two of the segment, and costs a few numpy operations per update, so
 physics still runs in long chunks between updates. The arm's links are gravity-compensated in the
-model, so the servos carry only inertia and payload.
+model, so the servos carry only inertia and payload. With `scene.controller = "osc"` the same
+segments are tracked by operational-space torques instead (sim/osc.py).
 
 Fingers (`Fingers`): the three finger velocity actuators get one command: close (+) or open (−).
 The actuators' force limit is what grips.
@@ -23,11 +24,14 @@ at once (the start of a goal-reaching phase), never for motion.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from operator import truediv
 
 import mink
 import mujoco
 import numpy as np
+from numpy.linalg import _umath_linalg
 
 from cirl_mujoco.sim.scene import ARM_JOINTS, FINGER_JOINTS, HAND_PREFIX, Scene, build_arm_model
 
@@ -42,6 +46,31 @@ def min_jerk(s: float) -> tuple[float, float]:
     return s**3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2
 
 
+def min_jerk_acceleration(segment: Segment, t: float) -> tuple[float, float, float]:
+    """The reference acceleration (m/s²) of `segment` at time t (zero before and after it)."""
+    s = (t - segment.t0) / segment.duration
+    if not 0.0 < s < 1.0:
+        return 0.0, 0.0, 0.0
+    scale = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (segment.duration * segment.duration)
+    ax, ay, az = segment._axis
+    return scale * ax, scale * ay, scale * az
+
+
+def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with a x = b for a square float64 `a` and a vector `b`: the LAPACK routine np.linalg.solve
+    calls, without its argument checks and error-state setup (a third of the arm's control update).
+    A singular `a` gives NaNs, which the executor reports as unstable; the arm's damped matrix is
+    positive definite."""
+    return _umath_linalg.solve1(a, b, signature="dd->d")
+
+
+def distance(a, b) -> float:
+    """Euclidean distance of two 3-sequences of floats, as np.linalg.norm(a - b) computes it: the
+    squares summed in order, then the root (math.dist rounds differently)."""
+    dx, dy, dz = a[0] - b[0], a[1] - b[1], a[2] - b[2]
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
 def wrap_angle(angle: float) -> float:
     """`angle` in (−π, π]."""
     return float(np.angle(np.exp(1j * angle)))
@@ -54,23 +83,13 @@ def grasp_yaw(item_yaw: float, preferred: float) -> float:
     return float(candidates[np.argmin(np.abs(np.angle(np.exp(1j * (candidates - preferred)))))])
 
 
-def tool_rotation(yaw: float) -> np.ndarray:
-    """The pinch-site orientation with its z axis pointing down and its x axis at `yaw` about world z
-    (the fingers close along the site's x axis)."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])
-
-
-def _orientation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Small-angle rotation vector taking `current` to `target` (both 3x3, columns are axes): the
-    axial part of target · currentᵀ, which equals ½ Σ_i current_i × target_i."""
-    e = target @ current.T
-    return 0.5 * np.array([e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]])
-
-
 @dataclass
 class Segment:
-    """A straight tool-point segment p0 -> p1 with yaw ψ0 -> ψ1, starting at t0, lasting `duration`."""
+    """A straight tool-point segment p0 -> p1 with yaw ψ0 -> ψ1, starting at t0, lasting `duration`.
+
+    The reference and the deviation run at every control update, so they work on Python floats:
+    a handful of numpy calls on 3-vectors cost more than the arithmetic (each is one IEEE operation
+    either way, so the floats are the same ones numpy gave)."""
 
     p0: np.ndarray
     p1: np.ndarray
@@ -79,27 +98,39 @@ class Segment:
     t0: float
     duration: float
 
-    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, float, float]:
+    def __post_init__(self):
+        self._start = tuple(float(v) for v in self.p0)
+        self._axis = tuple(float(b) - a for a, b in zip(self._start, self.p1, strict=True))
+        self._length2 = sum(a * a for a in self._axis)
+
+    def reference(self, t: float) -> tuple[tuple[float, float, float], tuple[float, float, float], float, float]:
         """(position, velocity, yaw, yaw rate) of the reference at time t."""
         phase, rate = min_jerk((t - self.t0) / self.duration)
         rate /= self.duration
+        (x0, y0, z0), (ax, ay, az) = self._start, self._axis
+        dyaw = self.yaw1 - self.yaw0
         return (
-            self.p0 + phase * (self.p1 - self.p0),
-            rate * (self.p1 - self.p0),
-            self.yaw0 + phase * (self.yaw1 - self.yaw0),
-            rate * (self.yaw1 - self.yaw0),
+            (x0 + phase * ax, y0 + phase * ay, z0 + phase * az),
+            (rate * ax, rate * ay, rate * az),
+            self.yaw0 + phase * dyaw,
+            rate * dyaw,
         )
 
-    def deviation(self, point: np.ndarray) -> float:
+    def deviation(self, point) -> float:
         """Distance of `point` from the segment (the straight line between p0 and p1, clamped)."""
-        axis = self.p1 - self.p0
-        length2 = float(axis @ axis)
-        u = 0.0 if length2 < 1e-18 else min(1.0, max(0.0, float((point - self.p0) @ axis) / length2))
-        return float(np.linalg.norm(point - (self.p0 + u * axis)))
+        (x0, y0, z0), (ax, ay, az) = self._start, self._axis
+        dx, dy, dz = point[0] - x0, point[1] - y0, point[2] - z0
+        length2 = self._length2
+        u = 0.0 if length2 < 1e-18 else min(1.0, max(0.0, (dx * ax + dy * ay + dz * az) / length2))
+        return distance(point, (x0 + u * ax, y0 + u * ay, z0 + u * az))
 
 
 class CartesianArm:
-    """Straight-segment Cartesian control of the pinch site (see the module docstring)."""
+    """Straight-segment Cartesian control of the pinch site (see the module docstring).
+
+    apply() runs at every control update: it reads the site through views of mjData made once, and
+    does its 3-vector arithmetic on Python floats; the matrix products and the solve stay numpy
+    (BLAS and LAPACK), so every float is the one the plain numpy expressions gave."""
 
     def __init__(self, scene: Scene):
         self.scene = scene
@@ -109,8 +140,15 @@ class CartesianArm:
         self.damping = float(cfg["damping"])
         self.min_time = float(cfg["min_move_time"])
         self.limits = scene.model.actuator_ctrlrange[scene.arm_actuators, 1].copy()
+        self._limits = self.limits.tolist()
         self._jac = np.zeros((6, scene.model.nv))
+        self._jacp, self._jacr = self._jac[:3], self._jac[3:]
         self._eye = self.damping * np.eye(6)
+        d, site = scene.data, scene.ee_site_id
+        self._site_pos, self._site_mat_t = d.site_xpos[site], d.site_xmat[site].reshape(3, 3).T
+        self._ctrl = d.ctrl
+        self._target = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
+        self._product = np.empty((3, 3))
         self.segment: Segment | None = None
         self.max_deviation = 0.0  # of the tool point from the present segment
 
@@ -134,22 +172,33 @@ class CartesianArm:
         self.max_deviation = 0.0
 
     def apply(self, t_now: float) -> None:
-        scene, m, d = self.scene, self.scene.model, self.scene.data
-        p_ref, v_ref, yaw_ref, yaw_rate = self.segment.reference(t_now)
-        site = scene.ee_site_id
-        position = d.site_xpos[site]
-        self.max_deviation = max(self.max_deviation, self.segment.deviation(position))
-        mujoco.mj_jacSite(m, d, self._jac[:3], self._jac[3:], site)
+        scene = self.scene
+        (rx, ry, rz), (vx, vy, vz), yaw_ref, yaw_rate = self.segment.reference(t_now)
+        px, py, pz = position = self._site_pos.tolist()
+        deviation = self.segment.deviation(position)
+        if deviation > self.max_deviation:
+            self.max_deviation = deviation
+        mujoco.mj_jacSite(scene.model, scene.data, self._jacp, self._jacr, scene.ee_site_id)
         jacobian = self._jac[:, scene.arm_dof_adr]
-        twist = np.empty(6)
-        twist[:3] = v_ref + self.position_gain * (p_ref - position)
-        twist[3:] = self.orientation_gain * _orientation_error(
-            d.site_xmat[site].reshape(3, 3), tool_rotation(yaw_ref)
-        )
-        twist[5] += yaw_rate
-        qd = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + self._eye, twist)
-        excess = float(np.max(np.abs(qd) / self.limits))
-        d.ctrl[scene.arm_actuators] = qd / excess if excess > 1.0 else qd
+        kp, ko = self.position_gain, self.orientation_gain
+        ex, ey, ez = self._orientation_error(yaw_ref)
+        twist = np.array([vx + kp * (rx - px), vy + kp * (ry - py), vz + kp * (rz - pz),
+                          ko * ex, ko * ey, ko * ez + yaw_rate])
+        gram = jacobian @ jacobian.T
+        gram += self._eye
+        qd = jacobian.T @ solve(gram, twist)
+        excess = max(map(abs, map(truediv, qd.tolist(), self._limits)))
+        self._ctrl[scene.arm_actuators] = qd / excess if excess > 1.0 else qd
+
+    def _orientation_error(self, yaw: float) -> tuple[float, float, float]:
+        """Small-angle rotation vector taking the pinch site's orientation R to the tool orientation
+        at `yaw` (z axis down, x axis at `yaw` about world z: the fingers close along the site's x
+        axis): the axial part of R_ref · Rᵀ, which equals ½ Σ_i R_i × R_ref_i over their columns."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        target = self._target
+        target[0, 0], target[0, 1], target[1, 0], target[1, 1] = c, s, s, -c
+        (_, e01, e02), (e10, _, e12), (e20, e21, _) = np.matmul(target, self._site_mat_t, out=self._product).tolist()
+        return 0.5 * (e21 - e12), 0.5 * (e02 - e20), 0.5 * (e10 - e01)
 
 
 class Fingers:
@@ -171,6 +220,8 @@ class Fingers:
         self.squeeze_gain = float(cfg["squeeze_gain"])
         self.velocity = np.zeros(3)
         self.grip_target: np.ndarray | None = None
+        d = scene.data
+        self._ctrl, self._qpos, self._qvel = d.ctrl, d.qpos, d.qvel
 
     def set(self, velocity: float) -> None:
         """The same velocity command for all three fingers (closing or opening)."""
@@ -180,20 +231,23 @@ class Fingers:
     def grip(self) -> None:
         """Hold what the fingers closed on: squeeze each `squeeze` rad past its present angle."""
         self.grip_target = self.scene.data.qpos[self.scene.finger_qpos_adr] + self.squeeze
+        self._grip = self.grip_target.tolist()
 
     @property
     def closing(self) -> bool:
         return self.grip_target is not None or bool(np.any(self.velocity > 0))
 
     def apply(self) -> None:
-        d, scene = self.scene.data, self.scene
+        scene = self.scene
         if self.grip_target is None:
-            d.ctrl[scene.finger_actuators] = self.velocity
+            self._ctrl[scene.finger_actuators] = self.velocity
         else:
-            d.ctrl[scene.finger_actuators] = self.squeeze_gain * (self.grip_target - d.qpos[scene.finger_qpos_adr])
+            k, angles = self.squeeze_gain, self._qpos[scene.finger_qpos_adr].tolist()
+            self._ctrl[scene.finger_actuators] = [k * (g - q) for g, q in zip(self._grip, angles, strict=True)]
 
     def speed(self) -> float:
-        return float(np.max(np.abs(self.scene.data.qvel[self.scene.finger_dof_adr])))
+        """The fastest finger's speed (rad/s)."""
+        return max(map(abs, self._qvel[self.scene.finger_dof_adr].tolist()))
 
 
 class HandProxy:
@@ -211,12 +265,15 @@ class HandProxy:
         self.dp = np.zeros(3)
         self.duration = self.min_time
         self.t0 = 0.0
+        self._end = (self.p0 + 1.0 * self.dp).tolist()
+        self._mocap = scene.data.mocap_pos[scene.hand_mocap_id] if scene.has_hand else None
 
     def move_to(self, target: np.ndarray, t_now: float) -> float:
         self.p0 = self.scene.hand_pos()
         self.dp = np.asarray(target, dtype=float) - self.p0
         self.duration = max(self.min_time, MIN_JERK_PEAK * float(np.linalg.norm(self.dp)) / self.speed)
         self.t0 = t_now
+        self._end = (self.p0 + 1.0 * self.dp).tolist()
         return self.duration
 
     def stop(self, t_now: float) -> None:
@@ -225,10 +282,15 @@ class HandProxy:
             self.move_to(self.scene.hand_pos(), t_now)
 
     def apply(self, t_now: float) -> None:
-        if not self.scene.has_hand:
+        if self._mocap is None:
+            return
+        if t_now - self.t0 >= self.duration:
+            # The move is over (phase 1): the end point, written only where the mocap is elsewhere.
+            if self._mocap.tolist() != self._end:
+                self._mocap[:] = self._end
             return
         phase, _ = min_jerk((t_now - self.t0) / self.duration)
-        self.scene.data.mocap_pos[self.scene.hand_mocap_id] = self.p0 + phase * self.dp
+        self._mocap[:] = self.p0 + phase * self.dp
 
 
 @dataclass(frozen=True)
