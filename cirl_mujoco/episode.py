@@ -119,7 +119,7 @@ class EpisodeTrace:
 
     @property
     def discounted_return(self) -> float:
-        return float(sum(r * self.discount**t for t, r in enumerate(self.rewards)))
+        return discounted_return(self.rewards, self.discount)
 
     def named_steps(self, game: SteppedGame) -> list[dict]:
         """Each step as results report it: the state R acted in, both actions and what R saw of H's,
@@ -201,6 +201,11 @@ class Session:
         self.observation = Observation(t=t + 1, state=outcome.state, human_action=outcome.human_action,
                                        robot_action=a_r)
         return self.observation, float(outcome.reward), self.done
+
+
+def discounted_return(rewards, discount: float) -> float:
+    """Σ_t γᵗ r_t, summed in step order (every reader of a return computes it so, bit for bit)."""
+    return float(sum(r * discount**t for t, r in enumerate(rewards)))
 
 
 def run_episode(

@@ -96,8 +96,13 @@ class FiniteGameTask:
     def sample_theta(self, seed: int) -> int:
         """A θ index drawn from the game's prior (P0's marginal over Θ) with `seed`'s own stream."""
         rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_PRIOR_STREAM,)))
+        return int(rng.choice(self._prior.size, p=self._prior))
+
+    @cached_property
+    def _prior(self) -> np.ndarray:
+        """P0's marginal over Θ, normalised: what sample_theta draws from (computed once, not per draw)."""
         prior = self.game.initial.sum(axis=0)
-        return int(rng.choice(prior.size, p=prior / prior.sum()))
+        return prior / prior.sum()
 
     def episode_options(self, seed: int) -> dict:
         """The run_episode options of the benchmark's episode `seed`: its θ drawn from the prior."""

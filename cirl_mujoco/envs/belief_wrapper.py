@@ -49,7 +49,7 @@ class BeliefObservation(gymnasium.ObservationWrapper, gymnasium.utils.RecordCons
     def _with_belief(self, observation: dict) -> dict:
         """The observation and the tracker's belief after it (at the episode's end: the belief of R's
         last decision, for no decision follows)."""
-        session = self.env.unwrapped._env.session
-        if not session.done:
-            self._tracker.act(session.observation)  # the tracker's own Bayes update, on what R saw
+        episodes = self.env.unwrapped.episodes
+        if not episodes.done:
+            self._tracker.act(episodes.observation)  # the tracker's own Bayes update, on what R saw
         return {**observation, "belief": np.clip(self._tracker.belief.probs, 0.0, 1.0).astype(np.float64)}

@@ -4,8 +4,9 @@
 1.x loads no plug-ins by itself). Ids are the task specs' names in CamelCase: office-supplies-v1 ->
 cirl_mujoco/OfficeSupplies-v1, registered with `max_episode_steps` = the game's horizon. Keyword
 arguments of gymnasium.make go to `CIRLGymEnv`: physics (True by default: the MuJoCo scene at about
-0.5 steps/s; `physics=False` is the abstract game, thousands of steps/s), human, beta, overrides,
-split, render_mode.
+0.5 steps/s; `physics=False` is the abstract game, tens of thousands of steps/s through
+envs/fast_play.py, or with `fast=False` through episode.Session as evaluate plays it, the reference
+the fast path is tested against), human, beta, overrides, split, render_mode.
 
 What a learner gets, and why:
 - observations are envs.history.History's arrays: everything R may know so far (its step, the state
@@ -33,9 +34,11 @@ import numpy as np
 from gymnasium import spaces
 
 from cirl_mujoco.agents.protocol import is_action_index
+from cirl_mujoco.envs.fast_play import SessionEpisodes, fast_episodes
 from cirl_mujoco.envs.history import History
-from cirl_mujoco.envs.masks import robot_action_mask
+from cirl_mujoco.envs.masks import mask_rows
 from cirl_mujoco.envs.robot_env import make
+from cirl_mujoco.episode import discounted_return
 from cirl_mujoco.errors import UserError
 from cirl_mujoco.splits import MAX_INDEX, check_split
 
@@ -49,7 +52,7 @@ class CIRLGymEnv(gymnasium.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
 
     def __init__(self, task: str, human=None, physics: bool = True, beta=None, overrides=None,
-                 split: str = "train", render_mode: str | None = None):
+                 split: str = "train", render_mode: str | None = None, fast: bool = True):
         if render_mode == "human":
             raise UserError("render_mode 'human' is not offered: cirl-mujoco runs headless (no display); "
                             "use render_mode='rgb_array' or the Rerun log")
@@ -61,18 +64,21 @@ class CIRLGymEnv(gymnasium.Env):
                             "through `cirl-mujoco evaluate`, where it can be sealed")
         self.split = split
         self._env = make(task, human=human, physics=physics, seed=0, overrides=overrides, beta=beta, split=split)
+        self.episodes = fast_episodes(self._env) if fast and not physics else SessionEpisodes(self._env)
         self.history = History(self._env.game)
+        self._masks = mask_rows(self._env.game)
         self.observation_space = self.history.space
         self.action_space = spaces.Discrete(self._env.game.num_robot_actions)
         self._stream: int | None = None
         self._renderer = None
-        self._shown = None  # (session, world) of the latest render: the abstraction's scene is built once an episode
+        self._shown = None  # (episode, world) of the latest render: the abstraction's scene is built once an episode
         _learn_horizon(self._env.task.name, self._env.game.horizon)
 
     @property
     def task_info(self):
         """What R may know of the current episode (agents.protocol.TaskInfo, without θ)."""
-        return self._env.robot_info
+        root = self._env._root
+        return None if root is None else self._env.task.info(root)
 
     def reset(self, *, seed: int | None = None, options=None):
         super().reset(seed=seed)
@@ -84,42 +90,41 @@ class CIRLGymEnv(gymnasium.Env):
         elif self._stream is None:
             self._stream = int(self.np_random.integers(MAX_STREAM_SEED))
             self._env.reseed(self._stream * STREAM_EPISODES)
-        self._env.begin()
-        return self.history.observe(self._env.session.observation), self._info([])
+        episodes = self.episodes
+        episodes.begin()
+        self.history.begin(episodes.game, episodes.state)
+        return self.history.arrays(), self._info([])
 
     def step(self, action):
-        session = self._env.session
-        if session is None or session.done:
+        episodes = self.episodes
+        if episodes.done:
             raise RuntimeError("the episode is over (or not started): call reset() before step()")
         if not (is_action_index(action) and 0 <= action < self.action_space.n):
             raise ValueError(f"action {action!r} is not in {self.action_space}")
-        done_before = len(session.trace.executions)
-        _, reward, done = session.step(int(action))
-        executions = session.trace.executions[done_before:]
-        self.history.observe(session.observation)
-        info = self._info(executions)
+        state, shown, reward, done, statuses = episodes.step(int(action))
+        history = self.history
+        history.record(history.t + 1, state, shown, int(action))
+        info = {"statuses": list(statuses), "action_mask": self._masks[history.state].copy()}
         if done:
-            trace = session.trace
-            info["return"] = trace.discounted_return
-            info["physics_failed"] = trace.stopped_early is not None or any(
-                e.status != "ok" for e in trace.executions)
-        return self.history.arrays(), float(reward), done, False, info
+            info["return"] = discounted_return(episodes.rewards, episodes.game.discount)
+            info["physics_failed"] = episodes.physics_failed
+        return history.arrays(), float(reward), done, False, info
 
-    def _info(self, executions) -> dict:
-        return {"statuses": [e.status for e in executions], "action_mask": self.action_masks()}
+    def _info(self, statuses) -> dict:
+        return {"statuses": list(statuses), "action_mask": self.action_masks()}
 
     def action_masks(self) -> np.ndarray:
         """[A_R] bool: the actions worth considering now (envs/masks.py), for MaskablePPO."""
-        return robot_action_mask(self._env.game, self.history.current_state)
+        return self._masks[self.history.state].copy()
 
     def render(self):
-        if self.render_mode != "rgb_array" or self._env.session is None:
+        if self.render_mode != "rgb_array" or self._env._root is None:
             return None
         import mujoco
 
-        session = self._env.session
-        if self._shown is None or self._shown[0] is not session:
-            self._shown = (session, self._env.physical_world())
+        episode = (self._env._seed, self._env._episodes)
+        if self._shown is None or self._shown[0] != episode:
+            self._shown = (episode, self._env.physical_world())
         scene = _scene_of(self._shown[1])
         if self._renderer is None or self._renderer.model is not scene.model:
             self.close()

@@ -48,29 +48,39 @@ class History:
             fields["centres"] = spaces.Box(0.0, top.astype(np.float64), dtype=np.float64)
         return spaces.Dict(fields)
 
+    def begin(self, game, state: int | None) -> None:
+        """A new episode of `game` (goal reaching's centres change with each) starting in `state`."""
+        self.game = game
+        self.clear()
+        self.state = 0 if state is None else state + 1
+
     def clear(self) -> None:
         horizon = self.game.horizon
         self.t, self.state = 0, 0
         self.human = np.zeros(horizon, dtype=np.int64)
         self.robot = np.zeros(horizon, dtype=np.int64)
+        self._centres = np.array(self.game.centres, dtype=np.float64) if _is_navigation(self.game) else None
 
     def observe(self, observation: Observation) -> dict:
         """Take the step's observation in (a new episode at t = 0) and return the arrays."""
         if observation.t == 0:
-            self.clear()
+            self.begin(self.game, observation.state)
         else:
-            previous = observation.t - 1
-            self.human[previous] = 0 if observation.human_action is None else observation.human_action + 1
-            self.robot[previous] = 0 if observation.robot_action is None else observation.robot_action + 1
-        self.t = observation.t
-        self.state = 0 if observation.state is None else observation.state + 1
+            self.record(observation.t, observation.state, observation.human_action, observation.robot_action)
         return self.arrays()
+
+    def record(self, t: int, state: int | None, human_action: int | None, robot_action: int) -> None:
+        """Step t's observation (t ≥ 1): the state reached and the moves of step t − 1."""
+        self.human[t - 1] = 0 if human_action is None else human_action + 1
+        self.robot[t - 1] = robot_action + 1
+        self.t = t
+        self.state = 0 if state is None else state + 1
 
     def arrays(self) -> dict:
         out = {"t": np.int64(self.t), "state": np.int64(self.state),
                "human_actions": self.human.copy(), "robot_actions": self.robot.copy()}
-        if _is_navigation(self.game):
-            out["centres"] = np.array(self.game.centres, dtype=np.float64)
+        if self._centres is not None:
+            out["centres"] = self._centres.copy()
         return out
 
     @property

@@ -30,7 +30,6 @@ def dead_states(game) -> np.ndarray:
         dead = still
 
 
-@functools.lru_cache(maxsize=16)
 def _finite_mask(game) -> np.ndarray:
     dead = dead_states(game)
     pays = np.abs(game.reward).max(axis=(1, 3)) > 0  # [S, A_R]: pays now for some a_H, θ
@@ -42,6 +41,26 @@ def _finite_mask(game) -> np.ndarray:
 
 def robot_action_mask(game, state: int | None) -> np.ndarray:
     """[A_R] bool, True where R's action is allowed at `state` (None: unknown, everything allowed)."""
-    if state is None or not hasattr(game, "transition"):
-        return np.ones(game.num_robot_actions, dtype=bool)
-    return _finite_mask(game)[state].copy()
+    return mask_rows(game)[0 if state is None else state + 1].copy()
+
+
+def mask_rows(game) -> np.ndarray:
+    """[S + 1, A_R] bool: row 0 the mask of an unknown state (everything allowed), row s + 1 state s's,
+    the rows indexed as History numbers states. Read-only: copy a row before handing it out."""
+    if not hasattr(game, "transition"):
+        return _open_rows(game.num_states, game.num_robot_actions)
+    return _finite_rows(game)
+
+
+@functools.lru_cache(maxsize=16)
+def _finite_rows(game) -> np.ndarray:
+    rows = np.vstack([np.ones((1, game.num_robot_actions), dtype=bool), _finite_mask(game)])
+    rows.setflags(write=False)
+    return rows
+
+
+@functools.lru_cache(maxsize=16)
+def _open_rows(states: int, actions: int) -> np.ndarray:
+    rows = np.ones((states + 1, actions), dtype=bool)
+    rows.setflags(write=False)
+    return rows

@@ -47,10 +47,14 @@ class RobotEnvironment(dm_env.Environment):
         # any other name the registry's model. Resolving it once here refuses a bad name up front.
         self._human_name = name if isinstance(name, str) else None
         self.human = self._resolved(0) if self._human_name is not None else name
+        # Only a population's member depends on the episode (its population stream): any other name
+        # is the same model every episode, and its seed is not computed.
+        self._drawn = self._human_name is not None and population.joined(self._human_name) is not None
         check_theta(task, theta)
         self._seed, self._theta, self._episodes = int(seed), theta, 0
         self.session: Session | None = None
         self.robot_info: TaskInfo | None = None
+        self._root = self._episode_theta = None  # the current episode's (for a render of the abstraction)
         # The game as R sees it before any episode (every episode's has the same shape and spaces).
         self.game = task.info(self._seed).game
 
@@ -74,17 +78,30 @@ class RobotEnvironment(dm_env.Environment):
         self.begin()
         return dm_env.restart(encode(self.session.observation, self.game))
 
-    def begin(self) -> None:
-        """Start the next episode (reset without dm_env's TimeStep: what the Gymnasium view uses)."""
+    def next_root(self) -> int:
+        """The root seed of the next episode, counted as begun."""
         seed = episode_seed(self.split, check_index(self._seed + self._episodes))
         self._episodes += 1
-        theta = self.task.sample_theta(seed) if self._theta is None else self._theta
+        return seed
+
+    def episode_theta(self, root: int):
+        """θ of the episode `root`: drawn with it, or the one fixed."""
+        return self.task.sample_theta(root) if self._theta is None else self._theta
+
+    def human_of(self, root: int):
+        """The human model of the episode `root` (a population's member drawn from its stream)."""
+        if self._drawn:
+            self.human = self._resolved(agent_seed(root, "population"))
+        return self.human
+
+    def begin(self) -> None:
+        """Start the next episode (reset without dm_env's TimeStep: what the Gymnasium view uses)."""
+        seed = self.next_root()
+        theta = self.episode_theta(seed)
         self._root, self._episode_theta = seed, theta  # for a render of the abstraction's scene only
         self.robot_info = self.task.info(seed)
         self.game = self.robot_info.game
-        if self._human_name is not None:
-            self.human = self._resolved(agent_seed(seed, "population"))
-        self.human.reset(self.task.human_info(seed, theta))
+        self.human_of(seed).reset(self.task.human_info(seed, theta))
         world = self.task.new_world(seed, theta, self.physics)
         self.session = Session(self.game, world, self.human, theta)
         self.session.start()

@@ -1,0 +1,336 @@
+"""The abstraction at a learner's pace: RobotEnvironment's episodes, bit for bit, from tables.
+
+RobotEnvironment plays an abstract episode as evaluate does: a TaskInfo and a HumanInfo with their
+agents' seeds, a human model reset and asked Observation by Observation, an episode.Session over an
+AbstractWorld (or goal reaching's world and its CellArm) that reports Executions and StepOutcomes.
+That is the reference, and a step of it costs hundreds of microseconds; a learner needs tens of
+thousands of steps a second. `FastEpisodes` plays the same episodes (the same roots and θ, the same
+human members, the same draws from the same streams, hence the same observations, rewards and
+statuses; tests/test_fast_play.py plays both and compares every field) with what a step needs
+built once per task:
+
+- the world: a finite game's certain successors and rewards as lists (an uncertain transition or
+  start is drawn by an AbstractWorld with the episode's seed, as the reference draws it); goal
+  reaching's moves and what each shows of H, and the reward of a cell computed once an episode by
+  the view's own `reward_at`;
+- the human model, where its structure allows: an expert or best-response rule is a table of its
+  action per (t, s, θ); a policy human (rational, boltzmann) is a tree of its belief tracking, one
+  node per history it has met, so a history is tracked once per process and not once per episode
+  (its stream is made, as its reset makes it, only when π_H is not sure); goal reaching's expert
+  is its demonstration, planned once an episode by value iteration over the same rewards. Every
+  other model (noisy, fumbling, softmax, myopic, instructive, fitted, outside ones) is reset and
+  asked exactly as the Session asks it: only the world and the bookkeeping are fast then;
+- the seeds: an episode's agent seeds are computed only where an agent is given them.
+
+Physics is never played here (CIRLGymEnv steps it through the Session).
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+from cirl_mujoco.agents.finite import PolicyHuman, RuleHuman
+from cirl_mujoco.agents.protocol import Observation
+from cirl_mujoco.episode import AbstractWorld, _certain_starts, _certain_successors, agent_label, checked_action
+
+MAX_NODES = 500_000  # a policy human's tree is dropped and regrown past this many histories
+OK = "ok"
+
+
+class FastEpisodes:
+    """The abstract episodes of `env` (a RobotEnvironment with physics off), its counter and human
+    resolution shared: `begin()` starts the next one, `step(a_R)` returns (state, what R saw of H,
+    reward, done, statuses)."""
+
+    def __init__(self, env):
+        self.env = env
+        self.game = env.game
+        self.done = True
+        self.physics_failed = False  # the abstraction carries every plan out as meant
+        self._rules: dict[int, object] = {}  # id(human) -> its table or tree
+
+    def begin(self) -> None:
+        env = self.env
+        root = env.next_root()
+        theta = self._theta_of(root)
+        env._root, env._episode_theta = root, theta
+        self.root, self.theta = root, theta
+        self.human = env.human_of(root)
+        self.t, self.h_seen, self.r_last, self.rewards, self.done = 0, None, None, [], False
+        self._begin_world()
+
+    def _theta_of(self, root: int):
+        return self.env.episode_theta(root)
+
+    @property
+    def observation(self) -> Observation:
+        """What R observes now, as the Session would hand it."""
+        return Observation(t=self.t, state=self.state, human_action=self.h_seen, robot_action=self.r_last)
+
+    def _generic_human(self) -> None:
+        """Reset the human model as RobotEnvironment does, to be asked at every step."""
+        self.human.reset(self.env.task.human_info(self.root, self.theta))
+        self.slip = getattr(self.human, "slip", None)
+        self.label = agent_label(self.human, "human model")
+
+    def _ask(self, t: int) -> tuple[int, int]:
+        """(chosen, carried out): a generic human model's action, checked and slipped as the Session does."""
+        a_h = checked_action(self.human.act(self.observation), self.game.num_human_actions, self.label, t)
+        return a_h, (a_h if self.slip is None else self.slip(a_h))
+
+
+class FiniteEpisodes(FastEpisodes):
+    def __init__(self, env):
+        super().__init__(env)
+        game = self.game
+        self.reward = game.reward.tolist()  # [s][h][r][θ] as Python floats, as AbstractWorld pays them
+        self.successor = _certain_successors(game).tolist()
+        self.starts = _certain_starts(game).tolist()
+        self.horizon = game.horizon
+
+    def _begin_world(self) -> None:
+        self.world = None
+        start = self.starts[self.theta]
+        self.state = int(start) if start >= 0 else self._abstract_world().start()
+        self.kind = self._prepared(self.human)
+        if self.kind == "policy":
+            self.node = self._tree(self.human).root(self.theta, self.state)
+            self.rng = None
+        elif self.kind == "generic":
+            self._generic_human()
+
+    def _abstract_world(self) -> AbstractWorld:
+        if self.world is None:
+            self.world = AbstractWorld(self.game, self.theta, self.root)
+        return self.world
+
+    def _prepared(self, human) -> str:
+        """Which way this human model is played: a rule table, a policy tree, or asked."""
+        kind = type(human)
+        if kind is not RuleHuman and kind is not PolicyHuman:
+            return "generic"
+        if id(human) not in self._rules:
+            info = self.env.task.human_info(self.root, self.theta)
+            self._rules[id(human)] = _RuleTable(human, info) if kind is RuleHuman else _PolicyTree(human, info)
+        return "rule" if kind is RuleHuman else "policy"
+
+    def _tree(self, human) -> _PolicyTree:
+        return self._rules[id(human)]
+
+    def step(self, a_r: int):
+        t, s, theta = self.t, self.state, self.theta
+        if self.kind == "rule":
+            a_h = executed = self._rules[id(self.human)].action[t][s][theta]
+        elif self.kind == "policy":
+            a_h = executed = self._policy_action()
+        else:
+            a_h, executed = self._ask(t)
+        reward = self.reward[s][executed][a_r][theta]
+        following = self.successor[s][executed][a_r]
+        if following < 0:
+            world = self._abstract_world()
+            world.state = s
+            following = world.step(executed, a_r).state
+        self.t, self.state, self.h_seen, self.r_last = t + 1, following, executed, a_r
+        self.rewards.append(reward)
+        self.done = self.t >= self.horizon
+        if self.kind == "policy" and not self.done:
+            self.node = self._tree(self.human).child(self.node, self.observation)
+        return following, executed, reward, self.done, [OK, OK]
+
+    def _policy_action(self) -> int:
+        sure, probs = self.node[1], self.node[2]
+        if sure is not None:
+            return sure
+        if self.rng is None:  # the stream PolicyHuman.reset makes, made only when a draw needs it
+            drawer = copy.copy(self.human)
+            drawer.reset(self.env.task.human_info(self.root, self.theta))
+            self.rng = drawer.rng
+        return int(self.rng.choice(probs.size, p=probs))
+
+
+class _RuleTable:
+    """A RuleHuman's action at every (t, s, θ): the argmax of its rule, as its `act` takes it."""
+
+    def __init__(self, human: RuleHuman, info):
+        probe = copy.copy(human)
+        probe.reset(info)
+        self.action = [np.argmax(rule, axis=2).tolist() for rule in probe.rule]
+
+
+class _PolicyTree:
+    """A PolicyHuman's belief tracking, one node per history of observations it has met.
+
+    A node is [the human after the history (its follower's belief and plan), the sure action or
+    None, π_H there, children by the next observation]. A PolicyHuman's π_H depends on θ and on the
+    observations only (its seed feeds its draws alone), so one copy tracks a history for every
+    episode that meets it."""
+
+    def __init__(self, human: PolicyHuman, info):
+        self.human, self.info = human, info
+        self.roots: dict[tuple[int, int], list] = {}
+        self.nodes = 0
+
+    def root(self, theta: int, state: int) -> list:
+        key = (theta, state)
+        if key not in self.roots:
+            probe = copy.copy(self.human)
+            probe.reset(_with_theta(self.info, theta))
+            self.roots[key] = self._node(probe, Observation(t=0, state=state, human_action=None, robot_action=None))
+        return self.roots[key]
+
+    def child(self, node: list, observation: Observation) -> list:
+        key = (observation.state, observation.human_action, observation.robot_action)
+        found = node[3].get(key)
+        if found is None:
+            if self.nodes >= MAX_NODES:
+                self.roots.clear()
+                self.nodes = 0
+            probe = copy.copy(node[0])
+            probe.follower = copy.copy(probe.follower)
+            found = node[3][key] = self._node(probe, observation)
+        return found
+
+    def _node(self, probe: PolicyHuman, observation: Observation) -> list:
+        self.nodes += 1
+        probs = probe.distribution(observation)
+        return [probe, int(np.argmax(probs)) if probs.max() == 1.0 else None, probs, {}]
+
+
+def _with_theta(info, theta: int):
+    from dataclasses import replace
+
+    return replace(info, theta_index=int(theta))
+
+
+class NavigationEpisodes(FastEpisodes):
+    def __init__(self, env):
+        super().__init__(env)
+        game = self.game
+        navigation = game.navigation
+        self.navigation = navigation
+        self.next_cell = navigation.mdp.next_state.numpy()
+        self.invalid = ~navigation.mdp.valid.numpy()
+        self.moves = self.next_cell.tolist()
+        cells, actions = self.next_cell.shape
+        self.shown = [[game.move_between(c, self.moves[c][m]) for m in range(actions)] for c in range(cells)]
+        self.learning, self.horizon = game.learning_steps, game.horizon
+        self.statuses = [[OK] * (1 + (t == 0) + (t == self.learning - 1)) for t in range(self.horizon)]
+
+    def _theta_of(self, root: int):
+        self.trial = self.env.task.trial_of(root)  # θ comes with the trial: drawn once an episode
+        return self.trial.theta
+
+    def _begin_world(self) -> None:
+        from cirl_mujoco.agents.navigation import DemonstratingHuman
+        from cirl_mujoco.domains.goal_reaching.view import NavigationView
+
+        task, trial = self.env.task, self.trial
+        self.view = NavigationView(task.game, trial.centres, task.config)
+        self.game = self.view  # the episode's game: its centres are in the observation
+        self.deploy_start, self.cell_reward = trial.deploy_start, {}
+        self.state = self.navigation.start
+        human = self.human
+        if type(human) is DemonstratingHuman and human.kind == "expert":
+            self.plan = self._expert_moves()
+        else:
+            self.plan = None
+            self._generic_human()
+
+    def _expert_moves(self) -> list[int]:
+        """The expert's demonstration moves: expert_paths' value iteration over the same rewards
+        (φᵀθ as it computes them), in numpy; ties to the lowest move, as torch's max takes them."""
+        import torch
+
+        view = self.view
+        theta = torch.as_tensor([tuple(float(x) for x in self.theta)], dtype=torch.float64)
+        reward = torch.einsum("bsk,bk->bs", view.features, theta)[0].numpy()
+        arrive = reward[self.next_cell]
+        value = np.zeros(reward.shape)
+        policy = []
+        for _ in range(self.learning):
+            q = arrive + value[self.next_cell]
+            q[self.invalid] = -np.inf
+            policy.append(q.argmax(axis=1))
+            value = q.max(axis=1)
+        policy.reverse()
+        cell, moves = self.navigation.start, []
+        for t in range(self.learning):
+            move = int(policy[t][cell])
+            moves.append(move)
+            cell = self.moves[cell][move]
+        return moves
+
+    def step(self, a_r: int):
+        t, cell = self.t, self.state
+        learning = t < self.learning
+        if self.plan is not None:
+            executed = self.plan[t] if learning else None
+        else:
+            executed = self._ask(t)[1]
+        if learning:
+            following = self.moves[cell][executed]
+            shown, reward = self.shown[cell][executed], 0.0
+        else:
+            following, shown = self.moves[cell][a_r], None
+            reward = self._reward(following)
+        statuses = self.statuses[t]
+        self.t = t + 1
+        if self.t == self.learning:
+            following = self.deploy_start
+        self.state, self.h_seen, self.r_last = following, shown, a_r
+        self.rewards.append(reward)
+        self.done = self.t >= self.horizon
+        return following, shown, reward, self.done, statuses
+
+    def _reward(self, cell: int) -> float:
+        if cell not in self.cell_reward:
+            self.cell_reward[cell] = self.view.reward_at(self.theta, self.navigation.positions[cell])
+        return self.cell_reward[cell]
+
+
+class SessionEpisodes:
+    """The reference behind the same interface: RobotEnvironment's Session (physics, and the
+    abstraction with `fast=False`)."""
+
+    def __init__(self, env):
+        self.env, self.game = env, env.game
+
+    def begin(self) -> None:
+        self.env.begin()
+        self.game, self.session = self.env.game, self.env.session
+        self.state = self.session.observation.state
+
+    @property
+    def done(self) -> bool:
+        return self.env.session is None or self.env.session.done
+
+    @property
+    def observation(self) -> Observation:
+        return self.session.observation
+
+    @property
+    def rewards(self) -> list[float]:
+        return self.session.trace.rewards
+
+    @property
+    def physics_failed(self) -> bool:
+        """A plan that did not come out as meant, or physics that stopped the episode."""
+        trace = self.session.trace
+        return trace.stopped_early is not None or any(e.status != OK for e in trace.executions)
+
+    def step(self, a_r: int):
+        trace = self.session.trace
+        before = len(trace.executions)
+        observation, reward, done = self.session.step(a_r)
+        return (observation.state, observation.human_action, reward, done,
+                [e.status for e in trace.executions[before:]])
+
+
+def fast_episodes(env) -> FastEpisodes:
+    """The fast path for `env`'s task family (env: a RobotEnvironment on the abstraction)."""
+    if env.physics:
+        raise ValueError("the fast path plays the abstraction only")
+    return FiniteEpisodes(env) if env.task.family == "finite" else NavigationEpisodes(env)
