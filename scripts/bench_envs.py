@@ -2,11 +2,14 @@
 
 For each task, one process and one thread (torch and BLAS held to one), the Gymnasium environment
 (`physics=False`, its default human model, or `--human`) is stepped with uniformly random unmasked
-actions for `--seconds`, resets included; the figure is steps/s. The baseline in the same run is
-the same loop over a trivial Gymnasium environment with the same spaces' cost (a Discrete(5)
-observation and action, one reset every 6 steps), so a slow machine shows as a lower baseline, not
-as a slower benchmark. Overcooked-AI is compared where it is installed (`pip install overcooked-ai`;
-it is not a dependency): its Python environment stepped with random joint actions on cramped_room.
+actions for `--seconds`, resets included; the figure is steps/s. An action is the legal action a
+uniform from a block drawn in advance points at (uniform over the unmasked actions; drawing each
+with Generator.choice cost the loop about as much as a fast environment's step). The baseline in
+the same run is the same loop over a trivial Gymnasium environment made as gymnasium.make makes
+the tasks (a Discrete(5) observation and action, an all-true mask in its info, one reset every 6
+steps), so a slow machine shows as a lower baseline, not as a slower benchmark. Overcooked-AI is
+compared where it is installed (`pip install overcooked-ai`; it is not a dependency): its Python
+environment stepped with random joint actions on cramped_room.
 
     .venv/bin/python scripts/bench_envs.py [--seconds 3] [--human rational] [--json out/bench_envs.json]
 """
@@ -23,33 +26,38 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import gymnasium  # noqa: E402
 import numpy as np  # noqa: E402
 
-TASKS = ("office-supplies", "chef-world", "chef-world-shared", "chef-world-trio", "goal-reaching", "goal-reaching-k10")
+TASKS = ("office-supplies", "office-supplies-rounds", "chef-world", "chef-world-shared", "chef-world-trio",
+         "goal-reaching", "goal-reaching-k10")
+TRIVIAL = "cirl_bench/Trivial-v0"
+BLOCK = 1 << 16  # uniforms drawn at once
 
 
 class _Trivial(gymnasium.Env):
     observation_space = gymnasium.spaces.Discrete(5)
     action_space = gymnasium.spaces.Discrete(5)
+    mask = np.ones(5, dtype=bool)
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
         self.t = 0
-        return 0, {}
+        return 0, {"action_mask": self.mask.copy()}
 
     def step(self, action):
         self.t += 1
-        return int(action), 0.0, self.t >= 6, False, {}
+        return int(action), 0.0, self.t >= 6, False, {"action_mask": self.mask.copy()}
 
 
-def rate(env, seconds: float, masked: bool) -> float:
+def rate(env, seconds: float) -> float:
     rng = np.random.default_rng(0)
+    uniforms, k = rng.random(BLOCK), 0
     _, info = env.reset(seed=0)
     steps, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds:
-        if masked:
-            action = int(rng.choice(np.flatnonzero(info["action_mask"])))
-        else:
-            action = int(rng.integers(env.action_space.n))
-        _, _, terminated, truncated, info = env.step(action)
+        legal = np.flatnonzero(info["action_mask"])
+        _, _, terminated, truncated, info = env.step(int(legal[int(uniforms[k] * legal.size)]))
+        k = (k + 1) % BLOCK
+        if k == 0:
+            uniforms = rng.random(BLOCK)
         steps += 1
         if terminated or truncated:
             _, info = env.reset()
@@ -87,12 +95,13 @@ def main(argv=None) -> int:
     import cirl_mujoco
     from cirl_mujoco.envs.gym_env import gym_id
 
-    figures = {"baseline (trivial env)": rate(_Trivial(), args.seconds, masked=False)}
+    gymnasium.register(TRIVIAL, entry_point=_Trivial, max_episode_steps=6)
+    figures = {"baseline (trivial env)": rate(gymnasium.make(TRIVIAL), args.seconds)}
     with threadpool_limits(1):
         for task in TASKS:
             kwargs = {"physics": False} | ({"human": args.human} if args.human else {})
             env = gymnasium.make(gym_id(cirl_mujoco.load(task).name), **kwargs)
-            figures[task] = rate(env, args.seconds, masked=True)
+            figures[task] = rate(env, args.seconds)
     figures["overcooked-ai cramped_room"] = overcooked(args.seconds)
     base = figures["baseline (trivial env)"]
     for name, value in figures.items():

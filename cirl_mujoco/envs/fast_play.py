@@ -11,8 +11,8 @@ built once per task:
 
 - the world: a finite game's certain successors and rewards as lists (an uncertain transition or
   start is drawn by an AbstractWorld with the episode's seed, as the reference draws it); goal
-  reaching's moves and what each shows of H, and the reward of a cell computed once an episode by
-  the view's own `reward_at`;
+  reaching's moves and what each shows of H, and the reward of a cell computed once an episode
+  from the view's features;
 - the human model, where its structure allows: an expert or best-response rule is a table of its
   action per (t, s, θ); a policy human (rational, boltzmann) is a tree of its belief tracking, one
   node per history it has met, so a history is tracked once per process and not once per episode
@@ -20,7 +20,8 @@ built once per task:
   is its demonstration, planned once an episode by value iteration over the same rewards. Every
   other model (noisy, fumbling, softmax, myopic, instructive, fitted, outside ones) is reset and
   asked exactly as the Session asks it: only the world and the bookkeeping are fast then;
-- the seeds: an episode's agent seeds are computed only where an agent is given them.
+- the seeds: θ is drawn for a thousand upcoming episodes at once (envs/prior_draws.py), and an
+  episode's agent seeds are computed only where an agent is given them.
 
 Physics is never played here (CIRLGymEnv steps it through the Session).
 """
@@ -33,8 +34,11 @@ import numpy as np
 
 from cirl_mujoco.agents.finite import PolicyHuman, RuleHuman
 from cirl_mujoco.agents.protocol import Observation
+from cirl_mujoco.domains.finite_task import _PRIOR_STREAM
+from cirl_mujoco.envs.prior_draws import ThetaDraws
 from cirl_mujoco.episode import AbstractWorld, _certain_starts, _certain_successors, agent_label, checked_action
 
+PLAN_BATCH = 64  # goal-reaching episodes prepared (and their expert demonstrations planned) at once
 MAX_NODES = 500_000  # a policy human's tree is dropped and regrown past this many histories
 OK = "ok"
 
@@ -89,6 +93,12 @@ class FiniteEpisodes(FastEpisodes):
         self.successor = _certain_successors(game).tolist()
         self.starts = _certain_starts(game).tolist()
         self.horizon = game.horizon
+        self.draws = ThetaDraws(env.task, _PRIOR_STREAM)
+
+    def _theta_of(self, root: int):
+        if self.env._theta is not None:
+            return self.env._theta
+        return self.draws.theta(root, self.env.upcoming_roots)
 
     def _begin_world(self) -> None:
         self.world = None
@@ -218,50 +228,55 @@ class NavigationEpisodes(FastEpisodes):
         self.shown = [[game.move_between(c, self.moves[c][m]) for m in range(actions)] for c in range(cells)]
         self.learning, self.horizon = game.learning_steps, game.horizon
         self.statuses = [[OK] * (1 + (t == 0) + (t == self.learning - 1)) for t in range(self.horizon)]
+        self.upcoming: dict[int, _Prepared] = {}
+        self.planned = False
 
     def _theta_of(self, root: int):
-        self.trial = self.env.task.trial_of(root)  # θ comes with the trial: drawn once an episode
-        return self.trial.theta
+        if root not in self.upcoming:
+            self.upcoming = {r: _Prepared(self.env.task, r) for r in [root, *self.env.upcoming_roots(PLAN_BATCH - 1)]}
+            self.planned = False
+        self.prepared = self.upcoming.pop(root)
+        return self.prepared.trial.theta
 
     def _begin_world(self) -> None:
         from cirl_mujoco.agents.navigation import DemonstratingHuman
-        from cirl_mujoco.domains.goal_reaching.view import NavigationView
 
-        task, trial = self.env.task, self.trial
-        self.view = NavigationView(task.game, trial.centres, task.config)
-        self.game = self.view  # the episode's game: its centres are in the observation
-        self.deploy_start, self.cell_reward = trial.deploy_start, {}
+        prepared = self.prepared
+        self.view = self.game = prepared.view  # the episode's game: its centres are in the observation
+        self.features, self.deploy_start = prepared.features, prepared.trial.deploy_start
+        self.cell_reward = {}
         self.state = self.navigation.start
         human = self.human
         if type(human) is DemonstratingHuman and human.kind == "expert":
-            self.plan = self._expert_moves()
+            if not self.planned:
+                self._plan([prepared, *self.upcoming.values()])
+            self.plan = prepared.expert_moves
         else:
             self.plan = None
             self._generic_human()
 
-    def _expert_moves(self) -> list[int]:
-        """The expert's demonstration moves: expert_paths' value iteration over the same rewards
-        (φᵀθ as it computes them), in numpy; ties to the lowest move, as torch's max takes them."""
-        import torch
-
-        view = self.view
-        theta = torch.as_tensor([tuple(float(x) for x in self.theta)], dtype=torch.float64)
-        reward = torch.einsum("bsk,bk->bs", view.features, theta)[0].numpy()
-        arrive = reward[self.next_cell]
-        value = np.zeros(reward.shape)
-        policy = []
+    def _plan(self, batch: list[_Prepared]) -> None:
+        """The expert's demonstration moves in every episode of the batch: expert_paths' value
+        iteration over the same rewards (φᵀθ by the batched product its torch einsum computes them
+        with, one episode at a time: a batch of them rounds differently), in numpy over the batch
+        at once (sums and maxima, elementwise: the same numbers). An unavailable move's value is
+        −inf, as its masked_fill makes it; ties go to the lowest move, as torch's max takes them."""
+        rewards = np.stack([_rewards(p) for p in batch])
+        arrive = np.where(self.invalid, -np.inf, rewards[:, self.next_cell])
+        value, q_by_step = np.zeros(rewards.shape), []
         for _ in range(self.learning):
-            q = arrive + value[self.next_cell]
-            q[self.invalid] = -np.inf
-            policy.append(q.argmax(axis=1))
-            value = q.max(axis=1)
-        policy.reverse()
-        cell, moves = self.navigation.start, []
-        for t in range(self.learning):
-            move = int(policy[t][cell])
-            moves.append(move)
-            cell = self.moves[cell][move]
-        return moves
+            q = arrive + value[:, self.next_cell]
+            q_by_step.append(q)
+            value = q.max(axis=2)
+        q_by_step.reverse()
+        for b, prepared in enumerate(batch):
+            cell, moves = self.navigation.start, []
+            for q in q_by_step:
+                move = int(q[b, cell].argmax())
+                moves.append(move)
+                cell = self.moves[cell][move]
+            prepared.expert_moves = moves
+        self.planned = True
 
     def step(self, a_r: int):
         t, cell = self.t, self.state
@@ -286,8 +301,10 @@ class NavigationEpisodes(FastEpisodes):
         return following, shown, reward, self.done, statuses
 
     def _reward(self, cell: int) -> float:
+        """view.reward_at of the cell's centre, φ(x)ᵀθ: φ is the row of the view's features (the same
+        elementwise computation on the same centre), the product the same vector dot."""
         if cell not in self.cell_reward:
-            self.cell_reward[cell] = self.view.reward_at(self.theta, self.navigation.positions[cell])
+            self.cell_reward[cell] = float(self.features[cell] @ self.theta)
         return self.cell_reward[cell]
 
 
@@ -327,6 +344,27 @@ class SessionEpisodes:
         observation, reward, done = self.session.step(a_r)
         return (observation.state, observation.human_action, reward, done,
                 [e.status for e in trace.executions[before:]])
+
+
+def _rewards(prepared: _Prepared) -> np.ndarray:
+    """φᵀθ on every cell [S], as expert_paths computes it for one episode."""
+    import torch
+
+    theta = torch.as_tensor([tuple(float(x) for x in prepared.trial.theta)], dtype=torch.float64)
+    return torch.bmm(prepared.view.features, theta[:, :, None])[0, :, 0].numpy()
+
+
+class _Prepared:
+    """One goal-reaching episode ahead of its start: its trial (centres, θ, R's deployment start),
+    its view and φ on every cell; `expert_moves` once planned."""
+
+    def __init__(self, task, root: int):
+        from cirl_mujoco.domains.goal_reaching.view import NavigationView
+
+        self.trial = task.trial_of(root)  # θ comes with the trial: drawn once an episode
+        self.view = NavigationView(task.game, self.trial.centres, task.config)
+        self.features = self.view.features[0].numpy()  # [S, k]
+        self.expert_moves: list[int] | None = None
 
 
 def fast_episodes(env) -> FastEpisodes:

@@ -69,6 +69,7 @@ class CIRLGymEnv(gymnasium.Env):
         self._masks = mask_rows(self._env.game)
         self.observation_space = self.history.space
         self.action_space = spaces.Discrete(self._env.game.num_robot_actions)
+        self._actions = int(self.action_space.n)
         self._stream: int | None = None
         self._renderer = None
         self._shown = None  # (episode, world) of the latest render: the abstraction's scene is built once an episode
@@ -99,11 +100,15 @@ class CIRLGymEnv(gymnasium.Env):
         episodes = self.episodes
         if episodes.done:
             raise RuntimeError("the episode is over (or not started): call reset() before step()")
-        if not (is_action_index(action) and 0 <= action < self.action_space.n):
+        if type(action) is not int:
+            if not is_action_index(action):
+                raise ValueError(f"action {action!r} is not in {self.action_space}")
+            action = int(action)
+        if not 0 <= action < self._actions:
             raise ValueError(f"action {action!r} is not in {self.action_space}")
-        state, shown, reward, done, statuses = episodes.step(int(action))
+        state, shown, reward, done, statuses = episodes.step(action)
         history = self.history
-        history.record(history.t + 1, state, shown, int(action))
+        history.record(history.t + 1, state, shown, action)
         info = {"statuses": list(statuses), "action_mask": self._masks[history.state].copy()}
         if done:
             info["return"] = discounted_return(episodes.rewards, episodes.game.discount)

@@ -23,7 +23,7 @@ from cirl_mujoco.domains.spec import human_options
 from cirl_mujoco.envs.observation import ROBOT, dm_spec, encode, observation_space
 from cirl_mujoco.episode import Session
 from cirl_mujoco.errors import UserError
-from cirl_mujoco.splits import agent_seed, check_index, check_split, episode_seed
+from cirl_mujoco.splits import MAX_INDEX, agent_seed, check_index, check_split, episode_seed
 
 
 def check_theta(task, theta: int | None) -> None:
@@ -83,6 +83,11 @@ class RobotEnvironment(dm_env.Environment):
         seed = episode_seed(self.split, check_index(self._seed + self._episodes))
         self._episodes += 1
         return seed
+
+    def upcoming_roots(self, count: int) -> list[int]:
+        """The root seeds of the next `count` episodes (fewer at the end of the index range), not begun."""
+        first = self._seed + self._episodes
+        return [episode_seed(self.split, i) for i in range(first, min(first + count, MAX_INDEX))]
 
     def episode_theta(self, root: int):
         """θ of the episode `root`: drawn with it, or the one fixed."""
