@@ -52,7 +52,7 @@ def test_every_space_takes_sb3s_policies_and_flattening(task):
 
 @pytest.mark.parametrize("task", TASKS)
 def test_the_observation_keeps_every_move_r_saw_and_the_end_says_the_return(task):
-    env = _make(task)
+    env = _make(task, fast=False)  # the Session's trace to check against (the fast path plays the same: test_fast_play)
     observations, rewards, infos = _play(env, seed=4)
     session = env.unwrapped._env.session
     trace = session.trace
@@ -94,7 +94,7 @@ def test_a_masked_action_is_one_that_ruins_the_dish():
     _, reward, terminated, _, _ = env.step(int(masked[0]))
     game = env.unwrapped._env.game
     sink = game.num_states - 1
-    assert env.unwrapped._env.session.observation.state == sink  # ruined: nothing can be earned from here
+    assert env.unwrapped.episodes.state == sink  # ruined: nothing can be earned from here
 
 
 def test_vector_copies_play_disjoint_episodes_and_seeds_replay():
@@ -146,9 +146,9 @@ def test_the_belief_wrapper_is_the_exact_posterior_r_would_hold():
     assert obs["belief"] == pytest.approx(np.full(game.num_theta, 1.0 / game.num_theta))
     robot = make_robot("bayes", family="finite")
     robot.reset(env.unwrapped.task_info)
-    robot.act(env.unwrapped._env.session.observation)
+    robot.act(env.unwrapped.episodes.observation)
     obs, *_ = env.step(0)
-    robot.act(env.unwrapped._env.session.observation)
+    robot.act(env.unwrapped.episodes.observation)
     assert obs["belief"] == pytest.approx(robot.belief.probs)
     assert obs["belief"].sum() == pytest.approx(1.0) and obs["belief"].max() < 1.0
     with pytest.raises(UserError, match="finite"):
