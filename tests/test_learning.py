@@ -135,3 +135,44 @@ def test_a_damaged_model_or_a_missing_one_is_refused_not_restarted(trained, tmp_
     (out / "model.zip").unlink()
     assert cli.main([*BASE, "--steps", "1024", "--out", str(out)]) == 2
     assert "holds a run record but no model.zip" in capsys.readouterr().err
+
+
+def test_a_model_plays_only_the_game_it_was_trained_on_scene_settings_aside(trained, tmp_path, capsys):
+    evaluate = ["evaluate", "chef-world-trio", "--human", "rational", "--episodes", "1", "--abstract", "--split",
+                "validation"]
+    one_line_error(capsys, [*evaluate, "--robot", f"ppo:{trained}", "--set", "game.discount=0.9",
+                            "--out", str(tmp_path / "a")], "game.discount = 0.95 in training, 0.9 here")
+    other = tmp_path / "discount"
+    assert cli.main([*BASE, "--steps", "256", "--set", "game.discount=0.9", "--out", str(other)]) == 0
+    one_line_error(capsys, [*evaluate, "--robot", f"ppo:{other}", "--out", str(tmp_path / "b")],
+                   "game.discount = 0.9 in training, 0.95 here")
+    one_line_error(capsys, ["evaluate", "chef-world-shared", "--robot", f"ppo:{other}", "--episodes", "1",
+                            "--abstract", "--set", "game.discount=0.9"],
+                   "trained on chef-world-trio-v1, not on chef-world-shared-v1")
+    assert cli.main([*evaluate, "--robot", f"ppo:{other}", "--set", "game.discount=0.9", "--out",
+                     str(tmp_path / "c")]) == 0  # the game it was trained on
+    # Scene and episode settings are no mismatch: a model of the abstraction plays a changed scene in physics.
+    assert cli.main(["run", "chef-world-trio", "--robot", f"ppo:{trained}", "--human", "rational", "--set",
+                     "scene.randomization.level=hard", "--step-timeout", "10", "--json",
+                     str(tmp_path / "run.json")]) == 0
+    assert json.loads((tmp_path / "run.json").read_text())["physics"] is True
+
+
+def test_a_record_and_a_model_that_do_not_belong_together_are_refused_in_one_line(trained, tmp_path, capsys):
+    import shutil
+
+    folder = tmp_path / "mixed"
+    shutil.copytree(trained, folder)
+    shutil.copy("baselines/ppo/chef-world-shared/model.zip", folder / "model.zip")  # another task's spaces
+    one_line_error(capsys, ["evaluate", "chef-world-trio", "--robot", f"ppo:{folder}", "--episodes", "1",
+                            "--abstract"], "observation or action space is not the one this model was trained with")
+
+
+@pytest.mark.parametrize("task", ["office-supplies-rounds", "chef-world-shared", "chef-world-trio",
+                                  "goal-reaching-k10"])
+def test_the_committed_baseline_models_load_and_play(task, tmp_path):
+    out = tmp_path / "ev"
+    assert cli.main(["evaluate", task, "--robot", f"ppo:baselines/ppo/{task}", "--human", "population",
+                     "--episodes", "2", "--abstract", "--split", "validation", "--out", str(out)]) == 0
+    episodes = json.loads((out / "evaluate.json").read_text())["episodes"]
+    assert len(episodes) == 2 and all(isinstance(e["return"], float) for e in episodes)

@@ -16,6 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
+from cirl_mujoco.agents.learned import check_task
 from cirl_mujoco.agents.protocol import HumanInfo, TaskInfo
 from cirl_mujoco.agents.registry import is_privileged, make_human, make_robot
 from cirl_mujoco.domains.episode_io import abandoned_on_failure, finish, reject_unknown_options, start_recording
@@ -133,6 +134,7 @@ class FiniteGameTask:
                human_args: dict | None = None):
         """Fresh robot and human objects by registry name (see agents/registry.py); outside ones in
         sandboxes with the spec's limits, their factories given `robot_args` / `human_args`."""
+        check_task(robot, self)  # a learned robot on a game it was not trained on, in one line
         limits = agent_limits(self.config)
         return (make_robot(robot, family=self.family, args=robot_args, limits=limits),
                 make_human(human, family=self.family, args=human_args, limits=limits,
