@@ -2,7 +2,9 @@
 
 For each task, one process and one thread (torch and BLAS held to one), the Gymnasium environment
 (`physics=False`, its default human model, or `--human`) is stepped with uniformly random unmasked
-actions for `--seconds`, resets included; the figure is steps/s. An action is the legal action a
+actions for `--seconds` of the process's CPU time, resets included; the figure is steps per CPU
+second (on a machine shared with other jobs, wall time would count the time others held the core;
+on an idle one the two agree). An action is the legal action a
 uniform from a block drawn in advance points at (uniform over the unmasked actions; drawing each
 with Generator.choice cost the loop about as much as a fast environment's step). The baseline in
 the same run is the same loop over a trivial Gymnasium environment made as gymnasium.make makes
@@ -51,8 +53,8 @@ def rate(env, seconds: float) -> float:
     rng = np.random.default_rng(0)
     uniforms, k = rng.random(BLOCK), 0
     _, info = env.reset(seed=0)
-    steps, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
+    steps, start = 0, time.process_time()
+    while time.process_time() - start < seconds:
         legal = np.flatnonzero(info["action_mask"])
         _, _, terminated, truncated, info = env.step(int(legal[int(uniforms[k] * legal.size)]))
         k = (k + 1) % BLOCK
@@ -61,7 +63,7 @@ def rate(env, seconds: float) -> float:
         steps += 1
         if terminated or truncated:
             _, info = env.reset()
-    return steps / (time.perf_counter() - start)
+    return steps / (time.process_time() - start)
 
 
 def overcooked(seconds: float) -> float | None:
@@ -74,14 +76,14 @@ def overcooked(seconds: float) -> float | None:
     env = OvercookedEnv.from_mdp(mdp, horizon=400)
     rng = np.random.default_rng(0)
     actions = mdp.get_actions(env.state)[0]
-    steps, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
+    steps, start = 0, time.process_time()
+    while time.process_time() - start < seconds:
         joint = (actions[rng.integers(len(actions))], actions[rng.integers(len(actions))])
         _, _, done, _ = env.step(joint)
         steps += 1
         if done:
             env.reset()
-    return steps / (time.perf_counter() - start)
+    return steps / (time.process_time() - start)
 
 
 def main(argv=None) -> int:

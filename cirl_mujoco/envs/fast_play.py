@@ -174,9 +174,10 @@ class _PolicyTree:
     """A PolicyHuman's belief tracking, one node per history of observations it has met.
 
     A node is [the human after the history (its follower's belief and plan), the sure action or
-    None, π_H there, children by the next observation]. A PolicyHuman's π_H depends on θ and on the
-    observations only (its seed feeds its draws alone), so one copy tracks a history for every
-    episode that meets it."""
+    None, π_H there, children by the next observation]. A PolicyHuman's π_H depends on θ and on
+    the observations' states and H's moves only (its seed feeds its draws alone; its tracking never
+    reads R's actions, which it sees through the states they lead to), so one copy tracks a history
+    for every episode that meets it."""
 
     def __init__(self, human: PolicyHuman, info):
         self.human, self.info = human, info
@@ -192,7 +193,7 @@ class _PolicyTree:
         return self.roots[key]
 
     def child(self, node: list, observation: Observation) -> list:
-        key = (observation.state, observation.human_action, observation.robot_action)
+        key = (observation.state, observation.human_action)  # what its tracking reads (not R's action)
         found = node[3].get(key)
         if found is None:
             if self.nodes >= MAX_NODES:
@@ -221,10 +222,10 @@ class NavigationEpisodes(FastEpisodes):
         game = self.game
         navigation = game.navigation
         self.navigation = navigation
-        self.next_cell = navigation.mdp.next_state.numpy()
-        self.invalid = ~navigation.mdp.valid.numpy()
-        self.moves = self.next_cell.tolist()
-        cells, actions = self.next_cell.shape
+        next_cell = navigation.mdp.next_state.numpy()
+        self.next_t, self.invalid_t = next_cell.T.copy(), ~navigation.mdp.valid.numpy().T  # [A, S]: moves outer
+        self.moves = next_cell.tolist()
+        cells, actions = next_cell.shape
         self.shown = [[game.move_between(c, self.moves[c][m]) for m in range(actions)] for c in range(cells)]
         self.learning, self.horizon = game.learning_steps, game.horizon
         self.statuses = [[OK] * (1 + (t == 0) + (t == self.learning - 1)) for t in range(self.horizon)]
@@ -261,18 +262,18 @@ class NavigationEpisodes(FastEpisodes):
         with, one episode at a time: a batch of them rounds differently), in numpy over the batch
         at once (sums and maxima, elementwise: the same numbers). An unavailable move's value is
         −inf, as its masked_fill makes it; ties go to the lowest move, as torch's max takes them."""
-        rewards = np.stack([_rewards(p) for p in batch])
-        arrive = np.where(self.invalid, -np.inf, rewards[:, self.next_cell])
+        rewards = np.stack([_rewards(p) for p in batch])  # [B, S]
+        arrive = np.where(self.invalid_t, -np.inf, rewards[:, self.next_t])  # [B, A, S]: r(s') of (s, a)
         value, q_by_step = np.zeros(rewards.shape), []
         for _ in range(self.learning):
-            q = arrive + value[:, self.next_cell]
+            q = arrive + value[:, self.next_t]
             q_by_step.append(q)
-            value = q.max(axis=2)
+            value = q.max(axis=1)
         q_by_step.reverse()
         for b, prepared in enumerate(batch):
             cell, moves = self.navigation.start, []
             for q in q_by_step:
-                move = int(q[b, cell].argmax())
+                move = int(q[b, :, cell].argmax())
                 moves.append(move)
                 cell = self.moves[cell][move]
             prepared.expert_moves = moves
@@ -350,8 +351,8 @@ def _rewards(prepared: _Prepared) -> np.ndarray:
     """φᵀθ on every cell [S], as expert_paths computes it for one episode."""
     import torch
 
-    theta = torch.as_tensor([tuple(float(x) for x in prepared.trial.theta)], dtype=torch.float64)
-    return torch.bmm(prepared.view.features, theta[:, :, None])[0, :, 0].numpy()
+    theta = torch.from_numpy(prepared.trial.theta.reshape(1, -1, 1))  # the floats HumanInfo.theta holds
+    return torch.bmm(prepared.view.features, theta)[0, :, 0].numpy()
 
 
 class _Prepared:
