@@ -352,7 +352,7 @@ def _rewards(prepared: _Prepared) -> np.ndarray:
     import torch
 
     theta = torch.from_numpy(prepared.trial.theta.reshape(1, -1, 1))  # the floats HumanInfo.theta holds
-    return torch.bmm(prepared.view.features, theta)[0, :, 0].numpy()
+    return torch.bmm(torch.from_numpy(prepared.features)[None], theta)[0, :, 0].numpy()
 
 
 class _Prepared:
@@ -360,11 +360,13 @@ class _Prepared:
     its view and φ on every cell; `expert_moves` once planned."""
 
     def __init__(self, task, root: int):
+        from cirl_mujoco.core.features import rbf_features
         from cirl_mujoco.domains.goal_reaching.view import NavigationView
 
+        game = task.game
         self.trial = task.trial_of(root)  # θ comes with the trial: drawn once an episode
-        self.view = NavigationView(task.game, self.trial.centres, task.config)
-        self.features = self.view.features[0].numpy()  # [S, k]
+        self.view = NavigationView(game, self.trial.centres, task.config)
+        self.features = rbf_features(game.positions, self.trial.centres, game.sigma)  # [S, k]: view.features' values
         self.expert_moves: list[int] | None = None
 
 
