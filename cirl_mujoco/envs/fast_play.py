@@ -17,7 +17,8 @@ built once per task:
   action per (t, s, θ); a policy human (rational, boltzmann) is a tree of its belief tracking, one
   node per history it has met, so a history is tracked once per process and not once per episode
   (its stream is made, as its reset makes it, only when π_H is not sure); goal reaching's expert
-  is its demonstration, planned once an episode by value iteration over the same rewards. Every
+  is its demonstration, planned by value iteration over the same rewards for 64 upcoming episodes
+  at once. Every
   other model (noisy, fumbling, softmax, myopic, instructive, fitted, outside ones) is reset and
   asked exactly as the Session asks it: only the world and the bookkeeping are fast then;
 - the seeds: θ is drawn for a thousand upcoming episodes at once (envs/prior_draws.py), and an
@@ -79,10 +80,11 @@ class FastEpisodes:
         self.slip = getattr(self.human, "slip", None)
         self.label = agent_label(self.human, "human model")
 
-    def _ask(self, t: int) -> tuple[int, int]:
-        """(chosen, carried out): a generic human model's action, checked and slipped as the Session does."""
+    def _ask(self, t: int) -> int:
+        """What a generic human model's hand carries out: its action, checked and slipped as the Session
+        does (the world executes that, and R sees it)."""
         a_h = checked_action(self.human.act(self.observation), self.game.num_human_actions, self.label, t)
-        return a_h, (a_h if self.slip is None else self.slip(a_h))
+        return a_h if self.slip is None else self.slip(a_h)
 
 
 class FiniteEpisodes(FastEpisodes):
@@ -104,7 +106,7 @@ class FiniteEpisodes(FastEpisodes):
         self.world = None
         start = self.starts[self.theta]
         self.state = int(start) if start >= 0 else self._abstract_world().start()
-        self.kind = self._prepared(self.human)
+        self.kind = self._way_of(self.human)
         if self.kind == "policy":
             self.node = self._tree(self.human).root(self.theta, self.state)
             self.rng = None
@@ -116,7 +118,7 @@ class FiniteEpisodes(FastEpisodes):
             self.world = AbstractWorld(self.game, self.theta, self.root)
         return self.world
 
-    def _prepared(self, human) -> str:
+    def _way_of(self, human) -> str:
         """Which way this human model is played: a rule table, a policy tree, or asked."""
         kind = type(human)
         if kind is not RuleHuman and kind is not PolicyHuman:
@@ -132,11 +134,11 @@ class FiniteEpisodes(FastEpisodes):
     def step(self, a_r: int):
         t, s, theta = self.t, self.state, self.theta
         if self.kind == "rule":
-            a_h = executed = self._rules[id(self.human)].action[t][s][theta]
+            executed = self._rules[id(self.human)].action[t][s][theta]
         elif self.kind == "policy":
-            a_h = executed = self._policy_action()
+            executed = self._policy_action()
         else:
-            a_h, executed = self._ask(t)
+            executed = self._ask(t)
         reward = self.reward[s][executed][a_r][theta]
         following = self.successor[s][executed][a_r]
         if following < 0:
@@ -285,7 +287,7 @@ class NavigationEpisodes(FastEpisodes):
         if self.plan is not None:
             executed = self.plan[t] if learning else None
         else:
-            executed = self._ask(t)[1]
+            executed = self._ask(t)
         if learning:
             following = self.moves[cell][executed]
             shown, reward = self.shown[cell][executed], 0.0
