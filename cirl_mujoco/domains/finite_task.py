@@ -16,6 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
+from cirl_mujoco.agents.learned import check_task
 from cirl_mujoco.agents.protocol import HumanInfo, TaskInfo
 from cirl_mujoco.agents.registry import is_privileged, make_human, make_robot
 from cirl_mujoco.domains.episode_io import abandoned_on_failure, finish, reject_unknown_options, start_recording
@@ -96,8 +97,13 @@ class FiniteGameTask:
     def sample_theta(self, seed: int) -> int:
         """A θ index drawn from the game's prior (P0's marginal over Θ) with `seed`'s own stream."""
         rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_PRIOR_STREAM,)))
+        return int(rng.choice(self._prior.size, p=self._prior))
+
+    @cached_property
+    def _prior(self) -> np.ndarray:
+        """P0's marginal over Θ, normalised: what sample_theta draws from (computed once, not per draw)."""
         prior = self.game.initial.sum(axis=0)
-        return int(rng.choice(prior.size, p=prior / prior.sum()))
+        return prior / prior.sum()
 
     def episode_options(self, seed: int) -> dict:
         """The run_episode options of the benchmark's episode `seed`: its θ drawn from the prior."""
@@ -128,6 +134,7 @@ class FiniteGameTask:
                human_args: dict | None = None):
         """Fresh robot and human objects by registry name (see agents/registry.py); outside ones in
         sandboxes with the spec's limits, their factories given `robot_args` / `human_args`."""
+        check_task(robot, self)  # a learned robot on a game it was not trained on, in one line
         limits = agent_limits(self.config)
         return (make_robot(robot, family=self.family, args=robot_args, limits=limits),
                 make_human(human, family=self.family, args=human_args, limits=limits,
