@@ -9,11 +9,14 @@ uniform from a block drawn in advance points at (uniform over the unmasked actio
 with Generator.choice cost the loop about as much as a fast environment's step). The baseline in
 the same run is the same loop over a trivial Gymnasium environment made as gymnasium.make makes
 the tasks (a Discrete(5) observation and action, an all-true mask in its info, one reset every 6
-steps), so a slow machine shows as a lower baseline, not as a slower benchmark. Overcooked-AI is
-compared where it is installed (`pip install overcooked-ai`; it is not a dependency): its Python
-environment stepped with random joint actions on cramped_room.
+steps), so a slow machine shows as a lower baseline, not as a slower benchmark. Overcooked-AI's
+Python environment, stepped with random joint actions on cramped_room for as much CPU time, is
+measured in the same run by scripts/overcooked_steps.py under `--overcooked-python`, an interpreter
+of a separate environment that has it (it pins numpy below 2, so it is not a dependency; that
+script's docstring says how to make one).
 
     .venv/bin/python scripts/bench_envs.py [--seconds 3] [--human rational] [--json out/bench_envs.json]
+        [--overcooked-python .venv-overcooked/bin/python]
 """
 
 from __future__ import annotations
@@ -21,7 +24,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import subprocess
 import time
+from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -66,24 +71,15 @@ def rate(env, seconds: float) -> float:
     return steps / (time.process_time() - start)
 
 
-def overcooked(seconds: float) -> float | None:
-    try:
-        from overcooked_ai_py.mdp.overcooked_env import OvercookedEnv
-        from overcooked_ai_py.mdp.overcooked_mdp import OvercookedGridworld
-    except ImportError:
+def overcooked(seconds: float, python: str | None) -> float | None:
+    """Overcooked-AI's steps per CPU second from its own interpreter (None: not asked for)."""
+    if python is None:
         return None
-    mdp = OvercookedGridworld.from_layout_name("cramped_room")
-    env = OvercookedEnv.from_mdp(mdp, horizon=400)
-    rng = np.random.default_rng(0)
-    actions = mdp.get_actions(env.state)[0]
-    steps, start = 0, time.process_time()
-    while time.process_time() - start < seconds:
-        joint = (actions[rng.integers(len(actions))], actions[rng.integers(len(actions))])
-        _, _, done, _ = env.step(joint)
-        steps += 1
-        if done:
-            env.reset()
-    return steps / (time.process_time() - start)
+    script = Path(__file__).with_name("overcooked_steps.py")
+    done = subprocess.run([python, str(script), str(seconds)], capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise SystemExit(f"bench_envs: error: {python} {script.name} failed: {done.stderr.strip().splitlines()[-1:]}")
+    return float(done.stdout.split()[-1])
 
 
 def main(argv=None) -> int:
@@ -91,6 +87,7 @@ def main(argv=None) -> int:
     parser.add_argument("--seconds", type=float, default=3.0)
     parser.add_argument("--human", help="human model (default: each spec's)")
     parser.add_argument("--json")
+    parser.add_argument("--overcooked-python", help="an interpreter with overcooked-ai installed")
     args = parser.parse_args(argv)
     from threadpoolctl import threadpool_limits
 
@@ -104,10 +101,10 @@ def main(argv=None) -> int:
             kwargs = {"physics": False} | ({"human": args.human} if args.human else {})
             env = gymnasium.make(gym_id(cirl_mujoco.load(task).name), **kwargs)
             figures[task] = rate(env, args.seconds)
-    figures["overcooked-ai cramped_room"] = overcooked(args.seconds)
+    figures["overcooked-ai cramped_room"] = overcooked(args.seconds, args.overcooked_python)
     base = figures["baseline (trivial env)"]
     for name, value in figures.items():
-        shown = "not installed" if value is None else f"{value:10,.0f} steps/s  ({value / base:.3f} of the baseline)"
+        shown = "not measured (--overcooked-python)" if value is None else f"{value:10,.0f} steps/s  ({value / base:.3f} of the baseline)"
         print(f"{name:32s} {shown}")
     if args.json:
         with open(args.json, "w") as fh:
