@@ -104,7 +104,8 @@ def main(argv=None) -> int:
     figures["overcooked-ai cramped_room"] = overcooked(args.seconds, args.overcooked_python)
     base = figures["baseline (trivial env)"]
     for name, value in figures.items():
-        shown = "not measured (--overcooked-python)" if value is None else f"{value:10,.0f} steps/s  ({value / base:.3f} of the baseline)"
+        shown = ("not measured (--overcooked-python)" if value is None
+                 else f"{value:10,.0f} steps/s  ({value / base:.3f} of the baseline)")
         print(f"{name:32s} {shown}")
     if args.json:
         with open(args.json, "w") as fh:
