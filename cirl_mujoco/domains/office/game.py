@@ -32,15 +32,18 @@ START, SINK = 0, 4
 MAX_HUMAN_ROUNDS, MAX_ITEMS = 4, 3  # H's stock in the scene: rounds × items tokens of each kind
 
 
-def human_actions(items: int = 2) -> tuple[tuple[int, int], ...]:
-    """H's actions when it makes `items` items: (paperclips, staples), paperclips ascending."""
-    return tuple((p, items - p) for p in range(items + 1))
+def human_actions(items: int = 2, human_pass: bool = False) -> tuple[tuple[int, int], ...]:
+    """H's actions when it makes `items` items: (paperclips, staples), paperclips ascending, then
+    (0, 0), making nothing, where H may pass."""
+    return tuple((p, items - p) for p in range(items + 1)) + (((0, 0),) if human_pass else ())
 
 
-def tie_preference(items: int = 2) -> list[int]:
-    """The most balanced action first, then by index (the paper's [1, 0, 2] for two items)."""
+def tie_preference(items: int = 2, human_pass: bool = False) -> list[int]:
+    """The most balanced action first, then by index (the paper's [1, 0, 2] for two items); a pass,
+    which is never among H's best (it makes nothing), last."""
     actions = human_actions(items)
-    return sorted(range(len(actions)), key=lambda a: (abs(actions[a][0] - actions[a][1]), a))
+    order = sorted(range(len(actions)), key=lambda a: (abs(actions[a][0] - actions[a][1]), a))
+    return order + ([len(actions)] if human_pass else [])
 
 
 def after_human(a_h: int) -> int:
@@ -48,38 +51,59 @@ def after_human(a_h: int) -> int:
     return 1 + a_h
 
 
-def human_states(human_rounds: int, items: int) -> list[tuple[int, int]]:
-    """(round, H's paperclips so far) of every state before the sink, in index order."""
-    return [(r, c) for r in range(human_rounds + 1) for c in range(r * items + 1)]
+def human_states(human_rounds: int, items: int, human_pass: bool = False) -> list[tuple[int, int, int]]:
+    """(round, H's paperclips so far, H's staples so far) of every state before the sink, in index
+    order: by round, then paperclips ascending, then staples descending. Without a pass H has made
+    round × items items, so the paperclips fix the state (the paper's order)."""
+    return [(r, p, q) for r in range(human_rounds + 1) for p in range(r * items + 1)
+            for q in range(r * items - p, -1 if human_pass else r * items - p - 1, -1)]
 
 
-def office_supply_game(resolution: int = 1001, human_rounds: int = 1, items: int = 2) -> CIRLGame:
+def check_robot_actions(robot_actions) -> tuple[tuple[int, int], ...]:
+    """R's menu as a tuple of distinct (paperclips, staples) pairs of non-negative integers, at least
+    two; anything else is a SpecError."""
+    def pair(a) -> bool:
+        return (isinstance(a, (list, tuple)) and len(a) == 2
+                and all(isinstance(u, (int, np.integer)) and not isinstance(u, bool) and u >= 0 for u in a))
+
+    if not isinstance(robot_actions, (list, tuple)) or len(robot_actions) < 2 or not all(map(pair, robot_actions)):
+        raise SpecError(f"robot actions must be at least two [paperclips, staples] pairs of non-negative "
+                        f"integers, got {robot_actions!r}")
+    menu = tuple((int(p), int(q)) for p, q in robot_actions)
+    if len(set(menu)) != len(menu):
+        raise SpecError(f"robot actions must be distinct, got {robot_actions!r}")
+    return menu
+
+
+def office_supply_game(resolution: int = 1001, human_rounds: int = 1, items: int = 2,
+                       robot_actions=ROBOT_ACTIONS, human_pass: bool = False) -> CIRLGame:
     if isinstance(resolution, bool) or not isinstance(resolution, (int, np.integer)) or resolution < 2:
         raise SpecError(f"theta resolution must be an integer ≥ 2, got {resolution!r}")
     if not 1 <= human_rounds <= MAX_HUMAN_ROUNDS or not 1 <= items <= MAX_ITEMS:
         raise SpecError(f"human_rounds must be in [1, {MAX_HUMAN_ROUNDS}] and items in [1, {MAX_ITEMS}], "
                         f"got {human_rounds} and {items}")
+    menu = check_robot_actions(robot_actions)
     theta = np.linspace(0.0, 1.0, int(resolution))
-    h_actions = human_actions(items)
-    states = human_states(human_rounds, items)
-    index = {rc: i for i, rc in enumerate(states)}
+    h_actions = human_actions(items, bool(human_pass))
+    states = human_states(human_rounds, items, bool(human_pass))
+    index = {rpq: i for i, rpq in enumerate(states)}
     sink = len(states)
-    n_s, n_h, n_r = sink + 1, len(h_actions), len(ROBOT_ACTIONS)
+    n_s, n_h, n_r = sink + 1, len(h_actions), len(menu)
     T = np.zeros((n_s, n_h, n_r, n_s))
     R = np.zeros((n_s, n_h, n_r, theta.size))
-    for s, (r, c) in enumerate(states):
+    for s, (r, c, d) in enumerate(states):
         if r < human_rounds:  # H's round: R's action is ignored
             for a_h, (p, q) in enumerate(h_actions):
-                T[s, a_h, :, index[(r + 1, c + p)]] = 1.0
+                T[s, a_h, :, index[(r + 1, c + p, d + q)]] = 1.0
                 R[s, a_h, :, :] = theta * p + (1 - theta) * q
         else:  # R's round: H's action is ignored
             T[s, :, :, sink] = 1.0
-            for a_r, (p, q) in enumerate(ROBOT_ACTIONS):
+            for a_r, (p, q) in enumerate(menu):
                 R[s, :, a_r, :] = theta * p + (1 - theta) * q
     T[sink, :, :, sink] = 1.0
     P0 = np.zeros((n_s, theta.size))
     P0[START] = 1.0 / theta.size
-    names = ["start" if r == 0 else f"H{c},{r * items - c}" for r, c in states]
+    names = ["start" if r == 0 else f"H{c},{d}" for r, c, d in states]
     return CIRLGame(
         transition=T,
         reward=R,
@@ -89,7 +113,7 @@ def office_supply_game(resolution: int = 1001, human_rounds: int = 1, items: int
         theta_values=theta,
         state_names=[*names, "sink"],
         human_action_names=[f"{p},{q}" for p, q in h_actions],
-        robot_action_names=[f"{p},{q}" for p, q in ROBOT_ACTIONS],
+        robot_action_names=[f"{p},{q}" for p, q in menu],
     )
 
 

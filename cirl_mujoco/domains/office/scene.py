@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from itertools import combinations
+from itertools import combinations, combinations_with_replacement
 
 import numpy as np
 
+from cirl_mujoco.domains.office.game import ROBOT_ACTIONS
 from cirl_mujoco.sim.controllers import grasp_yaw
 from cirl_mujoco.sim.executor import MoveArmHome, MoveHand, Plan, PlanError, Primitive, Settle, pick_and_place
 from cirl_mujoco.sim.randomization import HandNoise, Perception, Ranges, default_randomization, draw_layout, stream
@@ -136,12 +137,58 @@ def _with_stock(config: dict, tokens_per_kind: int) -> None:
         slots.append(list(_EXTRA_TOKEN_SLOT))
 
 
-def build_office_scene(config: dict | None = None, seed: int = 0, tokens_per_kind: int = 2) -> Scene:
+_CRATE_SPACING = 0.14  # stock pads of further crates, along −x from the first of their kind (beside the arm's base)
+MAX_EXTRA_CRATES = 2  # per kind
+
+
+def _makes(units: list[int], amount: int, most: int) -> bool:
+    return any(sum(c) == amount for size in range(1, most + 1) for c in combinations(units, size))
+
+
+def crate_stock(config: dict, robot_actions) -> dict[str, list[int]]:
+    """{kind: units of the crates to add}: the fewest (then smallest) crates per kind such that every
+    amount of that kind on R's menu is made by at most as many crates as a tray has crate slots, from
+    the layout's crates and these. Nothing for the paper's menu. ValueError where two more a kind do
+    not do."""
+    most = len(config["plan"]["crate_slots"])
+    extra = {}
+    for i, kind in enumerate(KINDS):
+        have = [e["units"] for e in config["layout"]["items"] if e["owner"] == "robot" and e["kind"] == kind]
+        amounts = sorted({int(a[i]) for a in robot_actions} - {0})
+        for n in range(MAX_EXTRA_CRATES + 1):
+            found = next((list(c) for c in combinations_with_replacement(range(1, max(amounts, default=1) + 1), n)
+                          if all(_makes(have + list(c), a, most) for a in amounts)), None)
+            if found is not None:
+                extra[kind] = found
+                break
+        else:
+            raise ValueError(f"no {MAX_EXTRA_CRATES} more {kind} crates beside {have} make each of {amounts} "
+                             f"in at most {most} picks")
+    return extra
+
+
+def _with_crates(config: dict, robot_actions) -> None:
+    """Stock the crates R's menu needs beyond the layout's (crate_stock), after every stocked item,
+    so the paper's scene (whose menu the layout makes) is left as it is, draw for draw."""
+    items = config["layout"]["items"]
+    for kind, units in crate_stock(config, robot_actions).items():
+        crates = [e for e in items if e["owner"] == "robot" and e["kind"] == kind]
+        first = crates[0]["xy"]
+        for k, u in enumerate(units, start=1):
+            crates.append(_item(f"{kind}_crate_{u}_{len(crates)}", kind, u, "robot",
+                                [first[0] - k * _CRATE_SPACING, first[1]]))
+            items.append(crates[-1])
+
+
+def build_office_scene(config: dict | None = None, seed: int = 0, tokens_per_kind: int = 2,
+                       robot_actions=ROBOT_ACTIONS) -> Scene:
     """Compose, compile and reset the office scene, its layout perturbed by the seed's layout stream
-    at config.randomization.level, with `tokens_per_kind` of H's tokens of each kind (at least). A
+    at config.randomization.level, with `tokens_per_kind` of H's tokens of each kind (at least) and
+    the crates that make every action on R's menu (`robot_actions`, the paper's by default). A
     missing asset raises MissingAssetError."""
     config = copy.deepcopy(default_scene_config() if config is None else config)
     _with_stock(config, tokens_per_kind)
+    _with_crates(config, robot_actions)
     layout = config["layout"]
     _check_items(layout["items"])
     ranges = Ranges.of(config["randomization"])

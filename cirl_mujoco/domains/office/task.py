@@ -15,12 +15,14 @@ from cirl_mujoco.domains.office.game import (
     MAX_HUMAN_ROUNDS,
     MAX_ITEMS,
     ROBOT_ACTIONS,
+    check_robot_actions,
     human_actions,
     office_supply_game,
     theta_index,
     tie_preference,
 )
 from cirl_mujoco.domains.spec import EPISODE_SHARED, TaskSpec, check_episode_shared, require
+from cirl_mujoco.errors import SpecError
 
 KIND = "office-supplies"
 
@@ -30,8 +32,10 @@ def default_config() -> dict:
 
     return {
         # human_rounds × items: H makes `items` items in each of `human_rounds` rounds before R's turn
-        # (the paper: one round of two items).
-        "game": {"theta_resolution": 1001, "human_rounds": 1, "items": 2},
+        # (the paper: one round of two items); human_pass: H may also make nothing in a round;
+        # robot_actions: R's menu of (paperclips, staples) for its round (the paper's three).
+        "game": {"theta_resolution": 1001, "human_rounds": 1, "items": 2, "human_pass": False,
+                 "robot_actions": [list(a) for a in ROBOT_ACTIONS]},
         # epsilon: R's execution-noise term (agents/protocol.py), measured by `experiment fidelity`.
         "episode": {"theta": 0.49, "human": "expert", "robot": "irl", "beta": 5.0, "epsilon": 0.005,
                     **EPISODE_SHARED},
@@ -52,6 +56,16 @@ def validate(config: dict, where: str) -> None:
     require(game["human_rounds"] * game["items"] <= MAX_TOKENS_PER_KIND, where, "game.human_rounds × game.items",
             f"must be at most {MAX_TOKENS_PER_KIND} (H's tokens of a kind that the scene's stock and trays hold), "
             f"got {game['human_rounds'] * game['items']}")
+    try:
+        check_robot_actions(game["robot_actions"])
+    except SpecError as err:
+        require(False, where, "game.robot_actions", str(err).removeprefix("robot actions "))
+    from cirl_mujoco.domains.office.scene import crate_stock
+
+    try:
+        crate_stock(config["scene"], game["robot_actions"])
+    except ValueError as err:
+        require(False, where, "game.robot_actions", f"cannot be made from the scene's crates: {err}")
     require(0.0 <= ep["theta"] <= 1.0, where, "episode.theta", f"must lie in [0, 1], got {ep['theta']}")
     check_episode_shared(config["episode"], where)
     check_epsilon(ep["epsilon"], where)
@@ -59,10 +73,10 @@ def validate(config: dict, where: str) -> None:
 
 
 @functools.lru_cache(maxsize=8)
-def _game(resolution: int, human_rounds: int, items: int):
+def _game(resolution: int, human_rounds: int, items: int, robot_actions: tuple, human_pass: bool):
     """One game object per config and process: every episode's task shares it, so what agents
     derive from a game (keyed by the object) is computed once, not once an episode."""
-    return office_supply_game(resolution, human_rounds, items)
+    return office_supply_game(resolution, human_rounds, items, robot_actions, human_pass)
 
 
 def build(spec: TaskSpec, seed: int) -> OfficeSuppliesTask:
@@ -78,15 +92,20 @@ class OfficeSuppliesTask(FiniteGameTask):
     @cached_property
     def game(self):
         game = self.config["game"]
-        return _game(game["theta_resolution"], game["human_rounds"], game["items"])
+        return _game(game["theta_resolution"], game["human_rounds"], game["items"], self.robot_actions,
+                     game["human_pass"])
 
     @property
     def tie_preference(self) -> tuple[int, ...]:
-        return tuple(tie_preference(self.config["game"]["items"]))
+        return tuple(tie_preference(self.config["game"]["items"], self.config["game"]["human_pass"]))
 
     @property
     def human_actions(self) -> tuple[tuple[int, int], ...]:
-        return human_actions(self.config["game"]["items"])
+        return human_actions(self.config["game"]["items"], self.config["game"]["human_pass"])
+
+    @property
+    def robot_actions(self) -> tuple[tuple[int, int], ...]:
+        return check_robot_actions(self.config["game"]["robot_actions"])
 
     def theta_index(self, value) -> int:
         theta = self.config["episode"]["theta"] if value is None else float(value)
@@ -101,7 +120,8 @@ class OfficeSuppliesTask(FiniteGameTask):
         from cirl_mujoco.domains.office.scene import build_office_scene
 
         game = self.config["game"]
-        return build_office_scene(self.config["scene"], seed, tokens_per_kind=game["human_rounds"] * game["items"])
+        return build_office_scene(self.config["scene"], seed, tokens_per_kind=game["human_rounds"] * game["items"],
+                                  robot_actions=self.robot_actions)
 
     @cached_property
     def scene(self):
@@ -110,11 +130,11 @@ class OfficeSuppliesTask(FiniteGameTask):
     def make_world(self, scene, theta_index: int, seed: int, recorder, observer):
         from cirl_mujoco.domains.office.world import OfficeWorld
 
-        return OfficeWorld(scene, self.game, self.human_actions, self.game.theta_values[theta_index], seed,
-                           recorder, observer)
+        return OfficeWorld(scene, self.game, self.human_actions, self.robot_actions,
+                           self.game.theta_values[theta_index], seed, recorder, observer)
 
     def intended_effect(self, actor: str, action: int) -> dict:
-        p, q = (self.human_actions if actor == "human" else ROBOT_ACTIONS)[action]
+        p, q = (self.human_actions if actor == "human" else self.robot_actions)[action]
         return {name: units for name, units in (("paperclips", p), ("staples", q)) if units}
 
     def outcome(self, world, trace, theta_index: int) -> dict:
@@ -127,7 +147,7 @@ class OfficeSuppliesTask(FiniteGameTask):
         else:
             rounds = self.config["game"]["human_rounds"]
             made = [self.human_actions[a] for a in trace.human_actions[:rounds]]
-            made += [ROBOT_ACTIONS[a] for a in trace.robot_actions[rounds:rounds + 1]]
+            made += [self.robot_actions[a] for a in trace.robot_actions[rounds:rounds + 1]]
             p, q = (sum(units) for units in zip(*made, strict=True))
         return {"counts": {"paperclips": int(p), "staples": int(q)}}
 

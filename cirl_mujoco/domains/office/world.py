@@ -14,15 +14,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from cirl_mujoco.domains.office.game import ROBOT_ACTIONS, START, reward_of_counts
+from cirl_mujoco.domains.office.game import START, reward_of_counts
 from cirl_mujoco.domains.office.scene import human_plan, robot_plan, tray_counts
 from cirl_mujoco.domains.physical_world import PlanRunner
 from cirl_mujoco.episode import StepOutcome
 
 
 class OfficeWorld:
-    def __init__(self, scene, game, human_actions, theta: float, seed: int, recorder, observer=None):
-        self.scene, self.game, self.human_actions, self.theta = scene, game, tuple(human_actions), float(theta)
+    def __init__(self, scene, game, human_actions, robot_actions, theta: float, seed: int, recorder, observer=None):
+        self.scene, self.game, self.theta = scene, game, float(theta)
+        self.human_actions, self.robot_actions = tuple(human_actions), tuple(robot_actions)
         self.runner = PlanRunner(scene, seed, recorder, lambda: tray_counts(scene), observer)
         self.round, self.human_rounds = 0, game.horizon - 1
         self.state = START
@@ -54,7 +55,7 @@ class OfficeWorld:
             action = actions[human_action]
             execution = runner.run("human", human_action, lambda: human_plan(self.scene, action, runner.hand))
         else:
-            action = ROBOT_ACTIONS[robot_action]
+            action = self.robot_actions[robot_action]
             execution = runner.run("robot", robot_action, lambda: robot_plan(self.scene, action, runner.perception))
         added = tuple(int(v) for v in np.array(self.counts()) - before)
         reward = reward_of_counts(self.theta, *added)
