@@ -189,9 +189,9 @@ def test_results_and_recording_ids_record_the_options_as_run(task, tmp_path):
 
 
 def test_the_rounds_office_in_physics_h_makes_three_items_and_r_reads_all_of_them(tmp_path):
-    """office-supplies-rounds (a default leaderboard task): three H rounds of one token each, every
-    one carried by the hand proxy into its tray, then R's crates; the counts are physics' own."""
-    task = cirl_mujoco.load("office-supplies-rounds", seed=3)
+    """office-supplies-rounds-v1: three H rounds of one token each, every one carried by the hand
+    proxy into its tray, then R's crates; the counts are physics' own."""
+    task = cirl_mujoco.load("office-supplies-rounds-v1", seed=3)
     invariants = GraspInvariants()
     result = task.run_episode(theta=0.8, human="softmax", beta=1.0, robot="irl", observer=invariants,
                               json_path=tmp_path / "ep.json")
@@ -225,3 +225,65 @@ def test_the_rounds_office_game_is_the_paper_s_when_h_plays_one_round_of_two():
     assert set(best[(theta > 0.45) & (theta < 0.55)]) == {1} and set(best[theta > 0.56]) == {2}
     with pytest.raises(cirl_mujoco.errors.UserError, match="game.human_rounds × game.items"):
         cirl_mujoco.load("office-supplies-rounds", overrides={"game": {"human_rounds": 2, "items": 2}})
+
+
+def test_the_v2_office_in_physics_h_passes_and_r_makes_a_set_from_the_added_crates(tmp_path):
+    """office-supplies-rounds-v2 (the default leaderboard task): H makes a paperclip, a staple and
+    nothing, each read back as made; R's (70,70) takes the 40 and the added 30 crate of each kind."""
+    task = cirl_mujoco.load("office-supplies-rounds", seed=10)
+    assert task.name == "office-supplies-rounds-v2"
+    invariants = GraspInvariants()
+    result = task.run_episode(theta=0.7, human="softmax", beta=1.0, robot="bayes", observer=invariants,
+                              json_path=tmp_path / "ep.json")
+    made = [s["human"] for s in result["steps"][:3]]
+    assert sorted(made) == ["0,0", "0,1", "1,0"] and result["steps"][3]["robot"] == "70,70", result["steps"]
+    assert [s["status"] for s in result["statuses"]] == ["ok"] * 4, result["statuses"]
+    assert [s["observed_human"] for s in result["steps"]] == [*made, None]  # a pass is seen as a pass
+    assert result["steps"][3]["state"] == "H1,1+1"  # a paperclip, a staple and a pass
+    assert result["counts"] == {"paperclips": 71, "staples": 71}
+    assert result["return"] == pytest.approx(0.7 * 71 + 0.3 * 71)
+    assert invariants.active_arm_equalities == 0 and min(invariants.fewest_fingers.values()) >= 2
+    crates = sorted((it.kind, it.units) for it in task.build_scene(10).items if it.owner == "robot")
+    assert crates == [("paperclip", 30), ("paperclip", 40), ("paperclip", 50),
+                      ("staple", 30), ("staple", 40), ("staple", 50)]
+
+
+def test_the_v2_office_game_every_robot_set_is_best_somewhere_and_the_models_read_h_apart():
+    """R's five sets split Θ into five bands (so R must read how far θ is from ½), and the same three
+    moves, two paperclips and a staple, send irl (an expert never errs: θ > ½, mean 0.75) and bayes
+    (a minority move says θ is near ½) to different sets."""
+    from cirl_mujoco.agents.finite import bayes_robot, irl_robot
+    from cirl_mujoco.agents.protocol import Observation, TaskInfo
+
+    task = cirl_mujoco.load("office-supplies-rounds")
+    game = task.game
+    final = game.state_names.index("H2,1+0")
+    best = game.reward[final, 0].argmax(axis=0)  # [θ]
+    theta = game.theta_values
+    names = [game.robot_action_names[a] for a in best]
+    bands = [names[i] for i in range(len(names)) if i == 0 or names[i] != names[i - 1]]
+    assert bands == ["0,90", "50,80", "70,70", "80,50", "90,0"]
+    for lo, hi, name in ((0.17, 0.33, "50,80"), (0.34, 0.66, "70,70"), (0.67, 0.83, "80,50")):
+        assert {names[i] for i in range(theta.size) if lo <= theta[i] <= hi} == {name}
+    paperclip, staple = game.human_action_names.index("1,0"), game.human_action_names.index("0,1")
+    replies = {}
+    for robot_name, robot in (("irl", irl_robot()), ("bayes", bayes_robot())):
+        robot.reset(TaskInfo(task.name, game, 0.005, 0, task.tie_preference))
+        s, a_h, a_r = 0, None, None
+        for t, move in enumerate((paperclip, paperclip, staple, None)):
+            action = robot.act(Observation(t, s, a_h, a_r))
+            if move is not None:
+                s, a_h, a_r = int(game.transition[s, move, action].argmax()), move, action
+        replies[robot_name] = game.robot_action_names[action]
+    assert replies == {"irl": "80,50", "bayes": "70,70"}
+
+
+def test_an_office_menu_the_crates_cannot_make_is_refused_naming_the_key():
+    with pytest.raises(cirl_mujoco.errors.UserError, match="game.robot_actions.*crates"):
+        cirl_mujoco.load("office-supplies-rounds", overrides={"game": {"robot_actions": [[1, 0], [3, 0], [7, 0]]}})
+    with pytest.raises(cirl_mujoco.errors.UserError, match=r"game.robot_actions\) must be distinct"):
+        cirl_mujoco.load("office-supplies-rounds", overrides={"game": {"robot_actions": [[0, 90], [0, 90]]}})
+    from cirl_mujoco.domains.office.scene import crate_stock, default_scene_config
+    from cirl_mujoco.domains.office.game import ROBOT_ACTIONS
+
+    assert crate_stock(default_scene_config(), ROBOT_ACTIONS) == {"paperclip": [], "staple": []}

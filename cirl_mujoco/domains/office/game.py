@@ -7,13 +7,17 @@ five states are: start, one per H action, sink. Θ = [0, 1] is discretised into 
 spaced points with a uniform prior, and R(s, (p_a, q_a); θ) = θ·p_a + (1 − θ)·q_a, which is affine
 in θ (exact switching points follow).
 
-With `human_rounds` = n and `items` = m, H makes m items in each of n rounds before R makes its 90
-units, so R must read several of H's moves (office-supplies-rounds: three rounds of one item). A
-state is H's paperclips and staples so far ("H1,2": one paperclip, two staples), which the round
-follows from; n = 1, m = 2 is the paper's game, state for state. R's decision depends on how sure
-it is, not only on which way θ leans: (50,50) is worth more than 90 units of one kind while the
-posterior mean of θ lies in (0.444, 0.556), so a robot that reads a noisy H's 2-to-1 as a lean and
-one that reads it as noise act differently.
+With `human_rounds` = n and `items` = m, H makes m items in each of n rounds before R makes its
+units, so R must read several of H's moves. A state is what H has made so far ("H1,2": one
+paperclip, two staples; with a pass, and how many rounds H passed); n = 1, m = 2 is the paper's game, state for
+state. `human_pass` lets H make nothing in a round, and `robot_actions` replaces R's menu (the
+paper's (0,90), (50,50), (90,0)). office-supplies-rounds-v1 is three rounds of one item with the
+paper's menu: there (50,50) is R's best only while its posterior mean of θ lies in (0.444, 0.556),
+and every model of H reads three one-item moves as a majority vote, so irl and bayes act alike.
+office-supplies-rounds-v2 adds the pass and a menu of five sets, each R's best on a band of θ
+(tasks/office-supplies-rounds-v2.toml): how far θ is from ½ matters, and a Boltzmann H's minority
+moves and passes carry it (the spread of its action values is the best item's value, not the gap
+between the two kinds), where an expert's moves do not.
 """
 
 from __future__ import annotations
@@ -54,9 +58,18 @@ def after_human(a_h: int) -> int:
 def human_states(human_rounds: int, items: int, human_pass: bool = False) -> list[tuple[int, int, int]]:
     """(round, H's paperclips so far, H's staples so far) of every state before the sink, in index
     order: by round, then paperclips ascending, then staples descending. Without a pass H has made
-    round × items items, so the paperclips fix the state (the paper's order)."""
+    round × items items, so the paperclips fix the state (the paper's order); with one, every round
+    made `items` or nothing."""
     return [(r, p, q) for r in range(human_rounds + 1) for p in range(r * items + 1)
-            for q in range(r * items - p, -1 if human_pass else r * items - p - 1, -1)]
+            for q in range(r * items - p, -1 if human_pass else r * items - p - 1, -1) if (p + q) % items == 0]
+
+
+def state_name(r: int, p: int, q: int, items: int, human_pass: bool) -> str:
+    """"start", or what H made: "H1,2" (one paperclip, two staples); where H may pass, the rounds it
+    passed follow ("H1,0+1": a paperclip and a pass), so no two states share a name."""
+    if r == 0:
+        return "start"
+    return f"H{p},{q}" + (f"+{r - (p + q) // items}" if human_pass else "")
 
 
 def check_robot_actions(robot_actions) -> tuple[tuple[int, int], ...]:
@@ -67,11 +80,11 @@ def check_robot_actions(robot_actions) -> tuple[tuple[int, int], ...]:
                 and all(isinstance(u, (int, np.integer)) and not isinstance(u, bool) and u >= 0 for u in a))
 
     if not isinstance(robot_actions, (list, tuple)) or len(robot_actions) < 2 or not all(map(pair, robot_actions)):
-        raise SpecError(f"robot actions must be at least two [paperclips, staples] pairs of non-negative "
+        raise SpecError(f"R's menu (game.robot_actions) must be at least two [paperclips, staples] pairs of non-negative "
                         f"integers, got {robot_actions!r}")
     menu = tuple((int(p), int(q)) for p, q in robot_actions)
     if len(set(menu)) != len(menu):
-        raise SpecError(f"robot actions must be distinct, got {robot_actions!r}")
+        raise SpecError(f"R's menu (game.robot_actions) must be distinct, got {robot_actions!r}")
     return menu
 
 
@@ -103,7 +116,7 @@ def office_supply_game(resolution: int = 1001, human_rounds: int = 1, items: int
     T[sink, :, :, sink] = 1.0
     P0 = np.zeros((n_s, theta.size))
     P0[START] = 1.0 / theta.size
-    names = ["start" if r == 0 else f"H{c},{d}" for r, c, d in states]
+    names = [state_name(r, c, d, items, bool(human_pass)) for r, c, d in states]
     return CIRLGame(
         transition=T,
         reward=R,

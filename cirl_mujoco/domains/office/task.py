@@ -56,20 +56,24 @@ def validate(config: dict, where: str) -> None:
     require(game["human_rounds"] * game["items"] <= MAX_TOKENS_PER_KIND, where, "game.human_rounds × game.items",
             f"must be at most {MAX_TOKENS_PER_KIND} (H's tokens of a kind that the scene's stock and trays hold), "
             f"got {game['human_rounds'] * game['items']}")
-    try:
-        check_robot_actions(game["robot_actions"])
-    except SpecError as err:
-        require(False, where, "game.robot_actions", str(err).removeprefix("robot actions "))
-    from cirl_mujoco.domains.office.scene import crate_stock
-
-    try:
-        crate_stock(config["scene"], game["robot_actions"])
-    except ValueError as err:
-        require(False, where, "game.robot_actions", f"cannot be made from the scene's crates: {err}")
+    _check_menu(config, where)
     require(0.0 <= ep["theta"] <= 1.0, where, "episode.theta", f"must lie in [0, 1], got {ep['theta']}")
     check_episode_shared(config["episode"], where)
     check_epsilon(ep["epsilon"], where)
     check_scene(config["scene"], where)
+
+
+def _check_menu(config: dict, where: str) -> None:
+    """game.robot_actions: distinct (paperclips, staples) pairs that the scene's crates can make."""
+    from cirl_mujoco.domains.office.scene import crate_stock
+
+    try:
+        menu = check_robot_actions(config["game"]["robot_actions"])
+        crate_stock(config["scene"], menu)
+    except SpecError as err:
+        raise SpecError(f"{where}: {err}") from None
+    except ValueError as err:
+        raise SpecError(f"{where}: 'game.robot_actions' cannot be made from the scene's crates: {err}") from None
 
 
 @functools.lru_cache(maxsize=8)
