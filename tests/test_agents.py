@@ -142,3 +142,20 @@ def test_policy_agents_follow_the_committed_plan_as_the_solver_defines_it():
             belief = policy.update_belief(t, s, belief, a_h)
             state = int(np.argmax(game.transition[s, a_h, a_r]))
         assert robot.follower.off_plan == 0 and robot.follower.off_policy == 0
+
+
+@pytest.mark.parametrize("task", ["office-supplies", "office-supplies-rounds", "chef-world-small"])
+def test_the_expert_rule_is_the_first_best_action_of_each_state_and_theta(task):
+    """expert_rule picks, at once for every (s, θ), what _first_best picks for each: the best a_H of
+    the full-information Q, ties within the tolerance to the first in the task's preference."""
+    from cirl_mujoco.agents.finite import _first_best, expert_rule, full_information_q
+
+    loaded = cirl_mujoco.load(task)
+    game, preference = loaded.game, loaded.tie_preference
+    q = full_information_q(game)
+    for qt, rule in zip(q, expert_rule(game, q, preference), strict=True):
+        best_h = qt.max(axis=2)
+        for s in range(game.num_states):
+            for k in range(game.num_theta):
+                expected = np.eye(game.num_human_actions)[_first_best(best_h[s, :, k], preference)]
+                assert np.array_equal(rule[s, k], expected)

@@ -161,3 +161,28 @@ def test_a_cell_above_one_is_marked():
     assert _cell({"mean": 1.04, "low": 0.98, "high": 1.1, "n": 20}).endswith("↑")
     assert "↑" not in _cell({"mean": 1.0, "low": 1.0, "high": 1.0, "n": 20})
     assert _cell({"mean": None, "low": None, "high": None, "n": 20}) == "n/a"
+
+
+@pytest.mark.parametrize("n", [1, 7, 100])
+def test_the_bootstrap_over_all_resamples_at_once_is_the_one_resample_at_a_time_loop(n):
+    """bootstrap's batched statistics (the mean, the normalized score) give the bits the plain loop
+    over resamples gives, ties and rooms of zero included."""
+    from cirl_mujoco.experiments.episodes import bootstrap
+
+    rng = np.random.default_rng(n)
+    paired = rng.normal(50.0, 10.0, size=(n, 5))
+    paired[:, 2] = paired[:, 1]  # two floor references tie
+    paired[:, -1] += 15.0  # the oracle above the floor on the whole (not in every resample of few)
+    flat = np.ones((n, 4))  # the oracle does not beat the floor: NaN in every resample
+
+    def looped(values, statistic):
+        draws = np.random.default_rng(3)
+        samples = np.array([statistic(values[draws.integers(0, len(values), size=len(values))])
+                            for _ in range(2000)])
+        samples = samples[np.isfinite(samples)]
+        return None if samples.size == 0 else (float(np.quantile(samples, 0.025)), float(np.quantile(samples, 0.975)))
+
+    for values, statistic in ((paired, normalized), (paired[:, 0], np.mean), (flat, normalized)):
+        result = bootstrap(values, statistic, seed=3)
+        expected = looped(values, statistic)
+        assert (None if result["low"] is None else (result["low"], result["high"])) == expected

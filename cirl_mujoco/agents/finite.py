@@ -61,16 +61,22 @@ def _first_best(values: np.ndarray, preference=None) -> int:
     return int(min(tied, key=list(preference).index))
 
 
+def _first_best_along_last(values: np.ndarray, preference=None) -> np.ndarray:
+    """_first_best of every vector along the last axis at once (the same ties, the same choice)."""
+    best = values.max(axis=-1, keepdims=True)
+    tied = values >= best - _TIE_TOL * np.maximum(1.0, np.abs(best))
+    n = values.shape[-1]
+    rank = np.arange(n) if preference is None else np.argsort(np.asarray(list(preference)))
+    return np.where(tied, rank, n).argmin(axis=-1)
+
+
 def expert_rule(game: CIRLGame, q: list[np.ndarray], preference=None) -> list[np.ndarray]:
     """rule_t[s, θ, a_H]: the expert's one-hot action, the a_H of the full-information optimum."""
     rules = []
+    eye = np.eye(game.num_human_actions)
     for qt in q:
-        best_h = qt.max(axis=2)  # [s, a_H, θ]
-        rule = np.zeros((game.num_states, game.num_theta, game.num_human_actions))
-        for s in range(game.num_states):
-            for k in range(game.num_theta):
-                rule[s, k, _first_best(best_h[s, :, k], preference)] = 1.0
-        rules.append(rule)
+        best_h = qt.max(axis=2).transpose(0, 2, 1)  # [s, θ, a_H]
+        rules.append(eye[_first_best_along_last(best_h, preference)])
     return rules
 
 

@@ -18,7 +18,7 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("leaderboard", help="every robot x human model x task, one table (resumable)")
     p.add_argument("--episodes", type=int, default=20, help="seeded episodes per cell (default 20)")
     p.add_argument("--tasks", nargs="+",
-                   help="tasks (default: office-supplies chef-world-shared chef-world-trio goal-reaching-k10)")
+                   help="tasks (default: office-supplies-rounds chef-world-shared chef-world-trio goal-reaching-k10)")
     p.add_argument("--robots", nargs="+", type=agent_name, help="robots (default: every built-in)")
     p.add_argument("--humans", nargs="+", type=agent_name,
                    help="human models or population members (default: population, then each member)")

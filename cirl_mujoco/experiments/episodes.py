@@ -144,7 +144,12 @@ def bootstrap(values, statistic, seed: int = 0, draws: int = 2000) -> dict:
         return {"mean": None, "low": None, "high": None, "n": 0}
     point = statistic(values)
     rng = np.random.default_rng(seed)
-    samples = np.array([statistic(values[rng.integers(0, n, size=n)]) for _ in range(draws)])
+    resamples = [rng.integers(0, n, size=n) for _ in range(draws)]  # one draw at a time: the same stream
+    batched = _BATCHED.get(statistic)
+    if batched is None:
+        samples = np.array([statistic(values[index]) for index in resamples])
+    else:  # every resample at once, the same arithmetic per resample (tests/test_benchmark.py)
+        samples = batched(values[np.stack(resamples)])
     samples = samples[np.isfinite(samples)]
     if point is None or not np.isfinite(point) or samples.size == 0:
         return {"mean": None, "low": None, "high": None, "n": n}
@@ -170,6 +175,20 @@ def normalized(paired: np.ndarray) -> float:
     robot, floor, oracle = means[0], means[1:-1].max(), means[-1]
     span = oracle - floor
     return float((robot - floor) / span) if span > 1e-12 * max(1.0, abs(oracle)) else float("nan")
+
+
+def _normalized_each(resampled: np.ndarray) -> np.ndarray:
+    """normalized() of each [n, m] resample in [draws, n, m]."""
+    means = resampled.mean(axis=1)
+    robot, floor, oracle = means[:, 0], means[:, 1:-1].max(axis=1), means[:, -1]
+    span = oracle - floor
+    room = span > 1e-12 * np.maximum(1.0, np.abs(oracle))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(room, (robot - floor) / span, np.nan)
+
+
+# bootstrap's statistics that have a form over all resamples at once, [draws, n(, m)] -> [draws].
+_BATCHED = {np.mean: lambda resampled: resampled.mean(axis=1), normalized: _normalized_each}
 
 
 def summarize(rows: dict[str, list[dict]], seed: int = 0) -> dict:
