@@ -8,13 +8,14 @@ table. Each failure names the dotted key, so `--set scene.physics.timestep=-1` i
 
 from __future__ import annotations
 
+import importlib.util
 import math
 
 from cirl_mujoco.domains.spec import require
 from cirl_mujoco.sim.objects import OBJECT_SETS
 from cirl_mujoco.sim.randomization import check_randomization
 from cirl_mujoco.sim.rest import MIN_WINDOW
-from cirl_mujoco.sim.scene import CONES, CONTROLLERS
+from cirl_mujoco.sim.scene import CONES, CONTROLLERS, DEFAULT_IK_SOLVER
 
 # MuJoCo timesteps a scene may use: above 5 ms the Jaco's stiff contacts (solref 0.01) go unstable,
 # below 0.1 ms an episode needs over 40 times the default's physics steps.
@@ -23,6 +24,12 @@ TIMESTEP_RANGE = (1e-4, 5e-3)
 
 def _positive(value) -> bool:
     return isinstance(value, (int, float)) and math.isfinite(value) and value > 0
+
+
+def _default_solver_installed(solver: str) -> bool:
+    """Whether `solver` is the default IK solver (daqp, a dependency through mink's qpsolvers) and
+    its module is there, found without importing it or qpsolvers."""
+    return solver == DEFAULT_IK_SOLVER and importlib.util.find_spec(DEFAULT_IK_SOLVER) is not None
 
 
 def check_scene(scene: dict, where: str) -> None:
@@ -49,11 +56,13 @@ def check_scene(scene: dict, where: str) -> None:
         0 <= physics["settle_at_build"] <= 60 and math.isfinite(physics["settle_at_build"]), where,
         "scene.physics.settle_at_build", f"must be in [0, 60] s, got {physics['settle_at_build']}",
     )
-    import qpsolvers
+    ik = scene["ik"]
+    if not _default_solver_installed(ik["solver"]):
+        import qpsolvers  # half a second of imports, so only for a solver other than the default
 
-    ik, solvers = scene["ik"], qpsolvers.available_solvers
-    message = f"must be an installed QP solver ({', '.join(solvers)}), got '{ik['solver']}'"
-    require(ik["solver"] in solvers, where, "scene.ik.solver", message)
+        solvers = qpsolvers.available_solvers
+        message = f"must be an installed QP solver ({', '.join(solvers)}), got '{ik['solver']}'"
+        require(ik["solver"] in solvers, where, "scene.ik.solver", message)
     iters = ik["max_iters"]
     require(1 <= iters <= 10_000, where, "scene.ik.max_iters", f"must be in [1, 10000], got {iters}")
     for key in ("tolerance", "damping"):

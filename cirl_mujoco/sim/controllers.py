@@ -28,7 +28,6 @@ import math
 from dataclasses import dataclass
 from operator import truediv
 
-import mink
 import mujoco
 import numpy as np
 from numpy.linalg import _umath_linalg
@@ -307,6 +306,10 @@ class PlacementIK:
     the arm-only model (the yaw left free and resolved by least joint motion from the start)."""
 
     def __init__(self, scene: Scene):
+        import mink  # here, not at the top: mink pulls in qpsolvers and scipy.sparse (half a second),
+        # which an abstract evaluation, importing the office scene's config, never needs
+
+        self._mink = mink
         cfg = scene.config["ik"]
         self.model = build_arm_model(scene.config)
         self.configuration = mink.Configuration(self.model)
@@ -330,6 +333,7 @@ class PlacementIK:
         q = self.q_template.copy()
         q[self.arm_adr] = q_start
         self.configuration.update(q)
+        mink = self._mink
         self.position_task.set_target(mink.SE3.from_translation(np.asarray(target, dtype=float)))
         data = self.configuration.data
         for iteration in range(1, self.max_iters + 1):

@@ -51,6 +51,7 @@ ITEM_SOLREF = (0.01, 1.0)
 ITEM_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
 CONES = {"elliptic": "elliptic", "pyramidal": "pyramidal"}
 CONTROLLERS = ("diff-ik", "osc")
+DEFAULT_IK_SOLVER = "daqp"  # the placement IK's QP solver (mink through qpsolvers)
 
 
 def common_config() -> dict:
@@ -87,7 +88,7 @@ def common_config() -> dict:
             "max_iters": 60,
             "tolerance": 1e-3,
             "damping": 1e-3,
-            "solver": "daqp",
+            "solver": DEFAULT_IK_SOLVER,
         },
         "arm": {
             # Differential IK gains: twist = feed-forward + gain * error (1/s), per control update.
