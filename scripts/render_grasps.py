@@ -17,7 +17,7 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco  # noqa: E402
-from matplotlib.image import imsave  # noqa: E402
+from render_scenes import render_png  # noqa: E402 (scripts/, beside this one)
 
 from cirl_mujoco.domains.office.scene import build_office_scene, default_scene_config, robot_plan  # noqa: E402
 from cirl_mujoco.sim.executor import Executor  # noqa: E402
@@ -70,10 +70,7 @@ def render_grasp(shape: str, path: Path) -> None:
     camera.lookat[:] = scene.ee_pos()
     camera.lookat[2] -= 0.01
     camera.distance, camera.azimuth, camera.elevation = 0.3, 20, -10
-    with mujoco.Renderer(scene.model, 360, 480) as renderer:
-        renderer.update_scene(scene.data, camera)
-        imsave(path, renderer.render())
-    print(f"wrote {path}")
+    render_png(scene, camera, path)
 
 
 def main(argv=None) -> int:

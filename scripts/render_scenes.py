@@ -59,7 +59,8 @@ def scenes() -> dict:
     }
 
 
-def _render(scene, camera, path: Path) -> None:
+def render_png(scene, camera, path: Path) -> None:
+    """The scene as `camera` sees it now, 480 x 360, written to `path` (render_grasps uses it too)."""
     with mujoco.Renderer(scene.model, 360, 480) as renderer:
         renderer.update_scene(scene.data, camera)
         imsave(path, renderer.render())
@@ -78,11 +79,11 @@ def main(argv=None) -> int:
         mujoco.mj_forward(scene.model, scene.data)
         camera = mujoco.MjvCamera()
         camera.lookat[:], camera.distance, camera.azimuth, camera.elevation = [0.5, 0.0, 0.05], 1.6, 200, -40
-        _render(scene, camera, out / f"{name}.png")
+        render_png(scene, camera, out / f"{name}.png")
         if state is not None:
             camera.lookat[:] = scene.ee_pos()
             camera.distance, camera.azimuth, camera.elevation = 0.35, 150, -15
-            _render(scene, camera, out / f"{name}_grasp.png")
+            render_png(scene, camera, out / f"{name}_grasp.png")
     return 0
 
 
