@@ -63,6 +63,15 @@ def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return _umath_linalg.solve1(a, b, signature="dd->d")
 
 
+def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
+    """A slice selecting the same entries as the index array `indices` where they are consecutive
+    (indexing by it gives a view, not a copy), else `indices` itself."""
+    first = int(indices[0])
+    if np.array_equal(indices, np.arange(first, first + len(indices))):
+        return slice(first, first + len(indices))
+    return indices
+
+
 def distance(a, b) -> float:
     """Euclidean distance of two 3-sequences of floats, as np.linalg.norm(a - b) computes it: the
     squares summed in order, then the root (math.dist rounds differently)."""
@@ -146,6 +155,11 @@ class CartesianArm:
         d, site = scene.data, scene.ee_site_id
         self._site_pos, self._site_mat_t = d.site_xpos[site], d.site_xmat[site].reshape(3, 3).T
         self._ctrl = d.ctrl
+        # What apply() touches, bound once; the arm's actuators as a slice where they are
+        # consecutive (as in every scene here), so writing them is a view's copy.
+        self._model, self._data, self._site_id = scene.model, d, site
+        self._arm_columns = scene.arm_dof_adr
+        self._arm_ctrl = _as_slice(scene.arm_actuators)
         self._target = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
         self._product = np.empty((3, 3))
         self.segment: Segment | None = None
@@ -171,14 +185,16 @@ class CartesianArm:
         self.max_deviation = 0.0
 
     def apply(self, t_now: float) -> None:
-        scene = self.scene
-        (rx, ry, rz), (vx, vy, vz), yaw_ref, yaw_rate = self.segment.reference(t_now)
+        segment = self.segment
+        (rx, ry, rz), (vx, vy, vz), yaw_ref, yaw_rate = segment.reference(t_now)
         px, py, pz = position = self._site_pos.tolist()
-        deviation = self.segment.deviation(position)
+        deviation = segment.deviation(position)
         if deviation > self.max_deviation:
             self.max_deviation = deviation
-        mujoco.mj_jacSite(scene.model, scene.data, self._jacp, self._jacr, scene.ee_site_id)
-        jacobian = self._jac[:, scene.arm_dof_adr]
+        mujoco.mj_jacSite(self._model, self._data, self._jacp, self._jacr, self._site_id)
+        # A fresh copy, not a view or a reused buffer: BLAS's sums (so the floats) depend on the
+        # operand's layout and alignment.
+        jacobian = self._jac[:, self._arm_columns]
         kp, ko = self.position_gain, self.orientation_gain
         ex, ey, ez = self._orientation_error(yaw_ref)
         twist = np.array([vx + kp * (rx - px), vy + kp * (ry - py), vz + kp * (rz - pz),
@@ -187,7 +203,7 @@ class CartesianArm:
         gram += self._eye
         qd = jacobian.T @ solve(gram, twist)
         excess = max(map(abs, map(truediv, qd.tolist(), self._limits)))
-        self._ctrl[scene.arm_actuators] = qd / excess if excess > 1.0 else qd
+        self._ctrl[self._arm_ctrl] = qd / excess if excess > 1.0 else qd
 
     def _orientation_error(self, yaw: float) -> tuple[float, float, float]:
         """Small-angle rotation vector taking the pinch site's orientation R to the tool orientation

@@ -28,6 +28,7 @@ settles, so what is read back is wherever things came to rest. Status, in the or
 
 from __future__ import annotations
 
+import operator
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -289,8 +290,8 @@ class Executor:
         # Views of mjData made once (its buffers never move): what every control update reads.
         d = scene.data
         self._warning_numbers = d.warning.number
-        self._unstable_warnings = tuple(int(w) for w in _UNSTABLE_WARNINGS)
-        self._qacc, self._qvel = d.qacc, d.qvel
+        self._unstable_of = operator.itemgetter(*(int(w) for w in _UNSTABLE_WARNINGS))
+        self._qvel = d.qvel
         self._dt = scene.model.opt.timestep
         self._chunk_seconds = self.chunk * self._dt
         self._carry_tolerance = cfg["grasp"]["carry_tolerance"]
@@ -621,7 +622,9 @@ class Executor:
         # fell behind catches that case.
         if d.time < t_end - 0.5 * dt:
             raise _Failure("unstable", f"MuJoCo reset the simulation after an instability before t={t_end:.3f} s")
-        if self._warning_count() != self._warnings0 or not np.isfinite(self._qacc).all():
+        # A non-finite (or huge) qacc cannot survive a step: MuJoCo's mj_checkAcc warns BADQACC
+        # and resets, which the warning count or the clock shows.
+        if self._warning_count() != self._warnings0:
             raise _Failure("unstable", f"MuJoCo reported instability at t={d.time:.3f} s")
         tolerance = self._carry_tolerance
         for carrier, held in self.carried.items():
@@ -636,7 +639,7 @@ class Executor:
             self.observer(self)
 
     def _warning_count(self) -> int:
-        return sum(map(self._warning_numbers.item, self._unstable_warnings))
+        return sum(self._unstable_of(self._warning_numbers.tolist()))
 
     # --- outcome ----------------------------------------------------------------------------------
 
