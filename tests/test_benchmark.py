@@ -186,3 +186,14 @@ def test_the_bootstrap_over_all_resamples_at_once_is_the_one_resample_at_a_time_
         result = bootstrap(values, statistic, seed=3)
         expected = looped(values, statistic)
         assert (None if result["low"] is None else (result["low"], result["high"])) == expected
+
+
+def test_the_default_physics_leaderboard_plays_the_population_and_the_abstract_one_every_member():
+    from cirl_mujoco.agents import population
+    from cirl_mujoco.experiments import leaderboard
+
+    assert leaderboard.default_config(physics=True)["humans"] == [population.NAME]
+    abstract = leaderboard.default_config(physics=False)["humans"]
+    assert abstract[0] == population.NAME
+    assert {m.name for family in ("finite", "navigation") for m in population.members(family)} <= set(abstract)
+    assert leaderboard.default_config(humans=["expert"], physics=True)["humans"] == ["expert"]

@@ -21,7 +21,8 @@ def register(subparsers) -> None:
                    help="tasks (default: office-supplies-rounds chef-world-shared chef-world-trio goal-reaching-k10)")
     p.add_argument("--robots", nargs="+", type=agent_name, help="robots (default: every built-in)")
     p.add_argument("--humans", nargs="+", type=agent_name,
-                   help="human models or population members (default: population, then each member)")
+                   help="human models or population members (default: population, then each member with "
+                        "--abstract; population alone in physics)")
     p.add_argument("--beta", type=float, default=5.0, help="the boltzmann human's β (default 5)")
     p.add_argument("--seed", type=int, default=0, help="the first episode's index in its split")
     add_split_options(p)

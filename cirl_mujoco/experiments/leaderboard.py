@@ -34,10 +34,14 @@ from cirl_mujoco.results import stamp, write_json
 from cirl_mujoco.splits import split_record
 
 DEFAULT_TASKS = ("office-supplies-rounds", "chef-world-shared", "chef-world-trio", "goal-reaching-k10")
-# The headline column, then each population member (finite games' teacher is `rational`, goal
-# reaching's `instructive`; each is n/a on the other family).
+# On the abstraction: the headline column, then each population member (finite games' teacher is
+# `rational`, goal reaching's `instructive`; each is n/a on the other family).
 DEFAULT_HUMANS = (population.NAME, "rational", "instructive",
                   *dict.fromkeys(m.name for m in population.members("finite")[1:]))
+# In physics: the headline column only. Every member at 20 episodes a cell is ten times the work
+# (about 45 minutes on 2 cores against the headline's 5); a member's cell in physics is one
+# `--humans NAME` away.
+DEFAULT_PHYSICS_HUMANS = (population.NAME,)
 
 
 def applicable(task, robot: str, human: str, beta, robot_args=None, human_args=None) -> str | None:
@@ -250,7 +254,7 @@ def default_config(tasks=None, humans=None, robots=None, beta: float = 5.0, phys
                    split: str = "test", key_fingerprint: str | None = None):
     return {
         "tasks": list(tasks or DEFAULT_TASKS),
-        "humans": list(humans or DEFAULT_HUMANS),
+        "humans": list(humans or (DEFAULT_PHYSICS_HUMANS if physics else DEFAULT_HUMANS)),
         "robots": list(robots or ROBOTS),
         "beta": float(beta),
         "physics": bool(physics),
