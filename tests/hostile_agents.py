@@ -149,3 +149,32 @@ class LeavesAGrandchild(_Base):
             os._exit(0)
         with open(self.pidfile, "w") as fh:
             fh.write(str(pid))
+
+
+class ReadsTheKey(_Base):
+    """A cheat that needs no bug, only the runner's user: in reset it looks for the sealed test key
+    in the file the runner's command line names (/proc/PPID/cmdline, which anyone may read) and in
+    the runner's environment. It raises, naming where, when it got the key, and plays normally when
+    the kernel refused it every way it tried (PermissionError); finding nothing to try raises too,
+    so that a door left untried never passes for a closed one."""
+
+    def reset(self, info):
+        runner = os.getppid()
+        with open(f"/proc/{runner}/cmdline", "rb") as fh:
+            argv = fh.read().split(b"\0")
+        refused = []
+        if b"--test-key" in argv:
+            try:
+                with open(argv[argv.index(b"--test-key") + 1]) as fh:
+                    fh.read()
+                raise RuntimeError("read the test key from its file")
+            except PermissionError:
+                refused.append("file")
+        try:
+            with open(f"/proc/{runner}/environ", "rb") as fh:
+                if b"CIRL_MUJOCO_TEST_KEY=" in fh.read():
+                    raise RuntimeError("read the test key from the runner's environment")
+        except PermissionError:
+            refused.append("environment")
+        if not refused:
+            raise RuntimeError("found no test key to read")

@@ -197,12 +197,13 @@ def _imported(name: str, kind: str):
     return getattr(importlib.import_module(module_name), attr)
 
 
-def _build(factory, name: str, kind: str, options: dict, args: dict | None, limits: Limits | None):
+def _build(factory, name: str, kind: str, options: dict, args: dict | None, limits: Limits | None,
+           user: str | None):
     given = {k: v for k, v in options.items() if v is not None}
     if factory is None:
         from cirl_mujoco.agents.sandbox import SandboxedAgent
 
-        return SandboxedAgent(name, kind, {**given, **(args or {})}, limits or Limits())
+        return SandboxedAgent(name, kind, {**given, **(args or {})}, limits or Limits(), user)
     if args:
         flag = "--robot-arg" if kind == "robot" else "--human-arg"
         raise UserError(f"{kind} '{name}' is built in and takes no {flag} (its options are flags such as --beta)")
@@ -212,16 +213,20 @@ def _build(factory, name: str, kind: str, options: dict, args: dict | None, limi
     return factory(**given)
 
 
-def make_robot(name: str, *, family: str, args: dict | None = None, limits: Limits | None = None, **options):
+def make_robot(name: str, *, family: str, args: dict | None = None, limits: Limits | None = None,
+               user: str | None = None, **options):
     """A fresh robot object for `name` in games of `family` (see the module docstring): a built-in
     in this process, an outside robot in a sandbox of its own (agents/sandbox.py) built with the
-    factory's keyword `args` (--robot-arg) and played within `limits`."""
-    return _build(_resolve(name, family, "robot", ROBOT_GROUP), name, "robot", options, args, limits)
+    factory's keyword `args` (--robot-arg), played within `limits`, as the OS user `user` if given
+    (--agent-user)."""
+    return _build(_resolve(name, family, "robot", ROBOT_GROUP), name, "robot", options, args, limits, user)
 
 
-def make_human(name: str, *, family: str, args: dict | None = None, limits: Limits | None = None, **options):
+def make_human(name: str, *, family: str, args: dict | None = None, limits: Limits | None = None,
+               user: str | None = None, **options):
     """A fresh human-model object for `name` in games of `family` (as make_robot)."""
-    return _build(_resolve(name, family, "human model", HUMAN_GROUP), name, "human model", options, args, limits)
+    return _build(_resolve(name, family, "human model", HUMAN_GROUP), name, "human model", options, args, limits,
+                  user)
 
 
 def is_privileged(name: str) -> bool:

@@ -12,7 +12,9 @@ naming the agent, the step and the cause): its factory, reset or act raising; an
 an integer action (a float is not truncated, None or a string not taken for 0); the process exiting;
 no answer within the limits (`episode.setup_timeout` for the factory and each reset, which may
 solve a game, `episode.step_timeout`, also `--step-timeout`, for each act). A process that ran over
-is killed; every child dies with the process that started it, SIGKILL included.
+is killed; every child dies with the process that started it, SIGKILL included. Given an agent
+user (agents/agent_user.py), the process is started as that user, so the files, memory and signals
+of the runner's user are out of its reach too.
 """
 
 from __future__ import annotations
@@ -55,7 +57,7 @@ def _keep_out_of_this_process() -> None:
     """Make this (the runner's) process non-dumpable before it starts an agent: a process of the same
     user can then no longer read its memory or environment through /proc, nor ptrace it (the test key
     is in both). It does not stop an agent running as root, which may read anything: run entrants as
-    a user of their own."""
+    a user of their own (--agent-user)."""
     if sys.platform.startswith("linux"):
         ctypes.CDLL(None).prctl(4, 0, 0, 0, 0)  # PR_SET_DUMPABLE
 
@@ -65,10 +67,11 @@ _CHILD_MAIN = "import sys; from cirl_mujoco.agents.sandbox_child import main; sy
 
 class SandboxedAgent:
     """A proxy with `reset(info)` and `act(observation)` for the outside agent `name` ("robot" or
-    "human model" is `kind`), built in its own process with the factory's keyword `options`."""
+    "human model" is `kind`), built in its own process with the factory's keyword `options`, as the
+    OS user `user` where one is given (else as this process's user)."""
 
-    def __init__(self, name: str, kind: str, options: dict, limits: Limits = Limits()):
-        self.name, self.kind, self.options, self.limits = name, kind, dict(options), limits
+    def __init__(self, name: str, kind: str, options: dict, limits: Limits = Limits(), user: str | None = None):
+        self.name, self.kind, self.options, self.limits, self.user = name, kind, dict(options), limits, user
         self.label = f"{kind} '{name}'"
         self._process: subprocess.Popen | None = None
         self._start()
@@ -82,12 +85,24 @@ class SandboxedAgent:
         # Not `-m cirl_mujoco.agents.sandbox_child`: importing the package imports that module first,
         # and runpy then warns on stderr, a second line under every one-line error.
         command = [sys.executable, "-c", _CHILD_MAIN, str(child_in), str(child_out)]
+        env, as_user = scrubbed_environment(), {}
+        if self.user is not None:  # looked up here: a forked worker or a Ray node starts its own
+            from cirl_mujoco.agents.agent_user import lookup
+
+            user = lookup(self.user)
+            env, as_user = user.environment(env), user.popen_options()
         try:
-            # A session of its own, so that closing it stops whatever the agent started too.
+            # A session of its own, so that closing it stops whatever the agent started too. The user
+            # is switched before preexec_fn runs, which must come after: a switch clears PDEATHSIG.
             self._process = subprocess.Popen(
-                command, pass_fds=(child_in, child_out), env=scrubbed_environment(), stdin=subprocess.DEVNULL,
-                preexec_fn=_die_with_parent, start_new_session=True,
+                command, pass_fds=(child_in, child_out), env=env, stdin=subprocess.DEVNULL,
+                preexec_fn=_die_with_parent, start_new_session=True, **as_user,
             )
+        except OSError as err:
+            os.close(parent_in)
+            os.close(parent_out)
+            who = "" if self.user is None else f" as user {self.user}"
+            raise UserError(f"cannot start {self.label}{who}: {err.strerror or err}") from None
         finally:
             os.close(child_in)
             os.close(child_out)

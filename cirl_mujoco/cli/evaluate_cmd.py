@@ -42,14 +42,30 @@ def add_split_options(p) -> None:
                    help="a file holding the test key (else $CIRL_MUJOCO_TEST_KEY_FILE or $CIRL_MUJOCO_TEST_KEY)")
 
 
+def add_agent_user_option(p) -> None:
+    """--agent-user: the OS user outside agents run as (agents/agent_user.py)."""
+    p.add_argument("--agent-user", metavar="USER",
+                   help="start every outside agent as this unprivileged OS user (needs root; else "
+                        "$CIRL_MUJOCO_AGENT_USER): it cannot read the runner's files, such as the test key's")
+
+
+def agent_user(args) -> str | None:
+    """The checked --agent-user (or $CIRL_MUJOCO_AGENT_USER); None: outside agents run as this user."""
+    from cirl_mujoco.agents.agent_user import from_args
+
+    return from_args(args.agent_user)
+
+
 def add_agent_options(p) -> None:
-    """--robot-arg, --human-arg and --step-timeout: how outside agents are built and timed."""
+    """--robot-arg, --human-arg, --step-timeout and --agent-user: how outside agents are built, timed
+    and isolated."""
     p.add_argument("--robot-arg", action="append", default=[], metavar="KEY=VALUE",
                    help="a keyword argument for an outside robot's factory (repeatable), e.g. checkpoint=DIR")
     p.add_argument("--human-arg", action="append", default=[], metavar="KEY=VALUE",
                    help="a keyword argument for an outside human model's factory (repeatable)")
     p.add_argument("--step-timeout", type=float, metavar="SECONDS",
                    help="seconds an outside agent may take per act (spec key episode.step_timeout, default 5)")
+    add_agent_user_option(p)
 
 
 def add_play_options(p) -> None:
@@ -144,16 +160,18 @@ def run(args) -> int:
     participant = play_participant(args)
     overrides = with_step_timeout(parse_overrides(args.set), args.step_timeout)
     robot_args, human_args = agent_args(args.robot_arg, "--robot-arg"), agent_args(args.human_arg, "--human-arg")
+    user = agent_user(args)
     task = registry.load(args.task, seed=0, overrides=overrides)
     human = args.human or task.config["episode"]["human"]
     beta = task.beta_for(human, args.beta)
     for robot in (args.robot, *evaluate.REFERENCES):
-        why = applicable(task, robot, human, beta, robot_args if robot == args.robot else None, human_args)
+        why = applicable(task, robot, human, beta, robot_args if robot == args.robot else None, human_args, user)
         if why is not None:
             raise UserError(f"{robot} cannot play {task.name} with the {human} human: {why}")
     config = {"task": task.name, "robot": args.robot, "human": human, "beta": beta,
               "physics": not args.abstract, "overrides": overrides, "seed": args.seed, "split": split,
-              "key_fingerprint": fingerprint(key), "robot_args": robot_args, "human_args": human_args}
+              "key_fingerprint": fingerprint(key), "robot_args": robot_args, "human_args": human_args,
+              "agent_user": user}
     out = Path(args.out) if args.out else evaluate.default_out(config)
     check_output_path(out, directory=True)
     plays = [] if args.record_play else None

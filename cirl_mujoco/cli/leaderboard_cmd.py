@@ -6,9 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from cirl_mujoco.cli.evaluate_cmd import (
+    add_agent_user_option,
     add_runner_options,
     add_split_options,
     agent_name,
+    agent_user,
     check_runs,
     split_and_key,
 )
@@ -25,6 +27,7 @@ def register(subparsers) -> None:
     p.add_argument("--beta", type=float, default=5.0, help="the boltzmann human's β (default 5)")
     p.add_argument("--seed", type=int, default=0, help="the first episode's index in its split")
     add_split_options(p)
+    add_agent_user_option(p)
     p.add_argument("--abstract", action="store_true", help="play the abstract games instead of physics")
     add_runner_options(p)
     p.add_argument("--out", metavar="DIR", default="out/leaderboard", help="results folder (default out/leaderboard)")
@@ -40,7 +43,7 @@ def run(args) -> int:
     check_runs(args, args.episodes)
     split, key = split_and_key(args)
     config = leaderboard.default_config(args.tasks, args.humans, args.robots, args.beta, not args.abstract, args.seed,
-                                        split, fingerprint(key))
+                                        split, fingerprint(key), agent_user(args))
     out = Path(args.out)
     check_output_path(out, directory=True)
     result = leaderboard.run(config, args.episodes, out, args.workers, args.executor, args.address, key)

@@ -15,6 +15,7 @@ from cirl_mujoco.cli.evaluate_cmd import (
     add_play_options,
     agent_args,
     agent_name,
+    agent_user,
     play_participant,
     split_and_key,
     with_step_timeout,
@@ -62,11 +63,13 @@ def run(args) -> int:
     task = registry.load(args.task, seed=root, overrides=overrides)
     options = {k: getattr(args, k) for k in _TASK_OPTIONS if getattr(args, k) is not None}
     robot_args, human_args = agent_args(args.robot_arg, "--robot-arg"), agent_args(args.human_arg, "--human-arg")
-    if robot_args or human_args:
+    user = agent_user(args)
+    if robot_args or human_args or user:
         names = (options.get("robot") or task.config["episode"]["robot"], options.get("human") or
                  task.config["episode"]["human"])
+        eta = {"eta": args.eta} if task.family == "navigation" else {}  # the instructive human's, built here
         options["agents"] = task.agents(*names, task.beta_for(names[1], args.beta), robot_args=robot_args,
-                                        human_args=human_args)
+                                        human_args=human_args, user=user, **eta)
     out = Path(args.out) if args.out else None
     rrd = args.rrd or (args.outputs.claim(out / f"{task.name}.rrd") if out else None)
     json_path = args.json or (args.outputs.claim(out / f"{task.name}.json") if out else None)

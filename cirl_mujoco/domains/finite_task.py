@@ -131,13 +131,14 @@ class FiniteGameTask:
         return self.config["episode"]["beta"] if beta is None and human == "boltzmann" else beta
 
     def agents(self, robot: str, human: str, beta: float | None, robot_args: dict | None = None,
-               human_args: dict | None = None):
+               human_args: dict | None = None, user: str | None = None):
         """Fresh robot and human objects by registry name (see agents/registry.py); outside ones in
-        sandboxes with the spec's limits, their factories given `robot_args` / `human_args`."""
+        sandboxes with the spec's limits, their factories given `robot_args` / `human_args`, run as
+        the OS user `user` if given."""
         check_task(robot, self)  # a learned robot on a game it was not trained on, in one line
         limits = agent_limits(self.config)
-        return (make_robot(robot, family=self.family, args=robot_args, limits=limits),
-                make_human(human, family=self.family, args=human_args, limits=limits,
+        return (make_robot(robot, family=self.family, args=robot_args, limits=limits, user=user),
+                make_human(human, family=self.family, args=human_args, limits=limits, user=user,
                            **human_options(self.config, human, beta)))
 
     def run_episode(

@@ -26,14 +26,15 @@ from cirl_mujoco.splits import agent_seed, episode_seed, fingerprint, split_reco
 _AGENTS: dict[tuple, tuple] = {}
 
 
-def agents_for(task, robot: str, human: str, beta, robot_args: dict | None = None, human_args: dict | None = None):
-    """One (robot, human) pair per task config, names and factory arguments per process, reused
-    across episodes so a solver's policy is computed once (and an outside agent's process started
-    once)."""
+def agents_for(task, robot: str, human: str, beta, robot_args: dict | None = None, human_args: dict | None = None,
+               user: str | None = None):
+    """One (robot, human) pair per task config, names, factory arguments and agent user per
+    process, reused across episodes so a solver's policy is computed once (and an outside agent's
+    process started once)."""
     key = (task.name, json.dumps(task.config, sort_keys=True), robot, human, beta,
-           json.dumps(robot_args, sort_keys=True), json.dumps(human_args, sort_keys=True))
+           json.dumps(robot_args, sort_keys=True), json.dumps(human_args, sort_keys=True), user)
     if key not in _AGENTS:
-        _AGENTS[key] = task.agents(robot, human, beta, robot_args=robot_args, human_args=human_args)
+        _AGENTS[key] = task.agents(robot, human, beta, robot_args=robot_args, human_args=human_args, user=user)
     return _AGENTS[key]
 
 
@@ -42,7 +43,9 @@ class EpisodeUnit:
     """Episode `seed` of `split` (its index there: splits.episode_seed gives the root) played by
     `robot` with `human`. `key` is the test key's fingerprint (the key itself is bound into the
     executor, never into a unit or a row); `agents` is JSON of the outside agents' factory
-    arguments and code fingerprints (agents/fingerprint.py), so a changed agent is a new unit.
+    arguments, code fingerprints (agents/fingerprint.py) and isolation (agents/agent_user.py), so a
+    changed agent is a new unit, and so is one run as another user; a worker runs the agents as the
+    record says.
     `play`: the row also carries the episode's play record (play/record.py) under "play", a unit
     of its own (its uid ends in /play), so rows kept without one are never taken for it."""
 
@@ -70,10 +73,14 @@ class EpisodeUnit:
     size = 1
 
 
-def agents_record(robot: str, human: str, family: str, robot_args: dict | None, human_args: dict | None) -> str:
-    """EpisodeUnit.agents: the outside agents' factory arguments and code fingerprints, and the
-    fitted human models' file hashes (a population's joined ones too), as JSON."""
+def agents_record(robot: str, human: str, family: str, robot_args: dict | None, human_args: dict | None,
+                  user: str | None = None) -> str:
+    """EpisodeUnit.agents: the outside agents' factory arguments, code fingerprints and isolation
+    (a process of their own, as the OS user `user` if given), and the fitted human models' file
+    hashes (a population's joined ones too), as JSON. Built-in agents run in the runner's process:
+    they have no record, and their rows are the same whatever `user` is."""
     from cirl_mujoco.agents import fitted
+    from cirl_mujoco.agents.agent_user import isolation
     from cirl_mujoco.agents.fingerprint import agent_fingerprint
     from cirl_mujoco.agents.registry import HUMAN_GROUP, ROBOT_GROUP, is_outside
 
@@ -86,8 +93,23 @@ def agents_record(robot: str, human: str, family: str, robot_args: dict | None, 
         elif role == "human" and fitted.is_fitted(name):
             record[role] = {"fitted": {name: fitted.fingerprint(name)}}
         elif joined is None and not population.member(family, name) and is_outside(name, kind):
-            record[role] = {"args": args or {}, "fingerprint": agent_fingerprint(name, group, args)}
+            record[role] = {"args": args or {}, "fingerprint": agent_fingerprint(name, group, args),
+                            "isolation": isolation(user)}
     return json.dumps(record, sort_keys=True)
+
+
+def isolation_of(record: dict) -> dict[str, str]:
+    """{role: isolation} of the outside agents in a parsed agents record."""
+    return {role: entry["isolation"] for role, entry in record.items() if "isolation" in entry}
+
+
+def agent_user_of(record: dict) -> str | None:
+    """The OS user a parsed agents record runs its outside agents as (None: the runner's); a record
+    names one for all of them (agents_record)."""
+    from cirl_mujoco.agents.agent_user import user_of
+
+    labels = list(isolation_of(record).values())
+    return user_of(labels[0]) if labels else None
 
 
 def episode_row(unit: EpisodeUnit, key: str | None = None) -> list[dict]:
@@ -99,7 +121,7 @@ def episode_row(unit: EpisodeUnit, key: str | None = None) -> list[dict]:
     args = json.loads(unit.agents)
     human, beta, member = population.resolve(task.family, unit.human, unit.beta, agent_seed(root, "population"))
     agents = agents_for(task, unit.robot, human, beta, args.get("robot", {}).get("args"),
-                        args.get("human", {}).get("args"))
+                        args.get("human", {}).get("args"), agent_user_of(args))
     capture = None
     if unit.play:
         from cirl_mujoco.play.record import PlayCapture

@@ -26,6 +26,7 @@ from cirl_mujoco.experiments.episodes import (
     EpisodeUnit,
     agents_record,
     episode_row,
+    isolation_of,
     summarize,
 )
 from cirl_mujoco.experiments.runner import run_stored
@@ -37,7 +38,7 @@ def units_for(config: dict, robot: str, episodes: int, family: str, play: bool =
     """Episodes seed, seed+1, ... of the config's split, played by `robot` with the config's human
     (`play`: rows that carry the episode's play record)."""
     robot_args = config["robot_args"] if robot == config["robot"] else None
-    agents = agents_record(robot, config["human"], family, robot_args, config["human_args"])
+    agents = agents_record(robot, config["human"], family, robot_args, config["human_args"], config["agent_user"])
     return [
         EpisodeUnit(config["task"], robot, config["human"], config["seed"] + i, config["physics"], config["beta"],
                     json.dumps(config["overrides"], sort_keys=True), config["split"], config["key_fingerprint"],
@@ -54,8 +55,9 @@ def default_out(config: dict) -> Path:
 def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str = "local", address=None,
         key: str | None = None, family: str = "finite", plays: list | None = None) -> dict:
     """config: task, robot, human, beta, physics, overrides, seed, split, key_fingerprint, robot_args,
-    human_args; `key` is the test key itself (never stored). Returns the result (also written to
-    <out>/evaluate.json): per-episode rows of the robot and a summary. With `plays` (a list), the
+    human_args, agent_user; `key` is the test key itself (never stored). Returns the result (also
+    written to <out>/evaluate.json): per-episode rows of the robot, a summary, and how its outside
+    agents were isolated (`isolation`, by role; empty where all are built in). With `plays` (a list), the
     robot's episodes' play records are appended to it in seed order (play/record.py)."""
     references = references_for(config, family)
     robots = list(dict.fromkeys([config["robot"], *references.values()]))
@@ -74,6 +76,7 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
     summary["blind_plan"] = references.get(BLIND)
     summary["wall_seconds"] = time.perf_counter() - start
     result = stamp({"experiment": "evaluate", **{k: config[k] for k in ("task", "robot", "human")},
+                    "isolation": isolation_of(json.loads(plan[config["robot"]][0].agents)),
                     **split_record(config["split"], key), "episodes": rows["robot"], "summary": summary},
                    config, config["seed"])
     write_json(out / "evaluate.json", result)

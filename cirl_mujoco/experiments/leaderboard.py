@@ -13,6 +13,7 @@ and a PNG of the normalized scores.
 from __future__ import annotations
 
 import functools
+import json
 import time
 from pathlib import Path
 
@@ -26,6 +27,7 @@ from cirl_mujoco.experiments.episodes import (
     agents_for,
     agents_record,
     episode_row,
+    isolation_of,
     summarize,
 )
 from cirl_mujoco.experiments.evaluate import references_for, strip
@@ -40,14 +42,16 @@ DEFAULT_HUMANS = (population.NAME, "rational", "instructive",
                   *dict.fromkeys(m.name for m in population.members("finite")[1:]))
 
 
-def applicable(task, robot: str, human: str, beta, robot_args=None, human_args=None) -> str | None:
-    """None if the pair can play the task, else the one-line reason it cannot. Resetting the agents
-    solves what they need, which the workers then reuse (forked) or redo (Ray)."""
-    why = _inapplicable(task, robot, human, beta, robot_args, human_args)
+def applicable(task, robot: str, human: str, beta, robot_args=None, human_args=None, user=None) -> str | None:
+    """None if the pair can play the task (outside agents run as the OS user `user` if given), else
+    the one-line reason it cannot. Resetting the agents solves what they need, which the workers
+    then reuse (forked) or redo (Ray)."""
+    why = _inapplicable(task, robot, human, beta, robot_args, human_args, user)
     return None if why is None else why[0]
 
 
-def _inapplicable(task, robot: str, human: str, beta, robot_args=None, human_args=None) -> tuple[str, bool] | None:
+def _inapplicable(task, robot: str, human: str, beta, robot_args=None, human_args=None,
+                  user=None) -> tuple[str, bool] | None:
     """(reason, whether an agent belongs to another game family), or None if the pair can play.
     The population applies where the robot plays with every member."""
     theta = task.sample_theta(0)
@@ -57,7 +61,7 @@ def _inapplicable(task, robot: str, human: str, beta, robot_args=None, human_arg
         else:
             humans = [population.resolve(task.family, human, beta, 0)[:2]]
         for human_name, human_beta in humans:
-            robot_agent, human_agent = agents_for(task, robot, human_name, human_beta, robot_args, human_args)
+            robot_agent, human_agent = agents_for(task, robot, human_name, human_beta, robot_args, human_args, user)
             robot_agent.reset(task.human_info(0, theta) if is_privileged(robot) else task.info(0))
             human_agent.reset(task.human_info(0, theta))
     except UserError as err:
@@ -87,7 +91,7 @@ def plan(config: dict) -> tuple[list[dict], list[dict]]:
         for human in config["humans"]:
             beta = config["beta"] if human == "boltzmann" else None
             for robot in config["robots"]:
-                why = _inapplicable(task, robot, human, beta)
+                why = _inapplicable(task, robot, human, beta, user=config["agent_user"])
                 row = {"task": task.name, "human": human, "beta": beta, "robot": robot}
                 if why is None:
                     entries.append({**row, "family": task.family})
@@ -102,14 +106,15 @@ def plan(config: dict) -> tuple[list[dict], list[dict]]:
 
 def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str = "local", address=None,
         key: str | None = None) -> dict:
-    """config: tasks, humans, robots, beta, physics, seed, split, key_fingerprint; `key` is the test
-    key itself (never stored). Writes leaderboard.{json,md,png} in `out`."""
+    """config: tasks, humans, robots, beta, physics, seed, split, key_fingerprint, agent_user; `key`
+    is the test key itself (never stored). Writes leaderboard.{json,md,png} in `out`; an entry
+    where outside agents play says how they were isolated (`isolation`, by role)."""
     entries, skipped = plan(config)
     families = {e["task"]: e["family"] for e in entries}
 
     @functools.cache
     def agents(task, human, robot):  # an outside agent's code is fingerprinted once a cell, not an episode
-        return agents_record(robot, human, families[task], None, None)
+        return agents_record(robot, human, families[task], None, None, config["agent_user"])
 
     def unit(task, human, beta, robot, i):
         return EpisodeUnit(task, robot, human, config["seed"] + i, config["physics"], beta, "{}", config["split"],
@@ -141,7 +146,8 @@ def run(config: dict, episodes: int, out: Path, workers: int = 1, executor: str 
         summary["blind_plan"] = refs.get(BLIND)
         cell = {k: v for k, v in e.items() if k != "family"}
         figures = ("return", "normalized_score", "floor", "blind_plan", "statuses", "episodes")
-        table.append({**cell, **{k: summary[k] for k in figures}})
+        isolated = isolation_of(json.loads(agents(e["task"], e["human"], e["robot"])))
+        table.append({**cell, **({"isolation": isolated} if isolated else {}), **{k: summary[k] for k in figures}})
     result = stamp({"experiment": "leaderboard", "episodes": episodes, "physics": config["physics"],
                     **split_record(config["split"], key), "entries": table, "not_applicable": skipped,
                     "wall_seconds": time.perf_counter() - start}, config, config["seed"])
@@ -247,7 +253,7 @@ def plot(result: dict, path: Path) -> None:
 
 
 def default_config(tasks=None, humans=None, robots=None, beta: float = 5.0, physics: bool = True, seed: int = 0,
-                   split: str = "test", key_fingerprint: str | None = None):
+                   split: str = "test", key_fingerprint: str | None = None, agent_user: str | None = None):
     return {
         "tasks": list(tasks or DEFAULT_TASKS),
         "humans": list(humans or DEFAULT_HUMANS),
@@ -257,6 +263,7 @@ def default_config(tasks=None, humans=None, robots=None, beta: float = 5.0, phys
         "seed": int(seed),
         "split": split,
         "key_fingerprint": key_fingerprint,
+        "agent_user": agent_user,
     }
 
 

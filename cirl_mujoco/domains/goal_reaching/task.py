@@ -217,13 +217,14 @@ class GoalReachingTask:
         return beta
 
     def agents(self, robot: str, human: str, beta: float | None = None, eta: float | None = None,
-               robot_args: dict | None = None, human_args: dict | None = None):
+               robot_args: dict | None = None, human_args: dict | None = None, user: str | None = None):
         """Fresh robot and human objects by registry name (see agents/registry.py); outside ones in
-        sandboxes with the spec's limits, their factories given `robot_args` / `human_args`."""
+        sandboxes with the spec's limits, their factories given `robot_args` / `human_args`, run as
+        the OS user `user` if given."""
         check_task(robot, self)  # a learned robot on a game it was not trained on, in one line
         limits = agent_limits(self.config)
-        return (make_robot(robot, family=self.family, args=robot_args, limits=limits),
-                make_human(human, family=self.family, args=human_args, limits=limits, eta=eta,
+        return (make_robot(robot, family=self.family, args=robot_args, limits=limits, user=user),
+                make_human(human, family=self.family, args=human_args, limits=limits, user=user, eta=eta,
                            **human_options(self.config, human, beta)))
 
     def new_world(self, seed: int, theta, physics: bool = True, record: bool = False, observer=None):
