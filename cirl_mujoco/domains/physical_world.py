@@ -72,7 +72,8 @@ def physics_figures(executions: list[Execution], results: list[ExecutionResult],
     robot_wall = sum(r.wall_seconds for a, r in zip(actors, results, strict=True) if a == "robot")
     return {
         "primitives": [
-            {"actor": actor, "kind": o.kind, "item": o.item, "success": o.success, "detail": o.detail}
+            {"actor": actor, "kind": o.kind, "item": o.item, "success": o.success, "detail": o.detail,
+             **({} if o.approach is None else {"approach": o.approach})}
             for actor, r in zip(actors, results, strict=True)
             for o in r.outcomes
         ],

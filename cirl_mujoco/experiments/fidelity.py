@@ -7,7 +7,8 @@ seed and agents, on the abstract game. Its row records every primitive's outcome
 status with the counts it changed (read back) beside the counts it meant to change, both returns
 and both outcomes. From the rows:
 - success rate per primitive kind (pick, place, move) of the Jaco, and of the hand proxy;
-- the Jaco's pick success by object class (box, cylinder, sphere: `scene.objects`, sim/objects.py);
+- the Jaco's pick success by object class (box, cylinder, sphere, tall box: `scene.objects`,
+  sim/objects.py), and by approach (top, side: sim/grasp_planner.py), and by both ("tall box/side");
 - human success: the share of H's actions meant to move something (a wait is not counted) whose
   status is ok, the rate at which the hand proxy did what H chose (below 1 only where it can
   fail: `scene.human.fumble_rate`, docs/physics.md);
@@ -62,13 +63,15 @@ def bootstrap_mean(values, seed: int = 0, draws: int = 2000) -> dict:
 
 
 def object_class(physical: dict, item: str | None) -> str | None:
-    """The class ("box", "cylinder", "sphere") of the item a primitive handled: as the mixed object
+    """The class ("box", "cylinder", "sphere", "tall box") of the item a primitive handled: as the object
     set drew it (the scene's recorded draws), else its template's, a box in every task; None for a
     primitive without an item (a move, home, settle)."""
     if item is None:
         return None
     drawn = physical.get("randomization", {}).get("draws", {}).get("objects", {})
-    return drawn[item]["shape"] if item in drawn else "box"
+    if item not in drawn:
+        return "box"
+    return drawn[item].get("class", drawn[item]["shape"])
 
 
 def episode_row(task_name: str, overrides: dict, seed: int, robot: str, human: str, beta=None) -> dict:
@@ -90,7 +93,8 @@ def episode_row(task_name: str, overrides: dict, seed: int, robot: str, human: s
         "agree": all(physical[k] == abstract[k] for k in keys),
         "primitives": [
             {"actor": p["actor"], "kind": p["kind"], "success": p["success"], "item": p["item"],
-             "class": object_class(physical, p["item"])}
+             "class": object_class(physical, p["item"]),
+             "approach": p.get("approach", "top") if p["actor"] == "robot" and p["item"] is not None else None}
             for p in physical["primitives"]
         ],
         "actions": [{"actor": s["actor"], "status": s["status"], "effect": s["effect"], "intended": s["intended"]}
@@ -111,10 +115,15 @@ def summarize(rows: list[dict], seed: int = 0) -> dict:
                   for actor, kinds in sorted(by_actor.items())}
     robot = by_actor.get("robot", {})
     picks_by_class: dict[str, list[bool]] = {}
+    picks_by_approach: dict[str, list[bool]] = {}
+    picks_by_both: dict[str, list[bool]] = {}
     for row in rows:
         for p in row["primitives"]:
             if p["actor"] == "robot" and p["kind"] == "pick":
+                approach = p.get("approach") or "top"  # rows written before approaches were recorded
                 picks_by_class.setdefault(p["class"], []).append(p["success"])
+                picks_by_approach.setdefault(approach, []).append(p["success"])
+                picks_by_both.setdefault(f"{p['class']}/{approach}", []).append(p["success"])
     actions = [a for row in rows for a in row["actions"]]
     ok = [a for a in actions if a["status"] == "ok"]
     statuses: dict[str, int] = {}
@@ -128,6 +137,8 @@ def summarize(rows: list[dict], seed: int = 0) -> dict:
         "place_success": wilson(sum(robot.get("place", [])), len(robot.get("place", []))),
         "move_success": wilson(sum(robot.get("move", [])), len(robot.get("move", []))),
         "pick_success_by_class": {cls: wilson(sum(v), len(v)) for cls, v in sorted(picks_by_class.items())},
+        "pick_success_by_approach": {a: wilson(sum(v), len(v)) for a, v in sorted(picks_by_approach.items())},
+        "pick_success_by_class_and_approach": {k: wilson(sum(v), len(v)) for k, v in sorted(picks_by_both.items())},
         "primitives": primitives,
         "human_success": wilson(sum(a["status"] == "ok" for a in human), len(human)),
         "outcome_agreement": wilson(sum(row["agree"] for row in rows), len(rows)),
@@ -241,6 +252,9 @@ def format_summary(result: dict) -> str:
         f"{result['episodes']} episodes (95% Wilson intervals):",
         f"  pick success (Jaco):   {rate('pick_success')}",
         *(f"    {cls + ':':<19}{_rate(f)}" for cls, f in result["pick_success_by_class"].items()),
+        *(f"    {a + ' approach:':<19}{_rate(f)}" for a, f in result.get("pick_success_by_approach", {}).items()),
+        *(f"    {k + ':':<19}{_rate(f)}" for k, f in result.get("pick_success_by_class_and_approach", {}).items()
+          if len(result.get("pick_success_by_approach", {})) > 1),
         f"  place success (Jaco):  {rate('place_success')}",
         f"  human success (hand):  {rate('human_success')}",
         f"  outcome agreement:     {rate('outcome_agreement')}",

@@ -13,6 +13,15 @@ physics still runs in long chunks between updates. The arm's links are gravity-c
 model, so the servos carry only inertia and payload. With `scene.controller = "osc"` the same
 segments are tracked by operational-space torques instead (sim/osc.py).
 
+A side grasp (sim/side_grasp.py) needs the tool tilted, and turning the tool along a Cartesian path
+drives the Jaco's wrist through its singularity, where differential IK stalls (docs/physics.md §7).
+So the arm also moves in joint space (`move_joints`: a minimum-jerk path from the present joint
+angles to IK-solved ones, ctrl = q̇_ref + k (q_ref − q)), and a Cartesian segment can hold a fixed
+tool orientation (`move_to(..., rotation=R)`) instead of pointing down. Both swap in their own
+per-update functions on the instance (`apply`, `_orientation_error`) only while they run, so the
+top-down segments run the class's own `apply` and `_orientation_error`, the code and floats they
+always had.
+
 Fingers (`Fingers`): the three finger velocity actuators get one command: close (+) or open (−).
 The actuators' force limit is what grips.
 
@@ -82,6 +91,15 @@ def distance(a, b) -> float:
 def wrap_angle(angle: float) -> float:
     """`angle` in (−π, π]."""
     return float(np.angle(np.exp(1j * angle)))
+
+
+def tool_rotation(yaw: float, tilt: float) -> np.ndarray:
+    """The tool orientation (columns: the pinch site's x, y, z axes in the world) at `yaw` and
+    `tilt`: Rz(yaw) · diag(1, −1, −1) · Rx(tilt). At tilt 0 the tool points down with its x axis (the
+    fingers' closing direction) at `yaw`; tilting turns it about that x axis, which stays horizontal,
+    so the approach axis (site z) points at heading yaw + π/2, `tilt` from straight down."""
+    c, s, ct, st = math.cos(yaw), math.sin(yaw), math.cos(tilt), math.sin(tilt)
+    return np.array([[c, s * ct, -s * st], [s, -c * ct, c * st], [0.0, -st, -ct]])
 
 
 def grasp_yaw(item_yaw: float, preferred: float) -> float:
@@ -164,13 +182,20 @@ class CartesianArm:
         self._product = np.empty((3, 3))
         self.segment: Segment | None = None
         self.max_deviation = 0.0  # of the tool point from the present segment
+        # A fixed tool orientation held instead of pointing down (a side grasp's; None: down).
+        self.rotation: np.ndarray | None = None
+        self._joints: tuple[np.ndarray, np.ndarray, float, float] | None = None  # a joint-space move
 
-    def move_to(self, target: np.ndarray, yaw: float | None, speed: float, t_now: float) -> float:
+    def move_to(self, target: np.ndarray, yaw: float | None, speed: float, t_now: float,
+                rotation: np.ndarray | None = None) -> float:
         """Start a straight segment from the present tool pose to `target` (m) at peak `speed` (m/s),
-        turning to `yaw` (rad; None keeps the present yaw) by the shortest way; returns its duration."""
+        turning to `yaw` (rad; None keeps the present yaw) by the shortest way; returns its duration.
+        With `rotation` (3x3, the site's axes as columns) the tool holds that orientation instead,
+        which must be the present one (reached by move_joints): no segment turns a tilted tool."""
+        self._set_rotation(rotation)
         p0 = self.scene.ee_pos()
         yaw0 = self.scene.ee_yaw()
-        yaw1 = yaw0 if yaw is None else yaw0 + wrap_angle(yaw - yaw0)
+        yaw1 = yaw0 if yaw is None or rotation is not None else yaw0 + wrap_angle(yaw - yaw0)
         target = np.asarray(target, dtype=float)
         duration = max(self.min_time, MIN_JERK_PEAK * float(np.linalg.norm(target - p0)) / speed)
         self.segment = Segment(p0, target, yaw0, yaw1, t_now, duration)
@@ -178,11 +203,62 @@ class CartesianArm:
         return duration
 
     def hold(self, t_now: float) -> None:
-        """Hold the present tool pose (before any move and after a failure)."""
+        """Hold the present tool pose (before any move and after a failure), in the orientation the
+        arm holds now (down, or a side grasp's fixed one)."""
+        self._set_rotation(self.rotation)
         p = self.scene.ee_pos()
         yaw = self.scene.ee_yaw()
         self.segment = Segment(p, p, yaw, yaw, t_now, self.min_time)
         self.max_deviation = 0.0
+
+    @property
+    def joint_moving(self) -> bool:
+        """Whether a joint-space move is what the arm tracks now."""
+        return self._joints is not None
+
+    def move_joints(self, q_goal: np.ndarray, t_now: float, speed: float,
+                    rotation: np.ndarray | None) -> float:
+        """Start a minimum-jerk joint-space move from the present arm joint angles to `q_goal`, no
+        joint faster than `speed` times its velocity limit; returns its duration. `rotation` is the
+        tool orientation at `q_goal` (None: down), held by the Cartesian moves after it."""
+        q0 = self.scene.data.qpos[self.scene.arm_qpos_adr].copy()
+        dq = np.asarray(q_goal, dtype=float) - q0
+        duration = max(self.min_time, MIN_JERK_PEAK * float(np.max(np.abs(dq) / (speed * self.limits))))
+        self._joints = (q0, dq, t_now, duration)
+        self.rotation = None if rotation is None else np.array(rotation, dtype=float)
+        self.segment = None
+        self.apply = self._apply_joints  # on the instance, until the next Cartesian move (_set_rotation)
+        return duration
+
+    def _set_rotation(self, rotation: np.ndarray | None) -> None:
+        """Back to Cartesian tracking (the class's apply), pointing down or holding `rotation`."""
+        self.__dict__.pop("apply", None)
+        self._joints = None
+        if rotation is None:
+            self.rotation = None
+            self.__dict__.pop("_orientation_error", None)
+        else:
+            self.rotation = np.array(rotation, dtype=float)
+            self._orientation_error = self._fixed_orientation_error
+
+    def joint_reference(self, t_now: float) -> tuple[np.ndarray, np.ndarray]:
+        """(q_ref, q̇_ref) of the joint-space move at time t_now."""
+        q0, dq, t0, duration = self._joints
+        phase, rate = min_jerk((t_now - t0) / duration)
+        return q0 + phase * dq, (rate / duration) * dq
+
+    def _apply_joints(self, t_now: float) -> None:
+        """A joint-space move's control update: the velocity servos get q̇_ref + k_p (q_ref − q),
+        scaled down as a whole where a joint would exceed its limit."""
+        q_ref, qd_ref = self.joint_reference(t_now)
+        qd = qd_ref + self.position_gain * (q_ref - self._data.qpos[self.scene.arm_qpos_adr])
+        excess = float(np.max(np.abs(qd) / self.limits))
+        self._ctrl[self._arm_ctrl] = qd / excess if excess > 1.0 else qd
+
+    def _fixed_orientation_error(self, _yaw: float) -> tuple[float, float, float]:
+        """As _orientation_error, to the fixed orientation `rotation` (the yaw is not used)."""
+        (_, e01, e02), (e10, _, e12), (e20, e21, _) = (self.rotation @ self._site_mat_t).tolist()
+        return 0.5 * (e21 - e12), 0.5 * (e02 - e20), 0.5 * (e10 - e01)
 
     def apply(self, t_now: float) -> None:
         segment = self.segment
@@ -319,7 +395,8 @@ class IKResult:
 
 class PlacementIK:
     """Joint angles that put the pinch site at a point with the tool axis down, solved with mink on
-    the arm-only model (the yaw left free and resolved by least joint motion from the start)."""
+    the arm-only model (the yaw left free and resolved by least joint motion from the start), or in
+    a full orientation (a side grasp's pre-grasp pose, the goal of a joint-space move)."""
 
     def __init__(self, scene: Scene):
         import mink  # here, not at the top: mink pulls in qpsolvers and scipy.sparse (half a second),
@@ -334,6 +411,7 @@ class PlacementIK:
         self.axis_task = mink.AxisAlignTask(site, "site", axis=(0.0, 0.0, 1.0), cost=1.0)
         self.axis_task.set_target(_DOWN)
         self.tasks = [self.position_task, self.axis_task]
+        self.pose_task = mink.FrameTask(site, "site", position_cost=1.0, orientation_cost=1.0)
         self.limits = [mink.ConfigurationLimit(self.model)]
         self.site_id = self.model.site(site).id
         self.arm_adr = np.array([self.model.jnt_qposadr[self.model.joint("jaco_arm/" + n).id] for n in ARM_JOINTS])
@@ -345,20 +423,50 @@ class PlacementIK:
         self.damping = float(cfg["damping"])
         self.solver = cfg["solver"]
 
-    def solve(self, q_start: np.ndarray, target: np.ndarray) -> IKResult:
+    def solve(self, q_start: np.ndarray, target: np.ndarray, rotation: np.ndarray | None = None) -> IKResult:
+        """Joint angles from `q_start` (the arm's six) that put the pinch site at `target` (world, m)
+        with the tool axis down (yaw free), or, given `rotation` (3x3: the site's axes as columns in
+        the world), in that full orientation; `axis_error` is then the Frobenius distance of the
+        site's orientation from it. Iterated from `q_start`, so the solution is the one nearest it
+        along mink's steps (the continuous joints are not wrapped)."""
         q = self.q_template.copy()
         q[self.arm_adr] = q_start
         self.configuration.update(q)
         mink = self._mink
-        self.position_task.set_target(mink.SE3.from_translation(np.asarray(target, dtype=float)))
+        target = np.asarray(target, dtype=float)
+        if rotation is None:
+            self.position_task.set_target(mink.SE3.from_translation(target))
+            tasks, goal = self.tasks, None
+        else:
+            goal = np.asarray(rotation, dtype=float)
+            self.pose_task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(goal), target))
+            tasks = [self.pose_task]
         data = self.configuration.data
         for iteration in range(1, self.max_iters + 1):
             velocity = mink.solve_ik(
-                self.configuration, self.tasks, 1.0, self.solver, damping=self.damping, limits=self.limits
+                self.configuration, tasks, 1.0, self.solver, damping=self.damping, limits=self.limits
             )
             self.configuration.integrate_inplace(velocity, 1.0)
             pos_err = float(np.linalg.norm(data.site_xpos[self.site_id] - target))
-            axis_err = float(np.linalg.norm(data.site_xmat[self.site_id].reshape(3, 3)[:, 2] - _DOWN))
+            site_mat = data.site_xmat[self.site_id].reshape(3, 3)
+            if goal is None:
+                axis_err = float(np.linalg.norm(site_mat[:, 2] - _DOWN))
+            else:
+                axis_err = float(np.linalg.norm(site_mat - goal))
             if pos_err < self.tolerance and axis_err < 10 * self.tolerance:
                 return IKResult(data.qpos[self.arm_adr].copy(), pos_err, axis_err, iteration, True)
         return IKResult(data.qpos[self.arm_adr].copy(), pos_err, axis_err, self.max_iters, False)
+
+    def smallest_singular_value(self, q: np.ndarray) -> float:
+        """The smallest singular value of the pinch site's 6 x 6 arm Jacobian at the arm's joint
+        angles `q`: near 0 at a singularity, where differential IK stalls (0.002 with joint 5 at π,
+        0.15 at home; docs/physics.md §7)."""
+        data = mujoco.MjData(self.model)
+        data.qpos[:] = self.q_template
+        data.qpos[self.arm_adr] = q
+        mujoco.mj_kinematics(self.model, data)
+        mujoco.mj_comPos(self.model, data)
+        jacp, jacr = np.zeros((3, self.model.nv)), np.zeros((3, self.model.nv))
+        mujoco.mj_jacSite(self.model, data, jacp, jacr, self.site_id)
+        dofs = [self.model.jnt_dofadr[self.model.joint("jaco_arm/" + n).id] for n in ARM_JOINTS]
+        return float(np.linalg.svd(np.vstack([jacp, jacr])[:, dofs], compute_uv=False)[-1])

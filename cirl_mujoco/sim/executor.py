@@ -56,6 +56,13 @@ PRIMITIVE_KINDS = ("pick", "place", "move", "home", "settle")
 SPEEDS = ("travel", "approach", "carry")
 # scene.controller -> how the arm tracks its segments (sim.scene.CONTROLLERS).
 ARM_CONTROLLERS = {"diff-ik": CartesianArm, "osc": OperationalSpaceArm}
+# A joint-space move: no joint faster than this fraction of its velocity limit, and it has arrived
+# when every joint is within JOINT_TOLERANCE (rad) of its goal and the arm is still.
+JOINT_SPEED = 0.7
+JOINT_TOLERANCE = 0.005
+# After a failed side grasp the tool backs out this far (m) along its approach axis before going up:
+# the open fingers clear an item up to 6 cm across.
+SIDE_RETREAT = 0.08
 
 
 # --- steps --------------------------------------------------------------------------------------
@@ -65,11 +72,24 @@ ARM_CONTROLLERS = {"diff-ik": CartesianArm, "osc": OperationalSpaceArm}
 class MoveArm:
     """A straight segment of the pinch site to `target` (world, m), tool axis down, turning to `yaw`
     (rad about z; None keeps the present yaw), at the configured `speed` ("travel", "approach",
-    "carry")."""
+    "carry"). With `rotation` (the tool orientation's 3x3 matrix, row by row: a side grasp's) the
+    tool holds that orientation instead, which a MoveArmJoints must have reached."""
 
     target: tuple[float, float, float]
     yaw: float | None = None
     speed: str = "travel"
+    rotation: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True)
+class MoveArmJoints:
+    """A minimum-jerk joint-space move of the arm to the joint angles `q` (rad, joint_1..joint_6),
+    no joint faster than JOINT_SPEED of its limit, arriving within JOINT_TOLERANCE and still; the tool
+    then has orientation `rotation` (3x3 row by row; None: pointing down), which the MoveArm steps
+    after it hold. For turning the tool, which no Cartesian segment does (sim/side_grasp.py)."""
+
+    q: tuple[float, ...]
+    rotation: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -117,18 +137,20 @@ class Settle:
     """Hold still until every item and container is at rest (at least executor.settle_time)."""
 
 
-Step = MoveArm | MoveArmHome | PlaceArm | MoveHand | Grasp | Release | Settle
+Step = MoveArm | MoveArmJoints | MoveArmHome | PlaceArm | MoveHand | Grasp | Release | Settle
 
 
 @dataclass(frozen=True)
 class Primitive:
     """One reported unit of a plan: `kind` (PRIMITIVE_KINDS), its steps, the item it handles and,
-    for a place, the container the item must end in."""
+    for a place, the container the item must end in; `approach` "side" marks a side grasp's pick
+    and place (sim/side_grasp.py; None: from above, or not the arm's)."""
 
     kind: str
     steps: tuple[Step, ...]
     item: str | None = None
     container: str | None = None
+    approach: str | None = None
 
 
 class PlanError(ValueError):
@@ -188,12 +210,14 @@ def pick_and_place(
 
 @dataclass(frozen=True)
 class PrimitiveOutcome:
-    """How one primitive went: success as the executor and the read-back saw it; detail says why not."""
+    """How one primitive went: success as the executor and the read-back saw it; detail says why not;
+    approach is the primitive's (None but for a side grasp's)."""
 
     kind: str
     item: str | None
     success: bool
     detail: str = ""
+    approach: str | None = None
 
 
 @dataclass(frozen=True)
@@ -317,6 +341,7 @@ class Executor:
         self.scene.reset()
         self.carried.clear()
         self.fingers.set(0.0)
+        self.arm.rotation = None  # the home pose points the tool down
         self.arm.hold(self.scene.data.time)
         self.hand.stop(self.scene.data.time)
 
@@ -342,9 +367,10 @@ class Executor:
                     self._check_pick(primitive)
             except _Failure as failure:
                 status, detail, failed = failure.status, failure.detail, index
-                outcomes.append(PrimitiveOutcome(primitive.kind, primitive.item, False, failure.detail))
+                outcomes.append(PrimitiveOutcome(primitive.kind, primitive.item, False, failure.detail,
+                                                 primitive.approach))
                 break
-            outcomes.append(PrimitiveOutcome(primitive.kind, primitive.item, True))
+            outcomes.append(PrimitiveOutcome(primitive.kind, primitive.item, True, approach=primitive.approach))
         if status not in ("ok", "unstable"):
             self.phase = "recover"
             status, detail = self._recover(status, detail)
@@ -374,7 +400,10 @@ class Executor:
     def _execute(self, step: Step, kind: str) -> None:
         d = self.scene.data
         if isinstance(step, MoveArm):
-            self._move_arm(np.asarray(step.target, dtype=float), step.yaw, step.speed, kind)
+            rotation = None if step.rotation is None else np.reshape(step.rotation, (3, 3))
+            self._move_arm(np.asarray(step.target, dtype=float), step.yaw, step.speed, kind, rotation)
+        elif isinstance(step, MoveArmJoints):
+            self._move_joints(np.asarray(step.q, dtype=float), step.rotation, kind)
         elif isinstance(step, MoveArmHome):
             position, yaw = self._home_pose
             self._move_arm(position, yaw, step.speed, kind)
@@ -400,11 +429,15 @@ class Executor:
         else:
             raise TypeError(f"not a step: {step!r}")
 
-    def _move_arm(self, target: np.ndarray, yaw: float | None, speed: str, kind: str) -> None:
+    def _move_arm(self, target: np.ndarray, yaw: float | None, speed: str, kind: str,
+                  rotation: np.ndarray | None = None) -> None:
         if speed not in self._speeds:
             raise ValueError(f"malformed plan: speed must be one of {SPEEDS}, got {speed!r}")
         d, cfg = self.scene.data, self._cfg["arm"]
-        self._run_for(self.arm.move_to(target, yaw, self._speeds[speed], d.time), kind)
+        if rotation is not None and (self.arm.rotation is None or not np.allclose(rotation, self.arm.rotation)):
+            raise ValueError("malformed plan: a segment that holds a tool orientation the arm has not "
+                             "reached (a MoveArmJoints must turn it)")
+        self._run_for(self.arm.move_to(target, yaw, self._speeds[speed], d.time, rotation), kind)
         deadline = d.time + cfg["settle_timeout"]
         tolerance, settle_speed = cfg["position_tolerance"], cfg["settle_speed"]
         goal = target.tolist()
@@ -419,6 +452,24 @@ class Executor:
                 raise _Failure("timeout", f"arm did not reach {target.round(3).tolist()} (error {error:.4f} m)")
             self._tick(kind)
         self._max_deviation = max(self._max_deviation, self.arm.max_deviation)
+
+    def _move_joints(self, q_goal: np.ndarray, rotation, kind: str) -> None:
+        """Run a joint-space move to `q_goal`; the arm then holds its tool there (see MoveArmJoints)."""
+        if q_goal.shape != (len(self.scene.arm_qpos_adr),) or not np.all(np.isfinite(q_goal)):
+            raise ValueError(f"malformed plan: joint goal {q_goal.tolist()}")
+        d, cfg = self.scene.data, self._cfg["arm"]
+        rotation = None if rotation is None else np.reshape(rotation, (3, 3))
+        self._run_for(self.arm.move_joints(q_goal, d.time, JOINT_SPEED, rotation), kind)
+        deadline = d.time + cfg["settle_timeout"]
+        qpos, dofs = d.qpos, self.scene.arm_dof_adr
+        while True:
+            error = float(np.max(np.abs(qpos[self.scene.arm_qpos_adr] - q_goal)))
+            if error < JOINT_TOLERANCE and float(np.max(np.abs(self._qvel[dofs]))) < cfg["settle_speed"]:
+                break
+            if d.time >= deadline:
+                raise _Failure("timeout", f"arm did not reach its joint goal (largest error {error:.4f} rad)")
+            self._tick(kind)
+        self.arm.hold(d.time)
 
     def _place_arm(self, target: np.ndarray) -> None:
         if "arm" in self.carried:
@@ -576,9 +627,21 @@ class Executor:
                 self._release(carrier, "recover")
             if self.fingers.closing:
                 self._move_fingers(self._cfg["fingers"]["open"], "recover")
+            rotation = self.arm.rotation
+            if self.arm.joint_moving:
+                # Stopped part way through a joint-space move: finish it by going home in joint space.
+                self._move_joints(scene.home_qpos[scene.arm_qpos_adr], None, "recover")
+                rotation = None
+            elif rotation is not None:
+                # A side grasp's tilted tool: back out along its approach axis, go up holding it, and
+                # go home in joint space (no Cartesian segment turns a tilted tool).
+                back = scene.ee_pos() - SIDE_RETREAT * rotation[:, 2]
+                self._move_arm(back, None, "travel", "recover", rotation)
             up = scene.ee_pos()
             up[2] = max(up[2], height)
-            self._move_arm(up, None, "travel", "recover")
+            self._move_arm(up, None, "travel", "recover", rotation)
+            if rotation is not None:
+                self._move_joints(scene.home_qpos[scene.arm_qpos_adr], None, "recover")
             self._execute(MoveArmHome(), "recover")
             if scene.has_hand:
                 hand_up = scene.hand_pos()
@@ -653,7 +716,7 @@ class Executor:
             if primitive.kind == "place" and outcome.success and after[primitive.item].container != primitive.container:
                 where = after[primitive.item]
                 why = f"{primitive.item} is {where.reason or 'elsewhere'}, not in the {primitive.container}"
-                outcome = PrimitiveOutcome("place", primitive.item, False, why)
+                outcome = PrimitiveOutcome("place", primitive.item, False, why, primitive.approach)
             judged.append(outcome)
         return judged
 

@@ -17,10 +17,16 @@ these `plan_grasp` chooses a top-down pinch with the Jaco's three fingers:
 - opening: the width the fingers must close across, which must lie within what the hand holds
   (MIN_WIDTH to MAX_WIDTH); anything else is refused with a PlanError naming the item's size, as is
   a shape the planner does not know or a size that is not positive and finite.
-The approach is always vertical: measured in the office scene, a top-down pinch at the centre
-holds every class of the mixed object set (sim/objects.py), tall 7 cm cylinders and 5 cm spheres
-included (docs/physics.md), so no side grasp is needed there; the arm's controller points the tool
-down only (sim/controllers.CartesianArm), so an item that would need one is refused, not faked.
+- approach (`approach_for`): from above, except a box too tall to be pinched LOW_PINCH below its
+  centre from above (taller than SIDE_HEIGHT = 2 (PALM_CLEARANCE − LOW_PINCH), 9.6 cm: the palm would
+  land on its top), which is taken from the side. Measured top-down (scripts/bench_objects.py,
+  docs/physics.md §7, 10 seeds, nominal, two picks an action): a 4 × 4 × 12 cm 400 g box 4/10 and
+  a 3 × 3 × 12 cm 200 g box 4/10 actions ok (the box pivots 2–3 cm in the fingers on the lift), a
+  4 × 4 × 10 cm 250 g box 9/10; at or under 9 cm 9/10 and 10/10; cylinders up to 12 cm tall 10/10
+  (three fingers wrap them), so they stay top-down. A side grasp (`side_options`) approaches
+  along one of the box's horizontal face normals and closes across the other pair of faces, the
+  pinch site at the box's centre; the normals are ordered by how near they are to
+  `side_heading` (sim/side_grasp.py chooses among them by reach).
 """
 
 from __future__ import annotations
@@ -51,6 +57,19 @@ REFERENCE_HEIGHT = 0.04
 LOW_PINCH = 0.007
 # Boxes whose horizontal sides differ by less than this (m) are square: four yaws fit.
 SQUARE_TOLERANCE = 0.002
+# A box taller than this (m) is taken from the side (see the module docstring): 9.6 cm.
+SIDE_HEIGHT = 2.0 * (PALM_CLEARANCE - LOW_PINCH)
+# A side grasp's preferred approach heading turns this far (rad) from the direction base → item,
+# away from the base's x axis: measured with the Jaco's IK at the office's stock and tray points
+# (docs/physics.md §7), a tilted tool's wrist stays well clear of its singularity (the arm
+# Jacobian's smallest singular value ≥ 0.11, 0.15 at home) for approach headings 30–90° off that
+# line, 60° in the middle; along it the elbow folds onto its limit.
+SIDE_HEADING_OFFSET = np.radians(60.0)
+# The open fingers start this far (m) beyond an item's near face on a side approach.
+SIDE_STANDOFF = 0.05
+# A cylinder taken from the side (only when forced: scripts/bench_objects.py --approach side) is
+# approached at the preferred heading turned by these (rad).
+SIDE_CYLINDER_TURNS = tuple(np.radians(t) for t in (0.0, -30.0, 30.0))
 _GEOM_SHAPES = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
                 int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere"}
 _SIZE_LENGTH = {"box": 3, "cylinder": 2, "sphere": 1}
@@ -69,16 +88,31 @@ class ShapeEstimate:
 
 
 @dataclass(frozen=True)
+class SideOption:
+    """One way to take an item from the side: the approach `heading` (rad, world), the `opening` (m)
+    the fingers close across and `standoff` (m), how far before the pinch point along the approach the
+    open hand starts."""
+
+    heading: float
+    opening: float
+    standoff: float
+
+
+@dataclass(frozen=True)
 class GraspChoice:
     """Where and how the Jaco takes an item: the pinch site's world position `point` with the tool
     pointing down at `yaw` (rad), `lift` (m) the pinch site's height above the item's bottom, and
-    `opening` (m) the width the fingers close across. `rule` says which rule chose it (for reports)."""
+    `opening` (m) the width the fingers close across. `rule` says which rule chose it (for reports).
+    `approach` is "top", or "side" with `side_options` the ways to take it, best first (`yaw` and
+    `opening` are then the first's: the fingers close along heading − π/2)."""
 
     point: np.ndarray
     yaw: float
     lift: float
     opening: float
     rule: str
+    approach: str = "top"
+    side_options: tuple[SideOption, ...] = ()
 
 
 def estimate_shape(scene: Scene, item: Item) -> ShapeEstimate:
@@ -107,16 +141,70 @@ def _yaw_and_width(estimate: ShapeEstimate, item_yaw: float, preferred: float) -
     return _nearest(candidates, preferred), 2.0 * min(hx, hy), "box: across its narrower side"
 
 
-def plan_grasp(estimate: ShapeEstimate, position, item_yaw: float, preferred_yaw: float) -> GraspChoice:
+def approach_for(estimate: ShapeEstimate) -> str:
+    """"side" for a box too tall to pinch from above (see the module docstring), else "top"."""
+    return "side" if estimate.shape == "box" and 2.0 * estimate.half_height() > SIDE_HEIGHT else "top"
+
+
+def side_heading(base, point) -> float:
+    """The preferred approach heading (rad) of a side grasp at `point` by an arm standing at `base`
+    (world x, y): the direction base → point turned SIDE_HEADING_OFFSET away from the base's x axis
+    (clockwise on the −y side, anticlockwise on the +y side)."""
+    dx, dy = float(point[0]) - float(base[0]), float(point[1]) - float(base[1])
+    return float(np.arctan2(dy, dx) - np.copysign(SIDE_HEADING_OFFSET, dy))
+
+
+def _side_grasp(estimate: ShapeEstimate, point: np.ndarray, item_yaw: float, heading: float) -> GraspChoice:
+    """A tall box taken from the side at its centre, along each face normal whose other faces the
+    fingers can close across, nearest `heading` first; an upright cylinder (round about z) along
+    `heading` and SIDE_CYLINDER_TURNS from it. A sphere has no side grasp here (PlanError)."""
+    if estimate.shape == "sphere":
+        raise PlanError("no side grasp for a sphere: the planner takes spheres from above")
+    options = []
+    if estimate.shape == "cylinder":
+        radius = estimate.size[0]
+        options = [SideOption(wrap(heading + turn), 2.0 * radius, radius + SIDE_STANDOFF)
+                   for turn in SIDE_CYLINDER_TURNS]
+        sizes = f"a cylinder {2 * radius * 100:.1f} cm across"
+    else:
+        hx, hy = estimate.size[0], estimate.size[1]
+        for k in range(4):
+            normal = wrap(item_yaw + k * np.pi / 2)
+            width, depth = (2.0 * hy, hx) if k % 2 == 0 else (2.0 * hx, hy)
+            options.append(SideOption(normal, width, depth + SIDE_STANDOFF))
+        sizes = f"a box {2 * hx * 100:.1f} x {2 * hy * 100:.1f} cm across"
+    options = [o for o in options if MIN_WIDTH <= o.opening <= MAX_WIDTH]
+    if not options:
+        raise PlanError(f"{sizes} from the side: the Jaco's fingers hold {MIN_WIDTH * 100:.0f} to "
+                        f"{MAX_WIDTH * 100:.0f} cm")
+    options.sort(key=lambda o: abs(wrap(o.heading - heading)))
+    first = options[0]
+    rule = "tall box: from the side, along a face normal" if estimate.shape == "box" else "cylinder: from the side"
+    return GraspChoice(point=point, yaw=wrap(first.heading - np.pi / 2), lift=estimate.half_height(),
+                       opening=first.opening, rule=rule,
+                       approach="side", side_options=tuple(options))
+
+
+def wrap(angle: float) -> float:
+    """`angle` (rad) in (−π, π]."""
+    return float(np.angle(np.exp(1j * angle)))
+
+
+def plan_grasp(estimate: ShapeEstimate, position, item_yaw: float, preferred_yaw: float,
+               base=(0.0, 0.0)) -> GraspChoice:
     """The grasp of an item of shape `estimate` whose centre R estimates at `position` (world, m)
-    with yaw `item_yaw` (rad), preferring the tool yaw `preferred_yaw`. PlanError if the hand cannot
-    hold it (see the module docstring)."""
+    with yaw `item_yaw` (rad), preferring the tool yaw `preferred_yaw`, by an arm standing at `base`
+    (world x, y; a side grasp's headings are ordered from it). PlanError if the hand cannot hold it
+    (see the module docstring)."""
     if estimate.shape not in SHAPES:
         raise PlanError(f"no grasp for a {estimate.shape!r}: shapes are {', '.join(SHAPES)}")
     size = np.asarray(estimate.size, dtype=float)
     if size.size != _SIZE_LENGTH[estimate.shape] or not np.all(np.isfinite(size)) or not np.all(size > 0):
         raise PlanError(f"a {estimate.shape} of size {list(estimate.size)}: sizes must be "
                         f"{_SIZE_LENGTH[estimate.shape]} positive, finite numbers")
+    if approach_for(estimate) == "side":
+        point = np.array(position, dtype=float)
+        return _side_grasp(estimate, point, float(item_yaw), side_heading(base, point))
     yaw, width, rule = _yaw_and_width(estimate, float(item_yaw), float(preferred_yaw))
     if not MIN_WIDTH <= width <= MAX_WIDTH:
         raise PlanError(f"a {estimate.shape} {width * 100:.1f} cm across: the Jaco's fingers hold "

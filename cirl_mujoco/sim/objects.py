@@ -15,6 +15,10 @@
   never 400 g. Friction stays the scene's `items.friction` times the randomization level's
   per-item friction factor (sim/randomization.py), so frictions are randomised per level as for
   boxes; the level's mass factor is not applied on top of the drawn mass.
+- "mixed-tall": as "mixed" with a fourth class, equally likely, the tall box: 3–4.5 cm across both
+  horizontal sides, 8–12 cm tall, 100–400 g (log-uniform). The planner takes those taller than
+  9.6 cm from the side (sim/grasp_planner.py). Its draws come from the same objects stream, five
+  per item, so "boxes" and "mixed" draw exactly what they drew before it existed.
 """
 
 from __future__ import annotations
@@ -23,8 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-OBJECT_SETS = ("boxes", "mixed")
+OBJECT_SETS = ("boxes", "mixed", "mixed-tall")
 CLASSES = ("box", "cylinder", "sphere")
+TALL_CLASSES = (*CLASSES, "tall box")
 # The episode's stream for object draws: a spawn key of its own, apart from sim/randomization's.
 _STREAM_KEY = 0x0B1EC7
 # Sizes (m): the narrow horizontal width, the other horizontal width, and the height of each class.
@@ -34,23 +39,29 @@ BOX_HEIGHT = (0.025, 0.06)
 CYLINDER_HEIGHT = (0.025, 0.07)
 MASS = (0.02, 0.4)  # kg
 DENSITY = (300.0, 8000.0)  # kg/m³
+TALL_WIDTH = (0.03, 0.045)
+TALL_HEIGHT = (0.08, 0.12)
+TALL_MASS = (0.1, 0.4)  # kg
 
 
 @dataclass(frozen=True)
 class ObjectDraw:
-    """One drawn item: its class, its MuJoCo geom size (box half extents; cylinder radius and half
-    height; sphere radius) and its mass (kg)."""
+    """One drawn item: its shape, its MuJoCo geom size (box half extents; cylinder radius and half
+    height; sphere radius) and its mass (kg); `label` names a class other than its shape ("tall
+    box"), recorded only then."""
 
     shape: str
     size: tuple[float, ...]
     mass: float
+    label: str | None = None
 
     @property
     def volume(self) -> float:
         return volume(self.shape, self.size)
 
     def as_dict(self) -> dict:
-        return {"shape": self.shape, "size": list(self.size), "mass": self.mass}
+        named = {} if self.label is None else {"class": self.label}
+        return {"shape": self.shape, "size": list(self.size), "mass": self.mass, **named}
 
 
 def volume(shape: str, size) -> float:
@@ -67,12 +78,18 @@ def objects_stream(seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(_STREAM_KEY,)))
 
 
-def draw_object(rng: np.random.Generator) -> ObjectDraw:
-    """One item of the mixed set (see the module docstring). Five draws whatever the class, so one
-    item's class never shifts the next item's draws."""
+def draw_object(rng: np.random.Generator, classes: tuple[str, ...] = CLASSES) -> ObjectDraw:
+    """One item of the mixed set, or with `classes` TALL_CLASSES of the mixed-tall set (see the
+    module docstring). Five draws whatever the class, so one item's class never shifts the next
+    item's draws."""
     pick, a, b, c, m = rng.random(5)
     width = GRASP_WIDTH[0] + a * (GRASP_WIDTH[1] - GRASP_WIDTH[0])
-    shape = CLASSES[int(pick * len(CLASSES))]
+    shape = classes[int(pick * len(classes))]
+    if shape == "tall box":
+        across = [float(TALL_WIDTH[0] + u * (TALL_WIDTH[1] - TALL_WIDTH[0])) for u in (a, b)]
+        height = float(TALL_HEIGHT[0] + c * (TALL_HEIGHT[1] - TALL_HEIGHT[0]))
+        mass = float(np.exp(np.log(TALL_MASS[0]) + m * (np.log(TALL_MASS[1]) - np.log(TALL_MASS[0]))))
+        return ObjectDraw("box", (max(across) / 2, min(across) / 2, height / 2), mass, "tall box")
     if shape == "box":
         long_side = width + b * (LONG_SIDE - width)
         height = BOX_HEIGHT[0] + c * (BOX_HEIGHT[1] - BOX_HEIGHT[0])
@@ -88,7 +105,9 @@ def draw_object(rng: np.random.Generator) -> ObjectDraw:
     return ObjectDraw(shape, tuple(float(s) for s in size), mass)
 
 
-def draw_objects(seed: int, names: list[str]) -> dict[str, ObjectDraw]:
-    """One mixed-set draw per item name, in the given order, from the seed's objects stream."""
+def draw_objects(seed: int, names: list[str], object_set: str = "mixed") -> dict[str, ObjectDraw]:
+    """One draw of `object_set` ("mixed" or "mixed-tall") per item name, in the given order, from the
+    seed's objects stream."""
     rng = objects_stream(seed)
-    return {name: draw_object(rng) for name in names}
+    classes = TALL_CLASSES if object_set == "mixed-tall" else CLASSES
+    return {name: draw_object(rng, classes) for name in names}

@@ -16,6 +16,9 @@ differential IK. The gains come from a natural frequency ω_n and a damping rati
 m g / (Λ K_p), a fraction of a millimetre. What the randomised arm (randomization.ArmDraw) changes
 that this controller does not model: the motors' gains (a torque constant off by the draw) and the
 joints' damping; its armature is in M.
+
+A joint-space move (CartesianArm.move_joints, a side grasp's) is tracked here by computed torque,
+τ = M (q̈_ref + K_d (q̇_ref − q̇) + K_p (q_ref − q)) + c + d·q̇, at the same ω_n and ζ.
 """
 
 from __future__ import annotations
@@ -69,4 +72,21 @@ class OperationalSpaceArm(CartesianArm):
         dofs = scene.arm_dof_adr
         coriolis = d.qfrc_bias[dofs] - d.qfrc_gravcomp[dofs]
         torque = self._jac[:, dofs].T @ force + coriolis + self.joint_damping * d.qvel[dofs]
+        self._ctrl[scene.arm_actuators] = np.clip(torque, -self.limits, self.limits)
+
+    def _apply_joints(self, t_now: float) -> None:
+        """A joint-space move's control update (see the module docstring)."""
+        scene, m, d = self.scene, self.scene.model, self.scene.data
+        q_ref, qd_ref = self.joint_reference(t_now)
+        q0, dq, t0, duration = self._joints
+        s = (t_now - t0) / duration
+        qdd_ref = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (duration * duration) * dq if 0.0 < s < 1.0 else 0.0 * dq
+        dofs = scene.arm_dof_adr
+        kp, kd = self.stiffness[0], self.damping_gain[0]
+        acceleration = np.zeros(m.nv)
+        acceleration[dofs] = qdd_ref + kd * (qd_ref - d.qvel[dofs]) + kp * (q_ref - d.qpos[scene.arm_qpos_adr])
+        inertial = np.zeros(m.nv)
+        mujoco.mj_mulM(m, d, inertial, acceleration)
+        coriolis = d.qfrc_bias[dofs] - d.qfrc_gravcomp[dofs]
+        torque = inertial[dofs] + coriolis + self.joint_damping * d.qvel[dofs]
         self._ctrl[scene.arm_actuators] = np.clip(torque, -self.limits, self.limits)

@@ -22,7 +22,7 @@ import numpy as np
 
 from cirl_mujoco.domains.office.game import ROBOT_ACTIONS
 from cirl_mujoco.sim.executor import MoveArmHome, MoveHand, Plan, PlanError, Primitive, Settle, pick_and_place
-from cirl_mujoco.sim.grasp_planner import estimate_shape, plan_grasp
+from cirl_mujoco.sim.grasp_planner import approach_for, estimate_shape, plan_grasp
 from cirl_mujoco.sim.objects import ObjectDraw, draw_objects
 from cirl_mujoco.sim.randomization import HandNoise, Perception, Ranges, default_randomization, draw_layout, stream
 from cirl_mujoco.sim.readback import placements
@@ -37,6 +37,7 @@ from cirl_mujoco.sim.scene import (
     load_root,
     yaw_quat,
 )
+from cirl_mujoco.sim.side_grasp import CARRY_CLEARANCE, SideReach, plan_side, side_pick_and_place
 
 KINDS = ("paperclip", "staple")
 OWNERS = ("human", "robot")
@@ -115,7 +116,7 @@ def _robot_objects(config: dict, seed: int) -> dict[str, ObjectDraw]:
     if config["objects"] == "boxes":
         return {}
     names = [e["name"] for e in config["layout"]["items"] if e["owner"] == "robot"]
-    return draw_objects(seed, names)
+    return draw_objects(seed, names, config["objects"])
 
 
 def _check_items(items: list[dict]) -> None:
@@ -337,8 +338,13 @@ def robot_plan(scene: Scene, action: tuple[int, int], perception: Perception) ->
     """The arm puts crates holding exactly pa paperclips and qa staples into their trays, then goes
     home. Grasps are chosen from each crate's shape (sim/grasp_planner.py) at R's pose estimates
     (`perception`) of the items, not the truth, as is which tray slots are free; the trays' own poses
-    R knows. A crate the hand cannot hold makes the action a PlanError (refused)."""
+    R knows. A crate the hand cannot hold makes the action a PlanError (refused). A crate the planner
+    takes from the side (a tall box) is planned by sim/side_grasp.py, its chains checked with the
+    arm's IK; none that passes is a PlanError too."""
     cfg = scene.config["plan"]
+    base = scene.config["layout"]["arm_base"]
+    reach: SideReach | None = None
+    planned: list = []  # crates this plan takes before the present one (gone from their stock points)
     primitives: list[Primitive] = []
     for kind, units in zip(KINDS, action, strict=True):
         if units < 0:
@@ -346,11 +352,25 @@ def robot_plan(scene: Scene, action: tuple[int, int], perception: Perception) ->
         crates = _crates_for(_in_stock(scene, "robot", kind), units)
         floor = scene.containers[kind].floor_top(scene.data)
         seen = [perception.pose(it)[0] for it in scene.items]
+        if any(approach_for(estimate_shape(scene, c)) == "side" for c in crates):
+            # Side grasps come in beside the item: take the crates farthest from the base first, so
+            # the stock beside a crate's far side is gone by the time the hand needs that room.
+            at = {it.name: p for it, p in zip(scene.items, seen, strict=True)}
+            crates.sort(key=lambda c: -float(np.hypot(at[c.name][0] - base[0], at[c.name][1] - base[1])))
         for crate, slot in zip(crates, _free_slots(scene, kind, "robot", len(crates), seen), strict=True):
             position, yaw = perception.pose(crate)
-            grasp = plan_grasp(estimate_shape(scene, crate), position, yaw, cfg["grasp_yaw"])
+            grasp = plan_grasp(estimate_shape(scene, crate), position, yaw, cfg["grasp_yaw"], base)
             release = [slot[0], slot[1], floor + cfg["release_gap"] + grasp.lift]
-            primitives += pick_and_place("arm", crate.name, grasp.point, release, kind, cfg["arm_transit"], grasp.yaw)
+            planned.append(crate)
+            if grasp.approach == "side":
+                reach = SideReach(scene) if reach is None else reach
+                transit = max(cfg["arm_transit"], grasp.lift + CARRY_CLEARANCE)
+                others = [p for it, p in zip(scene.items, seen, strict=True) if it is not crate and it not in planned]
+                side = plan_side(reach, grasp, release, transit, others, base)
+                primitives += side_pick_and_place(scene, side, crate.name, grasp, release, kind, transit)
+            else:
+                primitives += pick_and_place("arm", crate.name, grasp.point, release, kind, cfg["arm_transit"],
+                                             grasp.yaw)
     primitives.append(Primitive("home", (MoveArmHome(),)))
     primitives.append(Primitive("settle", (Settle(),)))
     return Plan(actor="robot", primitives=tuple(primitives))
