@@ -15,11 +15,25 @@ from cirl_mujoco.sim.grasp_planner import (
     MAX_WIDTH,
     MIN_WIDTH,
     PALM_CLEARANCE,
+    SIDE_HEADING_OFFSET,
+    SIDE_HEIGHT,
     ShapeEstimate,
+    approach_for,
     estimate_shape,
     plan_grasp,
+    side_heading,
 )
-from cirl_mujoco.sim.objects import CLASSES, DENSITY, GRASP_WIDTH, LONG_SIDE, MASS, draw_objects
+from cirl_mujoco.sim.objects import (
+    CLASSES,
+    DENSITY,
+    GRASP_WIDTH,
+    LONG_SIDE,
+    MASS,
+    TALL_HEIGHT,
+    TALL_MASS,
+    TALL_WIDTH,
+    draw_objects,
+)
 
 PREFERRED = math.pi / 2
 CENTRE = np.array([0.2, -0.4, 0.02])
@@ -154,3 +168,67 @@ def test_the_shape_r_plans_from_is_the_geom_the_model_holds():
     assert "objects" not in boxes.extra.draws
     assert all(estimate_shape(boxes, it) == ShapeEstimate("box", (0.02, 0.02, 0.02))
                for it in boxes.items if it.owner == "robot")
+
+
+def test_a_box_too_tall_to_pinch_low_from_above_is_taken_from_the_side_and_nothing_else_is():
+    # From above a box is pinched at most PALM_CLEARANCE below its top; past SIDE_HEIGHT that is
+    # less than LOW_PINCH below its centre, where it pivots out (docs/physics.md §7).
+    assert SIDE_HEIGHT == pytest.approx(2 * (PALM_CLEARANCE - LOW_PINCH))
+    tall, short = SIDE_HEIGHT / 2 + 0.001, SIDE_HEIGHT / 2 - 0.001
+    assert approach_for(ShapeEstimate("box", (0.02, 0.02, tall))) == "side"
+    assert approach_for(ShapeEstimate("box", (0.02, 0.02, short))) == "top"
+    assert approach_for(ShapeEstimate("cylinder", (0.02, 0.06))) == "top"  # three fingers wrap a cylinder
+    assert approach_for(ShapeEstimate("sphere", (0.025,))) == "top"
+    assert plan_grasp(ShapeEstimate("box", (0.02, 0.02, short)), CENTRE, 0.0, PREFERRED).approach == "top"
+
+
+def test_the_side_heading_turns_off_the_line_from_the_base_away_from_its_x_axis():
+    for point, turn in (((0.11, -0.47), -1), ((0.25, 0.47), 1)):
+        radial = math.atan2(point[1], point[0])
+        expected = radial + turn * SIDE_HEADING_OFFSET
+        assert _turn(side_heading((0.0, 0.0), point) - expected) == pytest.approx(0.0, abs=1e-12)
+    assert _turn(side_heading((0.1, 0.2), (0.21, -0.27)) - side_heading((0.0, 0.0), (0.11, -0.47))) < 1e-12
+
+
+@pytest.mark.parametrize("item_yaw", [-0.3, 0.0, 0.25, 2.0])
+def test_a_tall_box_is_approached_along_its_face_normals_nearest_the_side_heading_first(item_yaw):
+    centre = np.array([0.11, -0.47, 0.06])
+    grasp = plan_grasp(ShapeEstimate("box", (0.022, 0.016, 0.06)), centre, item_yaw, PREFERRED)
+    assert grasp.approach == "side" and np.array_equal(grasp.point, centre) and grasp.lift == pytest.approx(0.06)
+    preferred = side_heading((0.0, 0.0), centre)
+    headings = [o.heading for o in grasp.side_options]
+    assert len(headings) == 4 and all(_same_axis(h, item_yaw, math.pi / 2) for h in headings)
+    assert [_turn(h - preferred) for h in headings] == sorted(_turn(h - preferred) for h in headings)
+    for option in grasp.side_options:
+        along_x = _same_axis(option.heading, item_yaw, math.pi)  # in along the box's x axis: close across y
+        assert option.opening == pytest.approx(0.032 if along_x else 0.044)
+        assert option.standoff > (0.022 if along_x else 0.016)
+    assert _same_axis(grasp.yaw, headings[0] - math.pi / 2, 2 * math.pi)  # the fingers close square to it
+
+
+def test_a_tall_box_the_fingers_cannot_span_from_any_side_is_refused_and_a_long_one_only_one_way():
+    with pytest.raises(PlanError, match="from the side"):
+        plan_grasp(ShapeEstimate("box", (0.035, 0.032, 0.06)), CENTRE, 0.0, PREFERRED)
+    long = plan_grasp(ShapeEstimate("box", (0.035, 0.015, 0.06)), CENTRE, 0.0, PREFERRED)
+    assert {round(o.opening, 3) for o in long.side_options} == {0.03}  # across its 3 cm side only
+    assert all(_same_axis(o.heading, 0.0, math.pi) for o in long.side_options)
+
+
+def test_the_mixed_tall_set_adds_tall_boxes_without_moving_the_other_sets_draws():
+    names = [f"item_{i}" for i in range(800)]
+    mixed = draw_objects(3, names)
+    assert mixed == draw_objects(3, names, "mixed")  # the mixed set's draws as before
+    tall_set = list(draw_objects(3, names, "mixed-tall").values())
+    labels = [d.label or d.shape for d in tall_set]
+    assert all(150 < labels.count(c) < 250 for c in (*CLASSES, "tall box")), {c: labels.count(c) for c in set(labels)}
+    talls = [d for d in tall_set if d.label == "tall box"]
+    for d in talls:
+        assert d.shape == "box" and d.as_dict()["class"] == "tall box"
+        assert TALL_WIDTH[0] - 1e-12 <= 2 * d.size[1] <= 2 * d.size[0] <= TALL_WIDTH[1] + 1e-12
+        assert TALL_HEIGHT[0] - 1e-12 <= 2 * d.size[2] <= TALL_HEIGHT[1] + 1e-12
+        assert TALL_MASS[0] - 1e-12 <= d.mass <= TALL_MASS[1] + 1e-12
+    approaches = [plan_grasp(ShapeEstimate(d.shape, d.size), CENTRE, 0.0, PREFERRED).approach for d in tall_set]
+    assert {a for a, d in zip(approaches, tall_set, strict=True) if d.label != "tall box"} == {"top"}
+    side = sum(a == "side" for a in approaches)
+    assert 0.3 * len(talls) < side < 0.7 * len(talls)  # 9.6–12 of the 8–12 cm draws: about 60 %
+    assert "class" not in next(iter(mixed.values())).as_dict()

@@ -116,7 +116,8 @@ def test_impossible_physics_fails_honestly_and_is_recorded(tmp_path, override):
         (["run", "office-supplies", "--set", "scene.items.friction=-1"], "'scene.items.friction' must be in"),
         (["run", "office-supplies", "--set", "scene.randomization.level=chaos"], "level must be one of"),
         (["run", "office-supplies", "--set", "scene.physics.timestep=-0.1"], "'scene.physics.timestep'"),
-        (["run", "office-supplies", "--set", "scene.objects=jelly"], "'scene.objects' must be one of boxes, mixed"),
+        (["run", "office-supplies", "--set", "scene.objects=jelly"],
+         "'scene.objects' must be one of boxes, mixed, mixed-tall, got 'jelly'"),
         (["reproduce", "office-supplies", "--resolution", "1"], "--resolution must be ≥ 2"),
         (["reproduce", "chess"], "unknown reproduction 'chess'"),
     ],
@@ -251,6 +252,30 @@ def test_a_mixed_object_episode_is_carried_by_contact_and_counted_from_physics(s
     assert invariants.active_arm_equalities == 0
     assert set(invariants.carry_ticks) == set(picked) and all(n > 10 for n in invariants.carry_ticks.values())
     assert min(invariants.fewest_fingers.values()) >= 2
+    assert all(p["success"] for p in result["primitives"]) and result["max_deviation_m"] < 0.01
+
+
+def test_a_tall_box_is_taken_from_the_side_carried_by_contact_and_counted_from_physics():
+    """scene.objects=mixed-tall, seed 2: R's (90,0) takes an 11.1 cm tall, 360 g box from the side
+    (its tool tilted, turned in joint space: sim/side_grasp.py) and a 392 g cylinder from above."""
+    task = cirl_mujoco.load("office-supplies", seed=2, overrides={"scene": {"objects": "mixed-tall"}})
+    invariants = GraspInvariants()
+    result = task.run_episode(theta=0.9, human="expert", robot="oracle", observer=invariants)
+    drawn = result["randomization"]["draws"]["objects"]
+    picks = [p for p in result["primitives"] if p["actor"] == "robot" and p["kind"] == "pick"]
+    taken = {drawn[p["item"]].get("class", drawn[p["item"]]["shape"]): p.get("approach", "top") for p in picks}
+    assert taken == {"tall box": "side", "cylinder": "top"}, taken
+    tall = next(p["item"] for p in picks if p.get("approach") == "side")
+    assert 2 * drawn[tall]["size"][2] > 0.096  # taller than the planner's side threshold
+    assert [s["status"] for s in result["statuses"]] == ["ok", "ok"], result["statuses"]
+    assert result["steps"][1]["robot"] == "90,0"
+    h = tuple(map(int, result["steps"][0]["human"].split(",")))
+    assert result["counts"] == {"paperclips": h[0] + 90, "staples": h[1]}
+    # Held by the fingers' contacts alone, the side grasp's included, from the grip to the release.
+    assert invariants.active_arm_equalities == 0
+    assert set(invariants.carry_ticks) == {p["item"] for p in picks}
+    assert all(n > 10 for n in invariants.carry_ticks.values())
+    assert min(invariants.fewest_fingers.values()) >= 2 and result["carry_contacts"][tall] >= 2
     assert all(p["success"] for p in result["primitives"]) and result["max_deviation_m"] < 0.01
 
 

@@ -25,8 +25,8 @@ these `plan_grasp` chooses a top-down pinch with the Jaco's three fingers:
   4 × 4 × 10 cm 250 g box 9/10; at or under 9 cm 9/10 and 10/10; cylinders up to 12 cm tall 10/10
   (three fingers wrap them), so they stay top-down. A side grasp (`side_options`) approaches
   along one of the box's horizontal face normals and closes across the other pair of faces, the
-  pinch site at the box's centre; the normals are ordered by how near they are to
-  `side_heading` (sim/side_grasp.py chooses among them by reach).
+  pinch site at the box's centre; the normals are ordered across the narrower side first, then by
+  how near they are to `side_heading` (sim/side_grasp.py chooses among them by reach).
 """
 
 from __future__ import annotations
@@ -151,7 +151,7 @@ def side_heading(base, point) -> float:
     (world x, y): the direction base → point turned SIDE_HEADING_OFFSET away from the base's x axis
     (clockwise on the −y side, anticlockwise on the +y side)."""
     dx, dy = float(point[0]) - float(base[0]), float(point[1]) - float(base[1])
-    return float(np.arctan2(dy, dx) - np.copysign(SIDE_HEADING_OFFSET, dy))
+    return float(np.arctan2(dy, dx) + np.copysign(SIDE_HEADING_OFFSET, dy))
 
 
 def _side_grasp(estimate: ShapeEstimate, point: np.ndarray, item_yaw: float, heading: float) -> GraspChoice:
@@ -177,7 +177,8 @@ def _side_grasp(estimate: ShapeEstimate, point: np.ndarray, item_yaw: float, hea
     if not options:
         raise PlanError(f"{sizes} from the side: the Jaco's fingers hold {MIN_WIDTH * 100:.0f} to "
                         f"{MAX_WIDTH * 100:.0f} cm")
-    options.sort(key=lambda o: abs(wrap(o.heading - heading)))
+    # The narrower grip first (as from above), then the heading nearest the preferred one.
+    options.sort(key=lambda o: (round(o.opening, 3), abs(wrap(o.heading - heading))))
     first = options[0]
     rule = "tall box: from the side, along a face normal" if estimate.shape == "box" else "cylinder: from the side"
     return GraspChoice(point=point, yaw=wrap(first.heading - np.pi / 2), lift=estimate.half_height(),

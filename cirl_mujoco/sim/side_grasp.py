@@ -21,34 +21,48 @@ tilt of SIDE_TILTS, then each place heading, is checked before anything moves, b
 (controllers.PlacementIK) along the whole chain of straight segments in SUBSTEPS steps from the
 home pose: every point solved, no joint jumping more than MAX_JOINT_STEP between neighbouring points
 (a jump is a flipped branch, not a straight path), the Jacobian's smallest singular value at least
-MIN_SIGMA everywhere, and the pre-grasp point at least CLEARANCE (horizontally) from every other
-item R sees. The first chain that passes is planned with its joint goals; none: PlanError (refused).
+MIN_SIGMA everywhere, and no hand geom (the fingers open) within MARGIN, no other arm geom touching,
+anything but the item
+handled, at every point of the chains and along the joint moves, in a copy of the scene with every
+other item where R sees it (those this plan puts down before, at their drop points). The first that
+passes is planned with its joint goals; none: PlanError (refused). Seen in development without the
+collision check (crates 10–14 cm apart at hard): a fingertip caught the neighbouring crate on the
+way down beside it, and the wrist came down on a box placed in the tray's other slot.
 """
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 from cirl_mujoco.sim.controllers import PlacementIK, tool_rotation
 from cirl_mujoco.sim.executor import Grasp, MoveArm, MoveArmHome, MoveArmJoints, PlanError, Primitive, Release
 from cirl_mujoco.sim.grasp_planner import GraspChoice, side_heading, wrap
-from cirl_mujoco.sim.scene import ARM_JOINTS, Scene
+from cirl_mujoco.sim.scene import ARM_JOINTS, HAND_PREFIX, Scene
 
 # Tool tilts (rad from pointing down) tried, in order. Measured with the IK at the office's stock
 # and tray points (docs/physics.md §7): at 90° (horizontal) the wrist is singular; 70° (the approach
 # 20° below horizontal) clears it over the widest range of headings, 80° and 60° over others.
-SIDE_TILTS = tuple(np.radians(t) for t in (70.0, 80.0, 60.0))
+SIDE_TILTS = tuple(np.radians(t) for t in (70.0, 80.0, 60.0, 75.0, 65.0))
 # Place headings tried: the preferred one (grasp_planner.side_heading) turned by these (rad).
-PLACE_TURNS = tuple(np.radians(t) for t in (0.0, -15.0, 15.0, -30.0, 30.0))
+PLACE_TURNS = tuple(np.radians(t) for t in (0.0, -20.0, 20.0, -40.0, 40.0, -60.0, 60.0, -80.0, 80.0, -100.0, 100.0))
 # A side-grasped item travels with its bottom this far (m) above the table: clear of the tray walls
 # and of every item a set draws (12 cm at most).
 CARRY_CLEARANCE = 0.15
-SUBSTEPS = 8
+SUBSTEPS = 8  # IK solves per straight segment
 MAX_JOINT_STEP = 0.5  # rad
-MIN_SIGMA = 0.08
-CLEARANCE = 0.09  # m
+# The smallest singular value of the arm's 6 x 6 pinch-site Jacobian allowed along a chain: 30 times
+# the 0.002 at which differential IK stalled (joint 5 at π), 0.15 at home. Measured with 12 cm boxes
+# at hard (scripts/bench_objects.py --approach side, docs/physics.md §7): at 0.08 3 of 10 actions were
+# refused (no approach left beside the neighbouring crate), at 0.06 none, and all 10 held and placed.
+MIN_SIGMA = 0.06
+# The collision check: the hand's geoms (fingers open) count as touching what comes within MARGIN
+# (m), the arm's other links what they touch (near the base they pass within a centimetre of the table).
+MARGIN = 0.005
+JOINT_SAMPLES = 12  # configurations checked along each joint-space move
 IK_ITERATIONS = 200
 
 
@@ -62,13 +76,16 @@ class SidePlan:
     q_pick: np.ndarray
     q_place: np.ndarray
     heading: float
+    place_heading: float
     tilt: float
     standoff: float
     min_sigma: float
 
 
 class SideReach:
-    """The IK checks of a side grasp's chains on the scene's arm (see the module docstring)."""
+    """The IK and collision checks of a side grasp's chains on the scene's arm (see the module
+    docstring). The collision world is a scratch copy of the scene's model and state (sleeping off,
+    the hand's geoms given MARGIN, the fingers open), its items put where R sees them (`set_world`)."""
 
     def __init__(self, scene: Scene):
         self.ik = PlacementIK(scene)
@@ -77,6 +94,46 @@ class SideReach:
         model = self.ik.model
         joints = [model.joint("jaco_arm/" + n).id for n in ARM_JOINTS]
         self.continuous = ~model.jnt_limited[joints].astype(bool)
+        self.scene = scene
+        self._model = copy.copy(scene.model)
+        self._model.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+        self._arm_geoms = scene.arm_geoms
+        hand = [g for g in self._arm_geoms if scene.model.geom(g).name.startswith(HAND_PREFIX)]
+        self._model.geom_margin[hand] = MARGIN
+        self._data = mujoco.MjData(self._model)
+        self._data.qpos[:] = scene.data.qpos
+        finger_joints = scene.model.dof_jntid[scene.finger_dof_adr]
+        self._data.qpos[scene.finger_qpos_adr] = scene.model.jnt_range[finger_joints, 0]
+        self._ignored: frozenset[int] = frozenset()
+
+    def set_world(self, poses: dict, handled: str) -> None:
+        """Put each item named in `poses` at its (position, yaw) (upright), and leave the item being
+        handled, `handled`, out of the check (the fingers close on it)."""
+        m, d = self.scene.model, self._data
+        for item in self.scene.items:
+            if item.name in poses:
+                position, yaw = poses[item.name]
+                adr = m.jnt_qposadr[m.body_jntadr[item.body_id]]
+                d.qpos[adr:adr + 3] = position
+                d.qpos[adr + 3:adr + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+        self._ignored = frozenset(self.scene.item(handled).geoms)
+
+    def collides(self, q: np.ndarray) -> bool:
+        """Whether the arm at joint angles `q` comes within MARGIN of anything but itself and the
+        handled item."""
+        d = self._data
+        d.qpos[self.scene.arm_qpos_adr] = q
+        mujoco.mj_fwdPosition(self._model, d)
+        arm, ignored = self._arm_geoms, self._ignored
+        for a, b in d.contact.geom[: d.ncon].tolist():
+            if (a in arm) != (b in arm) and (b if a in arm else a) not in ignored:
+                return True
+        return False
+
+    def joint_path_clear(self, q0: np.ndarray, q1: np.ndarray) -> bool:
+        """Whether a joint-space move q0 -> q1 (straight in joint space) touches nothing, checked at
+        JOINT_SAMPLES configurations."""
+        return not any(self.collides(q0 + u * (q1 - q0)) for u in np.linspace(0.0, 1.0, JOINT_SAMPLES))
 
     def nearest(self, q: np.ndarray, seed: np.ndarray) -> np.ndarray:
         """`q` with each continuous joint turned by whole turns to lie within π of `seed`'s: the same
@@ -88,7 +145,8 @@ class SideReach:
 
     def chain(self, q: np.ndarray, points: list[np.ndarray], rotation: np.ndarray):
         """(joint angles at each point, the smallest singular value along) of the straight chain
-        through `points` at the fixed `rotation`, the first point solved from `q`; None where it fails."""
+        through `points` at the fixed `rotation`, the first point solved from `q`; None where it
+        fails: an IK that does not converge, a joint jump, the Jacobian too near singular, a collision."""
         ik = self.ik
         first = ik.solve(q, points[0], rotation)
         if not first.converged:
@@ -102,7 +160,7 @@ class SideReach:
                     return None
                 q = step.q
                 sigma = min(sigma, ik.smallest_singular_value(q))
-                if sigma < MIN_SIGMA:
+                if sigma < MIN_SIGMA or self.collides(q):
                     return None
             at.append(q)
         return at, sigma
@@ -116,36 +174,37 @@ def _flat(rotation: np.ndarray) -> tuple[float, ...]:
     return tuple(float(v) for v in np.asarray(rotation).ravel())
 
 
-def plan_side(reach: SideReach, grasp: GraspChoice, place, transit_z: float, others: list[np.ndarray],
+def plan_side(reach: SideReach, item: str, grasp: GraspChoice, place, transit_z: float, poses: dict,
               base) -> SidePlan:
-    """The first side grasp of `grasp` (its side options, best first, at each of SIDE_TILTS) whose
-    pick and place chains pass the checks of the module docstring; `place` is the pinch point at the
-    drop, `others` the positions R sees of every other item. PlanError if none does."""
+    """The first side grasp of `item` (`grasp`'s side options, best first, at each of SIDE_TILTS)
+    whose pick and place chains and joint moves pass the checks of the module docstring; `place` is
+    the pinch point at the drop, `poses` where R sees the other items (name -> (position, yaw)).
+    PlanError if none does."""
+    reach.set_world(poses, item)
     point, place = np.asarray(grasp.point, dtype=float), np.asarray(place, dtype=float)
     lift = np.array([point[0], point[1], transit_z])
     above_place = np.array([place[0], place[1], transit_z])
     preferred_place = side_heading(base, place)
-    tried = 0
     for option in grasp.side_options:
         for tilt in SIDE_TILTS:
             rotation = tool_rotation(option.heading - np.pi / 2, tilt)
             pre = point - option.standoff * rotation[:, 2]
-            if any(np.hypot(*(pre[:2] - np.asarray(o)[:2])) < CLEARANCE for o in others):
-                continue
-            tried += 1
             pick = reach.chain(reach.home, [np.array([pre[0], pre[1], transit_z]), pre, point, lift], rotation)
-            if pick is None:
+            if pick is None or not reach.joint_path_clear(reach.home, pick[0][0]):
                 continue
             for turn in PLACE_TURNS:
-                turned = tool_rotation(wrap(preferred_place + turn) - np.pi / 2, tilt)
+                heading = wrap(preferred_place + turn)
+                turned = tool_rotation(heading - np.pi / 2, tilt)
                 back = place - option.standoff * turned[:, 2]
                 drop = reach.chain(pick[0][-1], [above_place, place, back, np.array([back[0], back[1], transit_z])],
                                    turned)
-                if drop is not None:
-                    return SidePlan(rotation, turned, pick[0][0], drop[0][0], option.heading, tilt,
+                if (drop is not None and reach.joint_path_clear(pick[0][-1], drop[0][0])
+                        and reach.joint_path_clear(drop[0][-1], reach.home)):
+                    return SidePlan(rotation, turned, pick[0][0], drop[0][0], option.heading, heading, tilt,
                                     option.standoff, min(pick[1], drop[1]))
-    raise PlanError(f"no side grasp reaches the item at {np.round(point, 3).tolist()} with the wrist clear of "
-                    f"its singularity ({len(grasp.side_options)} approaches, {tried} tried past the clearance check)")
+    raise PlanError(f"no side grasp reaches the item at {np.round(point, 3).tolist()}: every approach "
+                    f"({len(grasp.side_options)} headings × {len(SIDE_TILTS)} tilts) hits something, leaves "
+                    f"the arm's reach or comes near the wrist's singularity")
 
 
 def side_pick_and_place(scene: Scene, plan: SidePlan, item: str, grasp: GraspChoice, place, container: str,

@@ -344,33 +344,39 @@ def robot_plan(scene: Scene, action: tuple[int, int], perception: Perception) ->
     cfg = scene.config["plan"]
     base = scene.config["layout"]["arm_base"]
     reach: SideReach | None = None
-    planned: list = []  # crates this plan takes before the present one (gone from their stock points)
+    # Where R expects each item it has planned to put down (name -> centre, yaw): a side grasp's
+    # collision check puts them there, not where they were seen.
+    dropped: dict[str, tuple[np.ndarray, float]] = {}
     primitives: list[Primitive] = []
     for kind, units in zip(KINDS, action, strict=True):
         if units < 0:
             raise PlanError(f"robot cannot make {units} {kind}s")
         crates = _crates_for(_in_stock(scene, "robot", kind), units)
         floor = scene.containers[kind].floor_top(scene.data)
-        seen = [perception.pose(it)[0] for it in scene.items]
+        seen_poses = [perception.pose(it) for it in scene.items]
+        seen = [position for position, _ in seen_poses]
         if any(approach_for(estimate_shape(scene, c)) == "side" for c in crates):
-            # Side grasps come in beside the item: take the crates farthest from the base first, so
-            # the stock beside a crate's far side is gone by the time the hand needs that room.
+            # Side grasps come in beside the item: take the crates farthest out along the table (the
+            # base's x) first, so the stock beside a crate's far side is gone when the hand needs it.
             at = {it.name: p for it, p in zip(scene.items, seen, strict=True)}
-            crates.sort(key=lambda c: -float(np.hypot(at[c.name][0] - base[0], at[c.name][1] - base[1])))
+            crates.sort(key=lambda c: -float(at[c.name][0] - base[0]))
         for crate, slot in zip(crates, _free_slots(scene, kind, "robot", len(crates), seen), strict=True):
             position, yaw = perception.pose(crate)
             grasp = plan_grasp(estimate_shape(scene, crate), position, yaw, cfg["grasp_yaw"], base)
             release = [slot[0], slot[1], floor + cfg["release_gap"] + grasp.lift]
-            planned.append(crate)
+            turned = 0.0  # how far the carry turns the item about the vertical
             if grasp.approach == "side":
                 reach = SideReach(scene) if reach is None else reach
                 transit = max(cfg["arm_transit"], grasp.lift + CARRY_CLEARANCE)
-                others = [p for it, p in zip(scene.items, seen, strict=True) if it is not crate and it not in planned]
-                side = plan_side(reach, grasp, release, transit, others, base)
+                poses = {it.name: pose for it, pose in zip(scene.items, seen_poses, strict=True)} | dropped
+                side = plan_side(reach, crate.name, grasp, release, transit, poses, base)
                 primitives += side_pick_and_place(scene, side, crate.name, grasp, release, kind, transit)
+                turned = side.place_heading - side.heading
             else:
                 primitives += pick_and_place("arm", crate.name, grasp.point, release, kind, cfg["arm_transit"],
                                              grasp.yaw)
+            centre = np.array([release[0], release[1], floor + cfg["release_gap"] + crate.half_height])
+            dropped[crate.name] = (centre, yaw + turned)
     primitives.append(Primitive("home", (MoveArmHome(),)))
     primitives.append(Primitive("settle", (Settle(),)))
     return Plan(actor="robot", primitives=tuple(primitives))
