@@ -4,8 +4,9 @@
 sphere: the office scene with `scene.objects = "mixed"` at the first seed whose draw makes one of
 R's picks of (90,0) (the 50-unit paperclip crate) an item of that class, captured when the item
 has risen 2 cm in the fingers; and `grasp_side.png`, the same with `scene.objects = "mixed-tall"`
-at the first seed that draws that crate a tall box the planner takes from the side. Nothing is posed by hand: the frame is physics as the executor ran
-R's plan, grasp chosen by sim/grasp_planner.py. Prints each item's size, mass and chosen grasp.
+at the first seed that draws that crate a tall box the planner takes from the side (`--classes`
+renders some of them). Nothing is posed by hand: the frame is physics as the executor ran R's plan,
+grasp chosen by sim/grasp_planner.py. Prints each item's size, mass and chosen grasp.
 """
 
 from __future__ import annotations

@@ -47,6 +47,18 @@ def test_pick_success_is_reported_by_object_class():
     assert by_class == {"box": wilson(1, 1), "cylinder": wilson(1, 1), "sphere": wilson(2, 3)}
 
 
+def test_pick_success_is_reported_by_approach_and_by_class_and_approach():
+    rows = [_row(0, {}, {}, picks=(True, False, True), classes=["tall box", "tall box", "box"])]
+    rows[0]["primitives"][0]["approach"] = rows[0]["primitives"][1]["approach"] = "side"
+    rows[0]["primitives"][2]["approach"] = "top"
+    rows.append(_row(1, {}, {}, picks=(True,), classes=["tall box"]))  # a row written before approaches: top
+    figures = summarize(rows)
+    assert figures["pick_success_by_approach"] == {"side": wilson(1, 2), "top": wilson(2, 2)}
+    assert figures["pick_success_by_class_and_approach"] == {
+        "box/top": wilson(1, 1), "tall box/side": wilson(1, 2), "tall box/top": wilson(1, 1)}
+    assert figures["pick_success_by_class"]["tall box"] == wilson(2, 3)
+
+
 def test_human_success_counts_the_hands_actions_that_meant_to_move_something():
     human = [
         {"actor": "human", "status": "ok", "effect": {"pot": 1}, "intended": {"pot": 1}},

@@ -191,14 +191,15 @@ def test_the_side_heading_turns_off_the_line_from_the_base_away_from_its_x_axis(
 
 
 @pytest.mark.parametrize("item_yaw", [-0.3, 0.0, 0.25, 2.0])
-def test_a_tall_box_is_approached_along_its_face_normals_nearest_the_side_heading_first(item_yaw):
+def test_a_tall_box_is_approached_along_its_face_normals_narrower_grip_then_nearest_heading_first(item_yaw):
     centre = np.array([0.11, -0.47, 0.06])
     grasp = plan_grasp(ShapeEstimate("box", (0.022, 0.016, 0.06)), centre, item_yaw, PREFERRED)
     assert grasp.approach == "side" and np.array_equal(grasp.point, centre) and grasp.lift == pytest.approx(0.06)
     preferred = side_heading((0.0, 0.0), centre)
     headings = [o.heading for o in grasp.side_options]
     assert len(headings) == 4 and all(_same_axis(h, item_yaw, math.pi / 2) for h in headings)
-    assert [_turn(h - preferred) for h in headings] == sorted(_turn(h - preferred) for h in headings)
+    keys = [(round(o.opening, 3), _turn(o.heading - preferred)) for o in grasp.side_options]
+    assert keys == sorted(keys) and keys[0][0] == pytest.approx(0.032) and keys[-1][0] == pytest.approx(0.044)
     for option in grasp.side_options:
         along_x = _same_axis(option.heading, item_yaw, math.pi)  # in along the box's x axis: close across y
         assert option.opening == pytest.approx(0.032 if along_x else 0.044)

@@ -64,13 +64,38 @@ def test_the_plan_s_joint_goals_put_the_tool_where_its_checked_chain_begins(tall
     assert side[-1].steps[-1] == MoveArmJoints(tuple(scene.config["layout"]["arm_home"]), None)  # home, tool down
 
 
-def test_an_item_no_side_grasp_reaches_is_refused(tall_scene):
+def test_an_item_no_side_grasp_reaches_or_clears_is_refused(tall_scene):
     scene, _ = tall_scene
+    reach = SideReach(scene)
+    crate = scene.item("paperclip_crate_50")
+    estimate = ShapeEstimate("box", (0.02, 0.02, 0.06))
     far = np.array([0.95, -0.6, 0.06])
-    grasp = plan_grasp(ShapeEstimate("box", (0.02, 0.02, 0.06)), far, 0.0, math.pi / 2)
+    grasp = plan_grasp(estimate, far, 0.0, math.pi / 2)
     assert grasp.approach == "side"
     with pytest.raises(PlanError, match="no side grasp reaches"):
-        plan_side(SideReach(scene), grasp, [0.43, -0.28, 0.07], 0.21, [], (0.0, 0.0))
+        plan_side(reach, crate.name, grasp, [0.43, -0.28, 0.07], 0.21, {}, (0.0, 0.0))
+    # Within reach, but boxed in: the other crate seen 7 cm away on every side it could come from.
+    at = scene.item_pos(crate)
+    grasp = plan_grasp(estimate, at, 0.0, math.pi / 2)
+    drop = [0.43, -0.28, 0.07]
+    assert plan_side(reach, crate.name, grasp, drop, 0.21, {}, (0.0, 0.0)).min_sigma >= MIN_SIGMA
+    headings = []
+    for turn in np.arange(4) * math.pi / 2:
+        neighbour = at + 0.07 * np.array([math.cos(turn), math.sin(turn), 0.0])
+        poses = {"paperclip_crate_40": (neighbour, 0.0)}
+        try:
+            plan = plan_side(reach, crate.name, grasp, drop, 0.21, poses, (0.0, 0.0))
+        except PlanError:
+            continue
+        # Planned: then not from the neighbour's side.
+        assert math.cos(plan.heading - (turn + math.pi)) < 0.5
+        headings.append(round(math.degrees(plan.heading)))
+    assert len(set(headings)) >= 2, headings  # a neighbour moved round the item moves the approach
+    with pytest.raises(PlanError, match="hits something"):
+        names = ("paperclip_crate_40", "staple_crate_50", "staple_crate_40", "staple_token_0")
+        ring = {name: (at + 0.07 * np.array([math.cos(t), math.sin(t), 0.0]), 0.0)
+                for name, t in zip(names, np.arange(4) * math.pi / 2, strict=True)}
+        plan_side(reach, crate.name, grasp, drop, 0.21, ring, (0.0, 0.0))
 
 
 def test_no_cartesian_segment_turns_the_tool_and_a_joint_move_hands_back_the_top_down_tracker():

@@ -216,6 +216,10 @@ class CartesianArm:
         """Whether a joint-space move is what the arm tracks now."""
         return self._joints is not None
 
+    def joint_speed_limits(self) -> np.ndarray:
+        """The arm joints' velocity limits (rad/s): the velocity servos' ctrl range."""
+        return self.limits
+
     def move_joints(self, q_goal: np.ndarray, t_now: float, speed: float,
                     rotation: np.ndarray | None) -> float:
         """Start a minimum-jerk joint-space move from the present arm joint angles to `q_goal`, no
@@ -223,7 +227,8 @@ class CartesianArm:
         tool orientation at `q_goal` (None: down), held by the Cartesian moves after it."""
         q0 = self.scene.data.qpos[self.scene.arm_qpos_adr].copy()
         dq = np.asarray(q_goal, dtype=float) - q0
-        duration = max(self.min_time, MIN_JERK_PEAK * float(np.max(np.abs(dq) / (speed * self.limits))))
+        limits = speed * self.joint_speed_limits()
+        duration = max(self.min_time, MIN_JERK_PEAK * float(np.max(np.abs(dq) / limits)))
         self._joints = (q0, dq, t_now, duration)
         self.rotation = None if rotation is None else np.array(rotation, dtype=float)
         self.segment = None

@@ -27,7 +27,7 @@ import mujoco
 import numpy as np
 
 from cirl_mujoco.sim.controllers import CartesianArm, min_jerk_acceleration
-from cirl_mujoco.sim.scene import Scene
+from cirl_mujoco.sim.scene import Scene, build_arm_model
 
 # Regularisation of J M⁻¹ Jᵀ before inversion: keeps Λ finite near the wrist singularity.
 _LAMBDA_REGULARISATION = 1e-6
@@ -48,6 +48,16 @@ class OperationalSpaceArm(CartesianArm):
         self._minv_jt = np.zeros((6, m.nv))
         self._regularisation = _LAMBDA_REGULARISATION * np.eye(6)
         # self.limits (CartesianArm's: the actuators' ctrl range) are the motors' torque limits here.
+        self._joint_speeds: np.ndarray | None = None
+
+    def joint_speed_limits(self) -> np.ndarray:
+        """The velocity servos' ctrl range as shipped (rad/s), read once from the arm-only model (whose
+        actuators are not turned into motors): a joint-space move keeps to the same speeds as under
+        differential IK."""
+        if self._joint_speeds is None:
+            model = build_arm_model(self.scene.config)
+            self._joint_speeds = model.actuator_ctrlrange[: len(self.scene.arm_actuators), 1].copy()
+        return self._joint_speeds
 
     def apply(self, t_now: float) -> None:
         scene, m, d = self.scene, self.scene.model, self.scene.data

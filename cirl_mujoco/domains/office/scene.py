@@ -8,8 +8,9 @@ from the scene as it is now; what ends up in the trays is read back afterwards (
 units of the items resting in each kind's tray, sim/readback.py). Seeded randomization
 (sim/randomization.py) moves items and trays before the build and perturbs how H places and how R
 sees; R's plans use its pose estimates only. R's crates are the template box, or with
-`scene.objects = "mixed"` boxes, cylinders and spheres drawn per episode (sim/objects.py); R takes
-each as sim/grasp_planner.py chooses from its shape.
+`scene.objects = "mixed"` boxes, cylinders and spheres drawn per episode, with "mixed-tall" tall boxes
+too (sim/objects.py); R takes each as sim/grasp_planner.py chooses from its shape, a tall box from
+the side (sim/side_grasp.py).
 """
 
 from __future__ import annotations
