@@ -19,6 +19,7 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
 from render_scenes import render_png  # noqa: E402 (scripts/, beside this one)
 
 from cirl_mujoco.domains.office.scene import build_office_scene, default_scene_config, robot_plan  # noqa: E402
@@ -77,7 +78,12 @@ def render_grasp(shape: str, path: Path) -> None:
     camera = mujoco.MjvCamera()
     camera.lookat[:] = scene.ee_pos()
     camera.lookat[2] -= 0.01
-    camera.distance, camera.azimuth, camera.elevation = (0.45, 150, -5) if shape == "side" else (0.3, 20, -10)
+    camera.distance, camera.azimuth, camera.elevation = 0.3, 20, -10
+    if shape == "side":
+        # Seen square to the approach axis, so the tool's tilt shows.
+        approach = scene.data.site_xmat[scene.ee_site_id].reshape(3, 3)[:, 2]
+        camera.distance, camera.elevation = 0.4, -5
+        camera.azimuth = float(np.degrees(np.arctan2(approach[1], approach[0]))) + 90.0
     render_png(scene, camera, path)
 
 

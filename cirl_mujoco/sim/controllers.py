@@ -28,7 +28,8 @@ The actuators' force limit is what grips.
 Hand proxy (`HandProxy`): its mocap body follows a minimum-jerk Cartesian path at a set peak speed.
 
 Placement IK (`PlacementIK`): mink on an arm-only copy of the Jaco, for putting the arm at a point
-at once (the start of a goal-reaching phase), never for motion.
+at once (the start of a goal-reaching phase), and for planning a side grasp's joint goals and
+checking its chains (sim/side_grasp.py); it never runs in the control loop.
 """
 
 from __future__ import annotations

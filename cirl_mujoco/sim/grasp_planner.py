@@ -3,7 +3,8 @@
 A perception system reports an item's primitive shape, its size and its pose; here the shape and
 size are the item's shell geom as the compiled model holds it (`estimate_shape`: type and size, no
 task knowledge, no θ), and the pose is R's noisy estimate (sim/randomization.Perception). From
-these `plan_grasp` chooses a top-down pinch with the Jaco's three fingers:
+these `plan_grasp` chooses a pinch with the Jaco's three fingers, from above unless the item is a
+tall box:
 - yaw: the fingers close along the tool's x axis. A box is taken across its narrower horizontal
   side (either of two tool yaws; a square box any of four); an upright cylinder or a sphere is
   round about the vertical, so its estimated yaw is ignored. Of the yaws that fit, the one nearest
@@ -22,8 +23,9 @@ these `plan_grasp` chooses a top-down pinch with the Jaco's three fingers:
   land on its top), which is taken from the side. Measured top-down (scripts/bench_objects.py,
   docs/physics.md §7, 10 seeds, nominal, two picks an action): a 4 × 4 × 12 cm 400 g box 4/10 and
   a 3 × 3 × 12 cm 200 g box 4/10 actions ok (the box pivots 2–3 cm in the fingers on the lift), a
-  4 × 4 × 10 cm 250 g box 9/10; at or under 9 cm 9/10 and 10/10; cylinders up to 12 cm tall 10/10
-  (three fingers wrap them), so they stay top-down. A side grasp (`side_options`) approaches
+  4 × 4 × 10 cm 250 g box 9/10 and a 4.5 × 3 × 10 cm 300 g one 8/10; at or under 9 cm 9/10 and
+  10/10; cylinders up to 12 cm tall 10/10 (three fingers wrap them), so they stay top-down. From
+  the side, the 12 cm and the 4.5 × 3 × 10 cm boxes 10/10 each, and 10/10 at hard. A side grasp (`side_options`) approaches
   along one of the box's horizontal face normals and closes across the other pair of faces, the
   pinch site at the box's centre; the normals are ordered across the narrower side first, then by
   how near they are to `side_heading` (sim/side_grasp.py chooses among them by reach).
