@@ -25,10 +25,11 @@ tall box:
   a 3 × 3 × 12 cm 200 g box 4/10 actions ok (the box pivots 2–3 cm in the fingers on the lift), a
   4 × 4 × 10 cm 250 g box 9/10 and a 4.5 × 3 × 10 cm 300 g one 8/10; at or under 9 cm 9/10 and
   10/10; cylinders up to 12 cm tall 10/10 (three fingers wrap them), so they stay top-down. From
-  the side, the 12 cm and the 4.5 × 3 × 10 cm boxes 10/10 each, and 10/10 at hard. A side grasp (`side_options`) approaches
-  along one of the box's horizontal face normals and closes across the other pair of faces, the
-  pinch site at the box's centre; the normals are ordered across the narrower side first, then by
-  how near they are to `side_heading` (sim/side_grasp.py chooses among them by reach).
+  the side, the 12 cm and the 4.5 × 3 × 10 cm boxes 10/10 each, and 10/10 at hard. A side grasp
+  (`side_options`) approaches along one of the box's horizontal face normals and closes across the
+  other pair of faces, the pinch site at the box's centre; the normals are ordered across the
+  narrower side first, then by how near they are to `side_heading` (sim/side_grasp.py chooses among
+  them by reach).
 """
 
 from __future__ import annotations
