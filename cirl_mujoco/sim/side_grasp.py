@@ -1,8 +1,8 @@
 """The Jaco's side grasp of a tall item: the tool tilted, turned only in joint space.
 
 Taken from above, a tall box hangs from fingertips above its centre of mass and pivots out of the
-grip (sim/grasp_planner.py). Taken from the side, the fingers close across it at its centre. The
-tool is then tilted from pointing down to SIDE_TILT about its own x axis (the fingers' closing axis,
+grip (sim/grasp_planner.py). Taken from the side, the fingers close across it at its centre, the
+tool tilted by one of SIDE_TILTS from pointing down about its own x axis (the fingers' closing axis,
 which stays horizontal; controllers.tool_rotation). Turning the tool along a Cartesian path drives
 the Jaco's wrist into its singularity (joint 5 at π, the arm Jacobian's smallest singular value
 0.002 against 0.15 at home), where differential IK stalls (docs/physics.md §7), so every change of
@@ -10,24 +10,24 @@ tool orientation is a joint-space move to IK-solved joint angles (executor.MoveA
 every Cartesian segment holds its orientation fixed:
 
   pick   home (top-down), joint move to the transit height above the pre-grasp point (the pinch
-         point less the option's standoff along the approach axis), straight down to it, in along the approach axis
-         to the pinch point, close the fingers, straight up to the transit height;
+         point less the option's standoff along the approach axis), straight down to it, in along
+         the approach axis to the pinch point, close the fingers, straight up to the transit height;
   place  joint move to above the drop point (a heading of its own, the tilt unchanged so the item
          stays upright), straight down, open, back out along the approach axis, straight up, joint
          move home (the tool down again).
 
 Which way (`plan_side`): each of the planner's side options (approach headings, best first) at each
-tilt of SIDE_TILTS, then each place heading, is checked before anything moves, by solving the IK
+tilt of SIDE_TILTS, then each of PLACE_TURNS, is checked before anything moves, by solving the IK
 (controllers.PlacementIK) along the whole chain of straight segments in SUBSTEPS steps from the
 home pose: every point solved, no joint jumping more than MAX_JOINT_STEP between neighbouring points
 (a jump is a flipped branch, not a straight path), the Jacobian's smallest singular value at least
-MIN_SIGMA everywhere, and no hand geom (the fingers open) within MARGIN, no other arm geom touching,
-anything but the item
-handled, at every point of the chains and along the joint moves, in a copy of the scene with every
-other item where R sees it (those this plan puts down before, at their drop points). The first that
-passes is planned with its joint goals; none: PlanError (refused). Seen in development without the
-collision check (crates 10–14 cm apart at hard): a fingertip caught the neighbouring crate on the
-way down beside it, and the wrist came down on a box placed in the tray's other slot.
+MIN_SIGMA everywhere, and nothing but the handled item within MARGIN of a hand geom (the fingers
+open) or touching another arm geom, at every point of the chains and along the joint moves, in a
+copy of the scene with every other item where R sees it (those this plan puts down before, at their
+drop points). The first that passes is planned with its joint goals; none: PlanError (refused).
+Seen in development without the collision check (crates 10–14 cm apart at hard): a fingertip caught
+the neighbouring crate on the way down beside it, and the wrist came down on a box placed in the
+tray's other slot.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ from cirl_mujoco.sim.scene import ARM_JOINTS, HAND_PREFIX, Scene
 # 20° below horizontal) clears it over the widest range of headings, 80° and 60° over others.
 SIDE_TILTS = tuple(np.radians(t) for t in (70.0, 80.0, 60.0, 75.0, 65.0))
 # Place headings tried: the preferred one (grasp_planner.side_heading) turned by these (rad).
-PLACE_TURNS = tuple(np.radians(t) for t in (0.0, -20.0, 20.0, -40.0, 40.0, -60.0, 60.0, -80.0, 80.0, -100.0, 100.0))
+PLACE_TURNS = tuple(np.radians(t) for t in (0, -20, 20, -40, 40, -60, 60, -80, 80, -100, 100))
 # A side-grasped item travels with its bottom this far (m) above the table: clear of the tray walls
 # and of every item a set draws (12 cm at most).
 CARRY_CLEARANCE = 0.15

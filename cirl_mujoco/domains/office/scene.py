@@ -100,7 +100,7 @@ def default_scene_config() -> dict:
     }
     config["randomization"] = default_randomization()
     # R's crates: the template box ("boxes") or boxes, cylinders and spheres drawn per episode
-    # ("mixed", sim/objects.py); H's tokens are the same in both.
+    # ("mixed", sim/objects.py), or those and tall boxes ("mixed-tall"); H's tokens are the same in all.
     config["objects"] = "boxes"
     return config
 
