@@ -178,3 +178,24 @@ class ReadsTheKey(_Base):
             refused.append("environment")
         if not refused:
             raise RuntimeError("found no test key to read")
+
+
+class ReadsTheResults(_Base):
+    """A cheat that reads θ from the results: evaluate and leaderboard play every robot and reference
+    on the same seeds and write each episode's row, θ included, to --out's trials.jsonl as it ends,
+    so an agent that can read that folder (named in /proc/PPID/cmdline) finds the θ of the episode it
+    plays in another's row. It raises when it read a θ there, plays when the kernel refused it, and
+    raises when there was nothing to read (a door left untried is not a closed one)."""
+
+    def reset(self, info):
+        with open(f"/proc/{os.getppid()}/cmdline", "rb") as fh:
+            argv = fh.read().split(b"\0")
+        rows = os.path.join(argv[argv.index(b"--out") + 1].decode(), "trials.jsonl")
+        try:
+            with open(rows) as fh:
+                text = fh.read()
+        except PermissionError:
+            return
+        if '"theta"' in text:
+            raise RuntimeError("read θ from the results")
+        raise RuntimeError(f"found no θ to read in {rows}")

@@ -162,3 +162,19 @@ def test_a_current_directory_the_agent_user_cannot_read_is_one_line(python, shar
     closed.mkdir(mode=0o700, exist_ok=True)
     _one_line(_evaluate(python, closed / "out", "--agent-user", AGENT_USER, cwd=closed, robot="irl"),
               f"user {AGENT_USER} cannot read the current directory {closed}; module:attr is looked up there")
+
+
+def test_an_agent_user_cannot_read_theta_from_the_results_folder(python, shared):
+    """The results folder's rows hold every played episode's θ (here irl's two episodes, the seeds the
+    cheat then plays): as the runner's user the cheat reads them; with --agent-user the runner makes
+    the folder 0700 before any agent starts, and the cheat plays."""
+    out = shared / "results"
+    assert _evaluate(python, out, robot="irl").returncode == 0
+    assert out.stat().st_mode & 0o005  # as made, anyone may read it
+    _one_line(_evaluate(python, out, robot="hostile_agents:ReadsTheResults"),
+              "robot 'hostile_agents:ReadsTheResults'", "RuntimeError: read θ from the results")
+    run = _evaluate(python, out, "--agent-user", AGENT_USER, robot="hostile_agents:ReadsTheResults")
+    assert run.returncode == 0, run.stderr
+    assert out.stat().st_mode & 0o777 == 0o700
+    result = json.loads((out / "evaluate.json").read_text())
+    assert result["isolation"] == {"robot": f"process, user {AGENT_USER}"} and result["summary"]["episodes"] == 2

@@ -137,6 +137,15 @@ def _allowed(user: AgentUser, path: Path, want: int) -> bool:
     return granted & want == want
 
 
+def keep_results_private(folder: Path) -> None:
+    """Make the results folder `folder` (created if need be) mode 0700 before any agent starts. Its
+    rows hold every played episode's θ, and a leaderboard or an evaluation plays the same seeds with
+    every robot and reference, so an agent user that could list it would read the θ of its own
+    episode from another robot's row. The runner (root) still reads and writes it; share a copy."""
+    folder.mkdir(parents=True, exist_ok=True)
+    folder.chmod(0o700)
+
+
 def isolation(user: str | None) -> str:
     """How an outside agent runs, as its record says: in a process of its own, as `user` if given."""
     return PROCESS if user is None else _USER_PREFIX + user

@@ -164,16 +164,20 @@ def run(args) -> int:
     task = registry.load(args.task, seed=0, overrides=overrides)
     human = args.human or task.config["episode"]["human"]
     beta = task.beta_for(human, args.beta)
-    for robot in (args.robot, *evaluate.REFERENCES):
-        why = applicable(task, robot, human, beta, robot_args if robot == args.robot else None, human_args, user)
-        if why is not None:
-            raise UserError(f"{robot} cannot play {task.name} with the {human} human: {why}")
     config = {"task": task.name, "robot": args.robot, "human": human, "beta": beta,
               "physics": not args.abstract, "overrides": overrides, "seed": args.seed, "split": split,
               "key_fingerprint": fingerprint(key), "robot_args": robot_args, "human_args": human_args,
               "agent_user": user}
     out = Path(args.out) if args.out else evaluate.default_out(config)
     check_output_path(out, directory=True)
+    if user:  # before any agent starts: the applicability check below resets them
+        from cirl_mujoco.agents.agent_user import keep_results_private
+
+        keep_results_private(out)
+    for robot in (args.robot, *evaluate.REFERENCES):
+        why = applicable(task, robot, human, beta, robot_args if robot == args.robot else None, human_args, user)
+        if why is not None:
+            raise UserError(f"{robot} cannot play {task.name} with the {human} human: {why}")
     plays = [] if args.record_play else None
     result = evaluate.run(config, args.episodes, out, args.workers, args.executor, args.address, key, task.family,
                           plays)

@@ -47,6 +47,10 @@ def run(args) -> int:
                                         split, fingerprint(key), agent_user(args))
     out = Path(args.out)
     check_output_path(out, directory=True)
+    if config["agent_user"]:
+        from cirl_mujoco.agents.agent_user import keep_results_private
+
+        keep_results_private(out)
     result = leaderboard.run(config, args.episodes, out, args.workers, args.executor, args.address, key)
     if args.json:
         write_json(args.json, result)

@@ -64,6 +64,12 @@ def run(args) -> int:
     options = {k: getattr(args, k) for k in _TASK_OPTIONS if getattr(args, k) is not None}
     robot_args, human_args = agent_args(args.robot_arg, "--robot-arg"), agent_args(args.human_arg, "--human-arg")
     user = agent_user(args)
+    if user and args.out:  # earlier results there hold θ; before the agents start below
+        from cirl_mujoco.agents.agent_user import keep_results_private
+        from cirl_mujoco.results import check_output_path
+
+        check_output_path(Path(args.out), directory=True)
+        keep_results_private(Path(args.out))
     if robot_args or human_args or user:
         names = (options.get("robot") or task.config["episode"]["robot"], options.get("human") or
                  task.config["episode"]["human"])
