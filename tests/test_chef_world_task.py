@@ -51,6 +51,31 @@ def test_rational_episode_in_the_kitchen(task, tmp_path, recipe):
     assert any(p.startswith("/scene/bodies/jaco_arm") for p in paths)
 
 
+@pytest.mark.parametrize(
+    "seed, recipe, classes",
+    [
+        (5, 0, {"sphere"}),  # R adds a tomato: a 3.6 cm, 200 g ball
+        (2, 1, {"sphere"}),  # H takes a 243 g cylinder, then R a 3.8 cm, 191 g ball
+        (1, 0, {"box"}),  # a 3.4 x 2.5 x 3.9 cm box, taken across its 2.5 cm side
+    ],
+)
+def test_a_mixed_object_kitchen_episode_is_carried_by_contact_and_counted_from_physics(seed, recipe, classes):
+    task = cirl_mujoco.load("chef-world-small", seed=seed, overrides={"scene": {"objects": "mixed"}})
+    invariants = GraspInvariants()
+    r = task.run_episode(recipe=recipe, observer=invariants)
+    drawn = r["randomization"]["draws"]["objects"]
+    picked = [p["item"] for p in r["primitives"] if p["actor"] == "robot" and p["kind"] == "pick"]
+    assert {drawn[name]["shape"] for name in picked} == classes
+    assert all(s["status"] == "ok" for s in r["statuses"]) and r["stopped_early"] is None
+    # The pot holds, read back from physics, what the executed adds put there: the recipe.
+    assert list(r["pot"].values()) == _executed_adds(r, 2).tolist() == r["recipe_counts"]
+    # Held by the fingers' contacts alone, whatever the shape.
+    assert invariants.active_arm_equalities == 0
+    assert set(invariants.carry_ticks) == set(picked) and all(n > 10 for n in invariants.carry_ticks.values())
+    assert min(invariants.fewest_fingers.values()) >= 2
+    assert all(p["success"] for p in r["primitives"]) and r["max_deviation_m"] < 0.01
+
+
 def test_same_seed_same_json(tmp_path):
     runs = []
     for i in range(2):
@@ -72,6 +97,7 @@ def test_same_seed_same_json(tmp_path):
         (["--human", "best-response"], "needs an apprenticeship game"),
         (["--seed", "-1"], "seed must be an integer in [0, 2^62)"),
         (["--set", "scene.layout.units_per_bin=1"], "'scene.layout.units_per_bin' must be ≥ 2"),
+        (["--set", "scene.objects=mixed-tall"], "'scene.objects' must be one of boxes, mixed in the kitchen"),
     ],
 )
 def test_bad_input(tmp_path, capsys, extra, message):

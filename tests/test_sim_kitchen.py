@@ -16,6 +16,7 @@ from cirl_mujoco.domains.kitchen.scene import (
 )
 from cirl_mujoco.paths import MissingAssetError
 from cirl_mujoco.sim.executor import Executor, MoveArm, Plan, Primitive, Release
+from cirl_mujoco.sim.objects import KITCHEN_SIZES
 from cirl_mujoco.sim.randomization import HandNoise, Perception, Ranges, stream
 
 
@@ -56,14 +57,33 @@ def test_scene_at_home_rests_every_unit_in_its_bin(n):
     assert d.site_xmat[scene.ee_site_id].reshape(3, 3)[:, 2][2] < -0.99
 
 
-@pytest.mark.parametrize("n", [4, 7])
-def test_the_jaco_reaches_every_units_grasp_height_at_the_hard_levels_extreme_draws(n):
+def test_mixed_units_fit_their_bins_and_rest_there_at_the_hard_level():
+    """scene.objects=mixed: every unit is a box, cylinder or sphere of 2.5-4 cm; built at the hard
+    level over 8 seeds, every one (balls on their wall-less boards among them) rests in its bin."""
+    config = _config("hard")
+    config["objects"] = "mixed"
+    shapes = set()
+    for seed in range(8):
+        scene = build_kitchen_scene(config, 3, seed)
+        drawn = scene.extra.draws["objects"]
+        assert set(drawn) == {it.name for it in scene.items}
+        shapes |= {d["shape"] for d in drawn.values()}
+        for it in scene.items:
+            assert 0.025 - 1e-9 <= 2 * it.half_size.min() and 2 * it.half_size.max() <= 0.04 + 1e-9, it.name
+        assert pot_contents(scene).tolist() == [0, 0, 0]
+        assert [len(stock(scene, i)) for i in range(3)] == [3, 3, 3], seed
+    assert shapes == {"box", "cylinder", "sphere"}
+
+
+@pytest.mark.parametrize("n, height", [(4, None), (7, None), (7, KITCHEN_SIZES.box_height[0])])
+def test_the_jaco_reaches_every_units_grasp_height_at_the_hard_levels_extreme_draws(n, height):
     """Too near the base the Jaco's forearm hits its upper arm before the fingers reach a unit (with
     the bins 3 cm nearer, 2 of 100 hard episodes timed out so): every bin's nearest and farthest unit,
     moved by the hard level's largest container and item offsets towards and away from the base and
     the bin turned by its largest yaw, is reached by the vertical approach a pick makes. The scene
     holds one unit per bin, at the bin's centre, so the open fingers meet no neighbour of a unit that
-    is not there: this checks the arm, not the row."""
+    is not there: this checks the arm, not the row. With a `height` the unit is that much tall (the
+    mixed set's lowest, 2.5 cm, is grasped lowest)."""
     config = _config()
     layout, hard = config["layout"], config["randomization"]["hard"]
     shift = hard["container_xy"] + hard["item_xy"]
@@ -72,6 +92,8 @@ def test_the_jaco_reaches_every_units_grasp_height_at_the_hard_levels_extreme_dr
     scene = build_kitchen_scene(_config(units=1), n)
     ex = Executor(scene)
     z = scene.item_pos(scene.items[0])[2] + config["plan"]["grasp_above_centre"]  # as add_plan grasps
+    if height is not None:
+        z += height / 2 - scene.items[0].half_height
     for x0, y0 in bin_centres(layout, n):
         inward = np.sign(y0) if y0 else 1.0
         for x, y in ((x0 - half_row * np.cos(yaw) - shift, y0 - inward * (half_row * np.sin(yaw) + shift)),

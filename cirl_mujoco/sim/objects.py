@@ -19,6 +19,10 @@
   horizontal sides, 8–12 cm tall, 100–400 g (log-uniform). The planner takes those taller than
   9.6 cm from the side (sim/grasp_planner.py). Its draws come from the same objects stream, five
   per item, so "boxes" and "mixed" draw exactly what they drew before it existed.
+
+The sizes above are the office's (OFFICE_SIZES). A scene with less room passes its own `Sizes`: the
+kitchen's units are drawn within 2.5–4 cm (KITCHEN_SIZES, domains/kitchen/scene.py says why), from
+the same five draws per item, so only the mapping of the draws to sizes differs.
 """
 
 from __future__ import annotations
@@ -42,6 +46,22 @@ DENSITY = (300.0, 8000.0)  # kg/m³
 TALL_WIDTH = (0.03, 0.045)
 TALL_HEIGHT = (0.08, 0.12)
 TALL_MASS = (0.1, 0.4)  # kg
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """The size ranges (m) of the mixed set's classes: the narrow horizontal width (a box's, a
+    cylinder's and a sphere's diameter), a box's longest horizontal side, and the heights."""
+
+    grasp_width: tuple[float, float]
+    long_side: float
+    box_height: tuple[float, float]
+    cylinder_height: tuple[float, float]
+
+
+OFFICE_SIZES = Sizes(GRASP_WIDTH, LONG_SIDE, BOX_HEIGHT, CYLINDER_HEIGHT)
+# Every side 2.5–4 cm: a unit fits a kitchen bin's row and the pot's slots (domains/kitchen/scene.py).
+KITCHEN_SIZES = Sizes((0.025, 0.04), 0.04, (0.025, 0.04), (0.025, 0.04))
 
 
 @dataclass(frozen=True)
@@ -78,12 +98,14 @@ def objects_stream(seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(_STREAM_KEY,)))
 
 
-def draw_object(rng: np.random.Generator, classes: tuple[str, ...] = CLASSES) -> ObjectDraw:
+def draw_object(rng: np.random.Generator, classes: tuple[str, ...] = CLASSES,
+                sizes: Sizes = OFFICE_SIZES) -> ObjectDraw:
     """One item of the mixed set, or with `classes` TALL_CLASSES of the mixed-tall set (see the
-    module docstring). Five draws whatever the class, so one item's class never shifts the next
-    item's draws."""
+    module docstring), sized within `sizes`. Five draws whatever the class, so one item's class
+    never shifts the next item's draws."""
     pick, a, b, c, m = rng.random(5)
-    width = GRASP_WIDTH[0] + a * (GRASP_WIDTH[1] - GRASP_WIDTH[0])
+    low_width, high_width = sizes.grasp_width
+    width = low_width + a * (high_width - low_width)
     shape = classes[int(pick * len(classes))]
     if shape == "tall box":
         across = [float(TALL_WIDTH[0] + u * (TALL_WIDTH[1] - TALL_WIDTH[0])) for u in (a, b)]
@@ -91,11 +113,11 @@ def draw_object(rng: np.random.Generator, classes: tuple[str, ...] = CLASSES) ->
         mass = float(np.exp(np.log(TALL_MASS[0]) + m * (np.log(TALL_MASS[1]) - np.log(TALL_MASS[0]))))
         return ObjectDraw("box", (max(across) / 2, min(across) / 2, height / 2), mass, "tall box")
     if shape == "box":
-        long_side = width + b * (LONG_SIDE - width)
-        height = BOX_HEIGHT[0] + c * (BOX_HEIGHT[1] - BOX_HEIGHT[0])
+        long_side = width + b * (sizes.long_side - width)
+        height = sizes.box_height[0] + c * (sizes.box_height[1] - sizes.box_height[0])
         size: tuple[float, ...] = (long_side / 2, width / 2, height / 2)
     elif shape == "cylinder":
-        height = CYLINDER_HEIGHT[0] + c * (CYLINDER_HEIGHT[1] - CYLINDER_HEIGHT[0])
+        height = sizes.cylinder_height[0] + c * (sizes.cylinder_height[1] - sizes.cylinder_height[0])
         size = (width / 2, height / 2)
     else:
         size = (width / 2,)
@@ -105,9 +127,10 @@ def draw_object(rng: np.random.Generator, classes: tuple[str, ...] = CLASSES) ->
     return ObjectDraw(shape, tuple(float(s) for s in size), mass)
 
 
-def draw_objects(seed: int, names: list[str], object_set: str = "mixed") -> dict[str, ObjectDraw]:
+def draw_objects(seed: int, names: list[str], object_set: str = "mixed",
+                 sizes: Sizes = OFFICE_SIZES) -> dict[str, ObjectDraw]:
     """One draw of `object_set` ("mixed" or "mixed-tall") per item name, in the given order, from the
-    seed's objects stream."""
+    seed's objects stream, sized within `sizes`."""
     rng = objects_stream(seed)
     classes = TALL_CLASSES if object_set == "mixed-tall" else CLASSES
-    return {name: draw_object(rng, classes) for name in names}
+    return {name: draw_object(rng, classes, sizes) for name in names}

@@ -14,6 +14,15 @@ the pot, sim/readback.py); the stock of a bin is the units resting in it. A unit
 pot, bounces out or is knocked out of its bin shows there and in the executor's status. A bin that
 is empty cannot be taken from: its add is a PlanError. Seeded randomization moves units, bins and
 the pot before the build and perturbs how H places and how R sees; R plans from its estimates.
+
+Units are the template box (`scene.objects = "boxes"`, the default), or with "mixed" boxes, upright
+cylinders and spheres drawn per episode from the objects stream (sim/objects.py) within
+KITCHEN_SIZES, 2.5–4 cm on every side, 20–400 g: the largest, 4 cm, leaves 2.5 cm between units
+at the row's 6.5 cm pitch (so `item_pitch` stays as it is) and 14 cm to the bins' boards' 7 cm half
+width, and passes the pot's 18 cm opening in any of its 4.5 cm apart slots; the office's 5–7 cm
+would have met the next unit in the row. R takes every unit as sim/grasp_planner.py chooses from
+its shape, from above. Spheres and cylinders resist rolling (condim 6, sim/scene.py), so a ball on
+its wall-less board stays put.
 """
 
 from __future__ import annotations
@@ -25,8 +34,9 @@ import mujoco
 import numpy as np
 
 from cirl_mujoco.errors import UserError
-from cirl_mujoco.sim.controllers import grasp_yaw
 from cirl_mujoco.sim.executor import MoveArmHome, MoveHand, Plan, PlanError, Primitive, Settle, pick_and_place
+from cirl_mujoco.sim.grasp_planner import estimate_shape, plan_grasp
+from cirl_mujoco.sim.objects import KITCHEN_SIZES, draw_objects
 from cirl_mujoco.sim.randomization import (
     HandNoise,
     Perception,
@@ -63,7 +73,9 @@ INGREDIENTS = (
     ("eggplant", (0.47, 0.24, 0.58, 1.0)),
     ("mushroom", (0.62, 0.47, 0.33, 1.0)),
 )
-_TEMPLATE = "kitchen/ingredient.xml"
+_TEMPLATE, _TEMPLATE_MASS = "kitchen/ingredient.xml", 0.04  # kg, the template shell's mass
+# The kitchen's object sets (sim/objects.py): its units are never taller than 4 cm, so no tall boxes.
+OBJECT_SETS = ("boxes", "mixed")
 _FLOOR = 0.005
 POT_DEPTH, BIN_DEPTH = 0.10, 0.06
 # The pot's footprint (half extents to the outside of its walls, assets/kitchen/pot.xml), the gap
@@ -131,6 +143,8 @@ def default_kitchen_config() -> dict:
         "grasp_yaw": 1.5708,
     }
     config["randomization"] = default_randomization()
+    # The units: the template box ("boxes") or boxes, cylinders and spheres drawn per episode ("mixed").
+    config["objects"] = "boxes"
     return config
 
 
@@ -224,13 +238,15 @@ def _place_bins(layout: dict, num_ingredients: int, draws: dict, ranges: Ranges,
     return draws
 
 
-def _check(layout: dict, num_ingredients: int) -> None:
+def _check(layout: dict, num_ingredients: int, objects: str) -> None:
     if not MIN_INGREDIENTS <= num_ingredients <= MAX_INGREDIENTS:
         raise ValueError(
             f"the kitchen needs {MIN_INGREDIENTS} to {MAX_INGREDIENTS} ingredients, got {num_ingredients}"
         )
     if not isinstance(layout["units_per_bin"], int) or layout["units_per_bin"] < 1:
         raise ValueError(f"layout.units_per_bin must be a positive integer, got {layout['units_per_bin']}")
+    if objects not in OBJECT_SETS:
+        raise ValueError(f"objects must be one of {', '.join(OBJECT_SETS)}, got {objects!r}")
 
 
 def bin_centres(layout: dict, num_ingredients: int) -> list[tuple[float, float]]:
@@ -246,7 +262,7 @@ def build_kitchen_scene(config: dict | None = None, num_ingredients: int = 4, se
     are "pot" and "bin_<i>" per ingredient. A missing asset raises MissingAssetError."""
     config = copy.deepcopy(default_kitchen_config() if config is None else config)
     layout = config["layout"]
-    _check(layout, num_ingredients)
+    _check(layout, num_ingredients, config["objects"])
     names = tuple(name for name, _ in INGREDIENTS[:num_ingredients])
     units = layout["units_per_bin"]
     unit_names = [f"{name}_{u}" for name in names for u in range(units)]
@@ -255,6 +271,7 @@ def build_kitchen_scene(config: dict | None = None, num_ingredients: int = 4, se
     rng = stream(seed, "layout")
     item_draws, container_draws = draw_layout(ranges, rng, unit_names, containers)
     container_draws = _place_bins(layout, num_ingredients, container_draws, ranges, rng)
+    shapes = {} if config["objects"] == "boxes" else draw_objects(seed, unit_names, "mixed", KITCHEN_SIZES)
 
     root = load_root("common/workspace.xml")
     root.model = "kitchen"
@@ -275,6 +292,9 @@ def build_kitchen_scene(config: dict | None = None, num_ingredients: int = 4, se
             d = item_draws[unit]
             along = (u - (units - 1) / 2) * layout["item_pitch"]
             x, y = xy + along * axis + [d.dx, d.dy]
+            shaped = shapes.get(unit)
+            # A drawn unit weighs what was drawn (times items.mass_scale), as in the office.
+            mass_scale = d.mass_scale if shaped is None else shaped.mass / _TEMPLATE_MASS
             items.append(
                 ItemSpec(
                     name=unit,
@@ -287,7 +307,9 @@ def build_kitchen_scene(config: dict | None = None, num_ingredients: int = 4, se
                     yaw=draw.dyaw + d.dyaw,
                     base_z=_FLOOR,
                     friction=props["friction"] * d.friction_scale,
-                    mass_scale=props["mass_scale"] * d.mass_scale,
+                    mass_scale=props["mass_scale"] * mass_scale,
+                    shape=None if shaped is None else shaped.shape,
+                    size=None if shaped is None else shaped.size,
                 )
             )
     specs = [ContainerSpec(POT, POT, "pot_floor", POT_DEPTH)] + [
@@ -297,6 +319,8 @@ def build_kitchen_scene(config: dict | None = None, num_ingredients: int = 4, se
         "items": {n: d.as_dict() for n, d in item_draws.items()},
         "containers": {n: d.as_dict() for n, d in container_draws.items()},
     }
+    if shapes:
+        draws["objects"] = {n: d.as_dict() for n, d in shapes.items()}
 
     def info(model: mujoco.MjModel, data: mujoco.MjData) -> KitchenInfo:
         pot = model.body(POT).id
@@ -364,8 +388,9 @@ def _slot(scene: Scene, moving, seen) -> tuple[np.ndarray, float]:
 
 def add_plan(scene: Scene, actor: str, ingredient: int, hand: HandNoise, perception: Perception) -> Plan:
     """`actor` ("human": the hand proxy, "robot": the Jaco) puts one unit of `ingredient` (index) from
-    its bin into the pot, then goes home; the plan ends with a settle. R's grasp, and its choice of
-    pot slot, come from its pose estimates of the items (the pot's own pose it knows); H's release
+    its bin into the pot, then goes home; the plan ends with a settle. R's grasp (sim/grasp_planner.py,
+    from the unit's shape, from above), and its choice of pot slot, come from its pose estimates of
+    the items (the pot's own pose it knows); H's release
     point carries its placement noise. PlanError when the bin is empty;
     ValueError for an unknown actor or index."""
     info = kitchen_info(scene)
@@ -383,11 +408,12 @@ def add_plan(scene: Scene, actor: str, ingredient: int, hand: HandNoise, percept
     bottom = max(rim + cfg["rim_clearance"], top + cfg["stack_gap"])
     if carrier == "arm":
         position, yaw = perception.pose(item)
-        position[2] += cfg["grasp_above_centre"]
-        release = [slot[0], slot[1], bottom + item.half_height + cfg["grasp_above_centre"]]
-        primitives = pick_and_place(
-            "arm", item.name, position, release, info.pot, cfg["carry_height"], grasp_yaw(yaw, cfg["grasp_yaw"])
-        )
+        base = scene.config["layout"]["arm_base"]
+        grasp = plan_grasp(estimate_shape(scene, item), position, yaw, cfg["grasp_yaw"], base)
+        point = grasp.point
+        point[2] += cfg["grasp_above_centre"]
+        release = [slot[0], slot[1], bottom + grasp.lift + cfg["grasp_above_centre"]]
+        primitives = pick_and_place("arm", item.name, point, release, info.pot, cfg["carry_height"], grasp.yaw)
         primitives.append(Primitive("home", (MoveArmHome(),)))
     else:
         grasp = scene.item_pos(item) + np.array([0.0, 0.0, item.half_height + cfg["hand_clearance"]])

@@ -38,6 +38,7 @@ def default_config() -> dict:
 
 
 def validate(config: dict, where: str) -> None:
+    from cirl_mujoco.domains.kitchen.scene import OBJECT_SETS
     from cirl_mujoco.domains.scene_checks import check_scene
 
     game, episode = config["game"], config["episode"]
@@ -54,6 +55,9 @@ def validate(config: dict, where: str) -> None:
     check_episode_shared(config["episode"], where)
     check_epsilon(episode["epsilon"], where)
     scene = config["scene"]
+    # Before check_scene, whose message names the office's sets too: the kitchen has no tall units.
+    require(scene["objects"] in OBJECT_SETS, where, "scene.objects",
+            f"must be one of {', '.join(OBJECT_SETS)} in the kitchen, got '{scene['objects']}'")
     check_scene(scene, where)
     units, most = scene["layout"]["units_per_bin"], int(recipes.max())
     require(units >= most, where, "scene.layout.units_per_bin",
