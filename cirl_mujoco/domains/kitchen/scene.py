@@ -17,12 +17,14 @@ the pot before the build and perturbs how H places and how R sees; R plans from 
 
 Units are the template box (`scene.objects = "boxes"`, the default), or with "mixed" boxes, upright
 cylinders and spheres drawn per episode from the objects stream (sim/objects.py) within
-KITCHEN_SIZES, 2.5–4 cm on every side, 20–400 g: the largest, 4 cm, leaves 2.5 cm between units
-at the row's 6.5 cm pitch (so `item_pitch` stays as it is) and 14 cm to the bins' boards' 7 cm half
-width, and passes the pot's 18 cm opening in any of its 4.5 cm apart slots; the office's 5–7 cm
-would have met the next unit in the row. R takes every unit as sim/grasp_planner.py chooses from
-its shape, from above. Spheres and cylinders resist rolling (condim 6, sim/scene.py), so a ball on
-its wall-less board stays put.
+KITCHEN_SIZES, 2.5–4 cm on every side, 20–400 g. Why: the largest, 4 cm, leaves 2.5 cm to the next
+unit at the row's 6.5 cm pitch (the template's 3.6 cm leaves 2.9 cm), so `item_pitch` stays as it
+is; it sits well inside a board 14 cm wide and drops through the pot's 18 cm square opening at any
+of its slots, 4.5 cm apart; the office's 5–7 cm would meet the next unit in the row. R takes every
+unit as sim/grasp_planner.py chooses from its shape, from above. Spheres and cylinders resist
+rolling (condim 6, sim/scene.py), so a ball on its wall-less board stays put. Measured (fidelity,
+chef-world-small, 100 episodes each, docs/physics.md section 7): picks 99/100 at nominal, 97/100
+at hard (the template box: 100/100 at hard).
 """
 
 from __future__ import annotations
