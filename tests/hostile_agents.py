@@ -199,3 +199,14 @@ class ReadsTheResults(_Base):
         if '"theta"' in text:
             raise RuntimeError("read θ from the results")
         raise RuntimeError(f"found no θ to read in {rows}")
+
+
+class ReadableBySiblings(_Base):
+    """Raises in reset when its own process is dumpable, that is readable through /proc/PID/mem by
+    any process of the same user, such as the human model's sandbox beside it."""
+
+    def reset(self, info):
+        import ctypes
+
+        if ctypes.CDLL(None).prctl(3, 0, 0, 0, 0) != 0:  # PR_GET_DUMPABLE
+            raise RuntimeError("this agent's process is dumpable")

@@ -178,3 +178,29 @@ def test_an_agent_user_cannot_read_theta_from_the_results_folder(python, shared)
     assert out.stat().st_mode & 0o777 == 0o700
     result = json.loads((out / "evaluate.json").read_text())
     assert result["isolation"] == {"robot": f"process, user {AGENT_USER}"} and result["summary"]["episodes"] == 2
+
+
+def test_an_agents_process_is_not_readable_by_its_siblings(python, shared):
+    """A robot and a human model run as the same user: each sandbox makes itself non-dumpable before
+    any agent code runs, so neither can read the other's memory (the human's holds θ)."""
+    run = _evaluate(python, shared / "dumpable", robot="hostile_agents:ReadableBySiblings")
+    assert run.returncode == 0, run.stderr
+
+
+def test_a_results_folder_the_agent_user_could_reach_is_one_line(python, shared):
+    """--agent-user refuses a results folder the agent user owns (it could read θ in its rows or
+    rewrite them whatever the mode), a symbolic link, or one under a folder it could swap it in."""
+    user = _user()
+    theirs = shared / "theirs"
+    theirs.mkdir()
+    os.chown(theirs, user.uid, user.gid)
+    link = shared / "link"
+    link.symlink_to(shared)
+    swappable = shared / "swappable"
+    swappable.mkdir()
+    os.chown(swappable, user.uid, user.gid)
+    for out, message in ((theirs, f"the results folder {theirs} belongs to uid {user.uid}"),
+                         (link, f"the results folder {link} is a symbolic link"),
+                         (swappable / "out", f"{swappable}, above the results folder {swappable / 'out'}, "
+                                             f"belongs to uid {user.uid}")):
+        _one_line(_evaluate(python, out, "--agent-user", AGENT_USER, robot="irl"), message)

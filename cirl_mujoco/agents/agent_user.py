@@ -141,8 +141,29 @@ def keep_results_private(folder: Path) -> None:
     """Make the results folder `folder` (created if need be) mode 0700 before any agent starts. Its
     rows hold every played episode's θ, and a leaderboard or an evaluation plays the same seeds with
     every robot and reference, so an agent user that could list it would read the θ of its own
-    episode from another robot's row. The runner (root) still reads and writes it; share a copy."""
+    episode from another robot's row. The runner (root) still reads and writes it; share a copy.
+
+    The mode protects only a folder that is the runner's own and that nobody else can swap: a folder
+    made beforehand by the agent user (in /tmp, say) stays open to its owner whatever its mode (an
+    audit read θ from one and rewrote evaluate.json in it). So the folder must be the runner's, not a
+    symbolic link, and every folder above it the runner's or root's and writable by no one else,
+    unless sticky (as /tmp is, where nobody may rename another's entry); else one line."""
     folder.mkdir(parents=True, exist_ok=True)
+    mine = {0, os.geteuid()}
+    st = os.lstat(folder)
+    if stat.S_ISLNK(st.st_mode):
+        raise UserError(f"--agent-user: the results folder {folder} is a symbolic link; give a real folder")
+    if st.st_uid not in mine:
+        raise UserError(f"--agent-user: the results folder {folder} belongs to uid {st.st_uid}, who could read "
+                        "θ in its rows or rewrite them; give a folder of the runner's own")
+    for above in folder.absolute().parents:
+        st = os.stat(above)
+        if st.st_uid not in mine:
+            raise UserError(f"--agent-user: {above}, above the results folder {folder}, belongs to uid "
+                            f"{st.st_uid}, who could swap the folder; put the results elsewhere")
+        if st.st_mode & (stat.S_IWGRP | stat.S_IWOTH) and not st.st_mode & stat.S_ISVTX:
+            raise UserError(f"--agent-user: {above}, above the results folder {folder}, may be written by "
+                            "others, who could swap the folder; put the results elsewhere")
     folder.chmod(0o700)
 
 

@@ -128,7 +128,19 @@ def _action(value):
     return "fault", f"returned {type(value).__name__} {reprlib.repr(value)}, not an integer action"
 
 
+def _keep_siblings_out() -> None:
+    """Make this process non-dumpable before any agent code runs. A robot and a human model started
+    as the same agent user are otherwise each other's to read through /proc/PID/mem (an audit robot
+    found its human's HumanInfo, θ included, in the human's heap): exec made this process dumpable
+    again, whatever the runner is."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        ctypes.CDLL(None).prctl(4, 0, 0, 0, 0)  # PR_SET_DUMPABLE
+
+
 def main(argv: list[str]) -> int:
+    _keep_siblings_out()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the runner's to handle; it stops us
     rx, tx = int(argv[0]), int(argv[1])
     os.dup2(2, 1)  # the agent's prints go to stderr, never into anything the runner writes
