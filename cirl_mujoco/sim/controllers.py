@@ -55,12 +55,20 @@ def min_jerk(s: float) -> tuple[float, float]:
     return s**3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2
 
 
+def min_jerk_second_derivative(t: float, t0: float, duration: float) -> float | None:
+    """The second time derivative of a minimum-jerk phase started at t0 and lasting `duration`, at
+    time t (per s²); None before and after the move, where the acceleration is zero."""
+    s = (t - t0) / duration
+    if not 0.0 < s < 1.0:
+        return None
+    return 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (duration * duration)
+
+
 def min_jerk_acceleration(segment: Segment, t: float) -> tuple[float, float, float]:
     """The reference acceleration (m/s²) of `segment` at time t (zero before and after it)."""
-    s = (t - segment.t0) / segment.duration
-    if not 0.0 < s < 1.0:
+    scale = min_jerk_second_derivative(t, segment.t0, segment.duration)
+    if scale is None:
         return 0.0, 0.0, 0.0
-    scale = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (segment.duration * segment.duration)
     ax, ay, az = segment._axis
     return scale * ax, scale * ay, scale * az
 

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from cirl_mujoco.sim.controllers import grasp_yaw
+from cirl_mujoco.sim.controllers import grasp_yaw, wrap_angle
 from cirl_mujoco.sim.executor import PlanError
 from cirl_mujoco.sim.scene import SHAPES, Item, Scene
 
@@ -166,13 +166,13 @@ def _side_grasp(estimate: ShapeEstimate, point: np.ndarray, item_yaw: float, hea
     options = []
     if estimate.shape == "cylinder":
         radius = estimate.size[0]
-        options = [SideOption(wrap(heading + turn), 2.0 * radius, radius + SIDE_STANDOFF)
+        options = [SideOption(wrap_angle(heading + turn), 2.0 * radius, radius + SIDE_STANDOFF)
                    for turn in SIDE_CYLINDER_TURNS]
         sizes = f"a cylinder {2 * radius * 100:.1f} cm across"
     else:
         hx, hy = estimate.size[0], estimate.size[1]
         for k in range(4):
-            normal = wrap(item_yaw + k * np.pi / 2)
+            normal = wrap_angle(item_yaw + k * np.pi / 2)
             width, depth = (2.0 * hy, hx) if k % 2 == 0 else (2.0 * hx, hy)
             options.append(SideOption(normal, width, depth + SIDE_STANDOFF))
         sizes = f"a box {2 * hx * 100:.1f} x {2 * hy * 100:.1f} cm across"
@@ -181,17 +181,12 @@ def _side_grasp(estimate: ShapeEstimate, point: np.ndarray, item_yaw: float, hea
         raise PlanError(f"{sizes} from the side: the Jaco's fingers hold {MIN_WIDTH * 100:.0f} to "
                         f"{MAX_WIDTH * 100:.0f} cm")
     # The narrower grip first (as from above), then the heading nearest the preferred one.
-    options.sort(key=lambda o: (round(o.opening, 3), abs(wrap(o.heading - heading))))
+    options.sort(key=lambda o: (round(o.opening, 3), abs(wrap_angle(o.heading - heading))))
     first = options[0]
     rule = "tall box: from the side, along a face normal" if estimate.shape == "box" else "cylinder: from the side"
-    return GraspChoice(point=point, yaw=wrap(first.heading - np.pi / 2), lift=estimate.half_height(),
+    return GraspChoice(point=point, yaw=wrap_angle(first.heading - np.pi / 2), lift=estimate.half_height(),
                        opening=first.opening, rule=rule,
                        approach="side", side_options=tuple(options))
-
-
-def wrap(angle: float) -> float:
-    """`angle` (rad) in (−π, π]."""
-    return float(np.angle(np.exp(1j * angle)))
 
 
 def plan_grasp(estimate: ShapeEstimate, position, item_yaw: float, preferred_yaw: float,

@@ -26,7 +26,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from cirl_mujoco.sim.controllers import CartesianArm, min_jerk_acceleration
+from cirl_mujoco.sim.controllers import CartesianArm, min_jerk_acceleration, min_jerk_second_derivative
 from cirl_mujoco.sim.scene import Scene, build_arm_model
 
 # Regularisation of J M⁻¹ Jᵀ before inversion: keeps Λ finite near the wrist singularity.
@@ -88,9 +88,9 @@ class OperationalSpaceArm(CartesianArm):
         """A joint-space move's control update (see the module docstring)."""
         scene, m, d = self.scene, self.scene.model, self.scene.data
         q_ref, qd_ref = self.joint_reference(t_now)
-        q0, dq, t0, duration = self._joints
-        s = (t_now - t0) / duration
-        qdd_ref = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (duration * duration) * dq if 0.0 < s < 1.0 else 0.0 * dq
+        _, dq, t0, duration = self._joints
+        scale = min_jerk_second_derivative(t_now, t0, duration)
+        qdd_ref = 0.0 * dq if scale is None else scale * dq
         dofs = scene.arm_dof_adr
         kp, kd = self.stiffness[0], self.damping_gain[0]
         acceleration = np.zeros(m.nv)

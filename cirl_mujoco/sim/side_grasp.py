@@ -38,9 +38,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from cirl_mujoco.sim.controllers import PlacementIK, tool_rotation
+from cirl_mujoco.sim.controllers import PlacementIK, tool_rotation, wrap_angle
 from cirl_mujoco.sim.executor import Grasp, MoveArm, MoveArmHome, MoveArmJoints, PlanError, Primitive, Release
-from cirl_mujoco.sim.grasp_planner import GraspChoice, side_heading, wrap
+from cirl_mujoco.sim.grasp_planner import GraspChoice, side_heading
 from cirl_mujoco.sim.scene import ARM_JOINTS, HAND_PREFIX, Scene
 
 # Tool tilts (rad from pointing down) tried, in order. Measured with the IK at the office's stock
@@ -193,7 +193,7 @@ def plan_side(reach: SideReach, item: str, grasp: GraspChoice, place, transit_z:
             if pick is None or not reach.joint_path_clear(reach.home, pick[0][0]):
                 continue
             for turn in PLACE_TURNS:
-                heading = wrap(preferred_place + turn)
+                heading = wrap_angle(preferred_place + turn)
                 turned = tool_rotation(heading - np.pi / 2, tilt)
                 back = place - option.standoff * turned[:, 2]
                 drop = reach.chain(pick[0][-1], [above_place, place, back, np.array([back[0], back[1], transit_z])],
