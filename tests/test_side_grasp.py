@@ -111,4 +111,4 @@ def test_no_cartesian_segment_turns_the_tool_and_a_joint_move_hands_back_the_top
     result = executor.run(Plan("robot", (Primitive("move", (MoveArmJoints(goal), MoveArm((0.3, -0.1, 0.2)))),)))
     assert result.status == "ok", result.detail
     assert any(seen) and not seen[-1]  # the joint tracker ran, then the class's own apply again
-    assert type(executor.arm).apply is CartesianArm.apply and "_orientation_error" not in executor.arm.__dict__
+    assert type(executor.arm).apply is CartesianArm.apply and executor.arm.rotation is None

@@ -36,12 +36,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from operator import truediv
 
 import mujoco
 import numpy as np
-from numpy.linalg import _umath_linalg
 
+from cirl_mujoco.sim import arm_law
 from cirl_mujoco.sim.scene import ARM_JOINTS, FINGER_JOINTS, HAND_PREFIX, Scene, build_arm_model
 
 _DOWN = np.array([0.0, 0.0, -1.0])
@@ -49,10 +48,7 @@ _DOWN = np.array([0.0, 0.0, -1.0])
 MIN_JERK_PEAK = 1.875
 
 
-def min_jerk(s: float) -> tuple[float, float]:
-    """Minimum-jerk phase and its time derivative (per unit of s) at normalised time s in [0, 1]."""
-    s = min(max(s, 0.0), 1.0)
-    return s**3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2
+min_jerk = arm_law.min_jerk  # phase and its rate at normalised time s; compiled, one formula for all
 
 
 def min_jerk_second_derivative(t: float, t0: float, duration: float) -> float | None:
@@ -71,14 +67,6 @@ def min_jerk_acceleration(segment: Segment, t: float) -> tuple[float, float, flo
         return 0.0, 0.0, 0.0
     ax, ay, az = segment._axis
     return scale * ax, scale * ay, scale * az
-
-
-def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """x with a x = b for a square float64 `a` and a vector `b`: the LAPACK routine np.linalg.solve
-    calls, without its argument checks and error-state setup (a third of the arm's control update).
-    A singular `a` gives NaNs, which the executor reports as unstable; the arm's damped matrix is
-    positive definite."""
-    return _umath_linalg.solve1(a, b, signature="dd->d")
 
 
 def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
@@ -120,11 +108,9 @@ def grasp_yaw(item_yaw: float, preferred: float) -> float:
 
 @dataclass
 class Segment:
-    """A straight tool-point segment p0 -> p1 with yaw ψ0 -> ψ1, starting at t0, lasting `duration`.
-
-    The reference and the deviation run at every control update, so they work on Python floats:
-    a handful of numpy calls on 3-vectors cost more than the arithmetic (each is one IEEE operation
-    either way, so the floats are the same ones numpy gave)."""
+    """A straight tool-point segment p0 -> p1 with yaw ψ0 -> ψ1, starting at t0, lasting `duration`;
+    `packed` is its layout for the compiled control law (sim/arm_law.py), which computes its
+    reference and the tool point's deviation from it."""
 
     p0: np.ndarray
     p1: np.ndarray
@@ -134,38 +120,28 @@ class Segment:
     duration: float
 
     def __post_init__(self):
-        self._start = tuple(float(v) for v in self.p0)
-        self._axis = tuple(float(b) - a for a, b in zip(self._start, self.p1, strict=True))
-        self._length2 = sum(a * a for a in self._axis)
+        start = [float(v) for v in self.p0]
+        axis = [float(b) - a for a, b in zip(start, self.p1, strict=True)]
+        self.packed = arm_law.pack_segment(start, axis, float(self.yaw0), float(self.yaw1) - float(self.yaw0),
+                                           float(self.t0), float(self.duration))
+        self._axis = tuple(axis)
 
     def reference(self, t: float) -> tuple[tuple[float, float, float], tuple[float, float, float], float, float]:
         """(position, velocity, yaw, yaw rate) of the reference at time t."""
-        phase, rate = min_jerk((t - self.t0) / self.duration)
-        rate /= self.duration
-        (x0, y0, z0), (ax, ay, az) = self._start, self._axis
-        dyaw = self.yaw1 - self.yaw0
-        return (
-            (x0 + phase * ax, y0 + phase * ay, z0 + phase * az),
-            (rate * ax, rate * ay, rate * az),
-            self.yaw0 + phase * dyaw,
-            rate * dyaw,
-        )
+        rx, ry, rz, vx, vy, vz, yaw, yaw_rate = arm_law.reference(self.packed, t)
+        return (rx, ry, rz), (vx, vy, vz), yaw, yaw_rate
 
     def deviation(self, point) -> float:
         """Distance of `point` from the segment (the straight line between p0 and p1, clamped)."""
-        (x0, y0, z0), (ax, ay, az) = self._start, self._axis
-        dx, dy, dz = point[0] - x0, point[1] - y0, point[2] - z0
-        length2 = self._length2
-        u = 0.0 if length2 < 1e-18 else min(1.0, max(0.0, (dx * ax + dy * ay + dz * az) / length2))
-        return distance(point, (x0 + u * ax, y0 + u * ay, z0 + u * az))
+        return arm_law.deviation(self.packed, float(point[0]), float(point[1]), float(point[2]))
 
 
 class CartesianArm:
     """Straight-segment Cartesian control of the pinch site (see the module docstring).
 
-    apply() runs at every control update: it reads the site through views of mjData made once, and
-    does its 3-vector arithmetic on Python floats; the matrix products and the solve stay numpy
-    (BLAS and LAPACK), so every float is the one the plain numpy expressions gave."""
+    apply() runs at every control update: mj_jacSite on the scene's model, then the compiled law
+    (sim/arm_law.py) reads the site through views of mjData made once and writes the arm's
+    actuators through a view of mjData.ctrl."""
 
     def __init__(self, scene: Scene):
         self.scene = scene
@@ -175,24 +151,25 @@ class CartesianArm:
         self.damping = float(cfg["damping"])
         self.min_time = float(cfg["min_move_time"])
         self.limits = scene.model.actuator_ctrlrange[scene.arm_actuators, 1].copy()
-        self._limits = self.limits.tolist()
+        self._gains = np.array([self.position_gain, self.orientation_gain, self.damping])
         self._jac = np.zeros((6, scene.model.nv))
         self._jacp, self._jacr = self._jac[:3], self._jac[3:]
-        self._eye = self.damping * np.eye(6)
         d, site = scene.data, scene.ee_site_id
-        self._site_pos, self._site_mat_t = d.site_xpos[site], d.site_xmat[site].reshape(3, 3).T
+        self._site_pos, self._site_mat = d.site_xpos[site], d.site_xmat[site]
         self._ctrl = d.ctrl
-        # What apply() touches, bound once; the arm's actuators as a slice where they are
-        # consecutive (as in every scene here), so writing them is a view's copy.
+        # What apply() touches, bound once.
         self._model, self._data, self._site_id = scene.model, d, site
-        self._arm_columns = scene.arm_dof_adr
-        self._arm_ctrl = _as_slice(scene.arm_actuators)
-        self._target = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
-        self._product = np.empty((3, 3))
+        self._arm_columns = np.ascontiguousarray(scene.arm_dof_adr, dtype=np.int64)
+        arm_ctrl = _as_slice(scene.arm_actuators)
+        if not isinstance(arm_ctrl, slice):
+            raise ValueError("the arm's actuators must be consecutive: the control law writes them through a view")
+        self._arm_ctrl = arm_ctrl
+        self._arm_ctrl_view = d.ctrl[arm_ctrl]
         self.segment: Segment | None = None
         self.max_deviation = 0.0  # of the tool point from the present segment
         # A fixed tool orientation held instead of pointing down (a side grasp's; None: down).
         self.rotation: np.ndarray | None = None
+        self._held_rotation = np.eye(3)  # what the compiled law reads; used only while rotation is set
         self._joints: tuple[np.ndarray, np.ndarray, float, float] | None = None  # a joint-space move
 
     def move_to(self, target: np.ndarray, yaw: float | None, speed: float, t_now: float,
@@ -248,12 +225,9 @@ class CartesianArm:
         """Back to Cartesian tracking (the class's apply), pointing down or holding `rotation`."""
         self.__dict__.pop("apply", None)
         self._joints = None
-        if rotation is None:
-            self.rotation = None
-            self.__dict__.pop("_orientation_error", None)
-        else:
-            self.rotation = np.array(rotation, dtype=float)
-            self._orientation_error = self._fixed_orientation_error
+        self.rotation = None if rotation is None else np.array(rotation, dtype=float)
+        if rotation is not None:
+            self._held_rotation[:, :] = rotation
 
     def joint_reference(self, t_now: float) -> tuple[np.ndarray, np.ndarray]:
         """(q_ref, q̇_ref) of the joint-space move at time t_now."""
@@ -269,41 +243,19 @@ class CartesianArm:
         excess = float(np.max(np.abs(qd) / self.limits))
         self._ctrl[self._arm_ctrl] = qd / excess if excess > 1.0 else qd
 
-    def _fixed_orientation_error(self, _yaw: float) -> tuple[float, float, float]:
-        """As _orientation_error, to the fixed orientation `rotation` (the yaw is not used)."""
-        (_, e01, e02), (e10, _, e12), (e20, e21, _) = (self.rotation @ self._site_mat_t).tolist()
-        return 0.5 * (e21 - e12), 0.5 * (e02 - e20), 0.5 * (e10 - e01)
-
     def apply(self, t_now: float) -> None:
-        segment = self.segment
-        (rx, ry, rz), (vx, vy, vz), yaw_ref, yaw_rate = segment.reference(t_now)
-        px, py, pz = position = self._site_pos.tolist()
-        deviation = segment.deviation(position)
+        mujoco.mj_jacSite(self._model, self._data, self._jacp, self._jacr, self._site_id)
+        deviation = arm_law.track_segment(t_now, self.segment.packed, self._gains, self.rotation is not None,
+                                          self._held_rotation, self._site_pos, self._site_mat, self._jac,
+                                          self._arm_columns, self.limits, self._arm_ctrl_view)
         if deviation > self.max_deviation:
             self.max_deviation = deviation
-        mujoco.mj_jacSite(self._model, self._data, self._jacp, self._jacr, self._site_id)
-        # A fresh copy, not a view or a reused buffer: BLAS's sums (so the floats) depend on the
-        # operand's layout and alignment.
-        jacobian = self._jac[:, self._arm_columns]
-        kp, ko = self.position_gain, self.orientation_gain
-        ex, ey, ez = self._orientation_error(yaw_ref)
-        twist = np.array([vx + kp * (rx - px), vy + kp * (ry - py), vz + kp * (rz - pz),
-                          ko * ex, ko * ey, ko * ez + yaw_rate])
-        gram = jacobian @ jacobian.T
-        gram += self._eye
-        qd = jacobian.T @ solve(gram, twist)
-        excess = max(map(abs, map(truediv, qd.tolist(), self._limits)))
-        self._ctrl[self._arm_ctrl] = qd / excess if excess > 1.0 else qd
 
     def _orientation_error(self, yaw: float) -> tuple[float, float, float]:
-        """Small-angle rotation vector taking the pinch site's orientation R to the tool orientation
-        at `yaw` (z axis down, x axis at `yaw` about world z: the fingers close along the site's x
-        axis): the axial part of R_ref · Rᵀ, which equals ½ Σ_i R_i × R_ref_i over their columns."""
-        c, s = math.cos(yaw), math.sin(yaw)
-        target = self._target
-        target[0, 0], target[0, 1], target[1, 0], target[1, 1] = c, s, s, -c
-        (_, e01, e02), (e10, _, e12), (e20, e21, _) = np.matmul(target, self._site_mat_t, out=self._product).tolist()
-        return 0.5 * (e21 - e12), 0.5 * (e02 - e20), 0.5 * (e10 - e01)
+        """Small-angle rotation vector taking the pinch site's orientation to the tool orientation:
+        the fixed `rotation` where one is held, else pointing down with the fingers' closing axis
+        (site x) at `yaw` (arm_law.orientation_error)."""
+        return arm_law.orientation_error(yaw, self.rotation is not None, self._held_rotation, self._site_mat)
 
 
 class Fingers:
