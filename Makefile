@@ -15,6 +15,8 @@ $(STAMP): pyproject.toml setup.py
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet torch==2.13.0
 	$(PY) -m pip install --quiet -e '.[dev]'
+	# The arm's compiled control law, compiled once here rather than in the first episode (sim/arm_law.py).
+	$(PY) -c "from cirl_mujoco.sim import arm_law; arm_law.compile_now()"
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -2,6 +2,8 @@
 numpy (np.linalg.solve, matrix products), and its bits against memory layout."""
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -102,3 +104,27 @@ def test_a_non_finite_jacobian_gives_non_finite_velocities_for_the_executor_to_r
     arm_law.track_segment(t, segment, gains, False, rotation, site_pos, site_rotation.ravel().copy(), jacobian,
                           columns, limits, ctrl)
     assert not np.all(np.isfinite(ctrl))
+
+
+def test_compile_now_covers_every_signature_an_episode_uses():
+    """An episode after compile_now() compiles nothing more: the controllers pass the argument
+    types it compiled for (a view of another layout would compile, and cost, a second version)."""
+    import cirl_mujoco
+
+    arm_law.compile_now()
+    before = {f.__name__: list(f.signatures) for f in arm_law.COMPILED}
+    assert all(len(s) == 1 for s in before.values()), before
+    runs = (("office-supplies", {"scene": {"objects": "mixed-tall"}}),
+            ("office-supplies", {"scene": {"controller": "osc"}}), ("chef-world-small", {}), ("goal-reaching", {}))
+    for task, overrides in runs:
+        cirl_mujoco.load(task, seed=8, overrides=overrides).run_episode(record=False)
+    assert {f.__name__: list(f.signatures) for f in arm_law.COMPILED} == before
+
+
+def test_an_abstract_evaluation_does_not_import_numba(tmp_path):
+    code = ("import sys; from cirl_mujoco.cli import main; "
+            f"main(['evaluate', 'office-supplies', '--robot', 'irl', '--human', 'expert', '--episodes', '2', "
+            f"'--abstract', '--out', {str(tmp_path / 'out')!r}]); print('numba' in sys.modules)")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip().splitlines()[-1] == "False"

@@ -144,3 +144,21 @@ def track_segment(t: float, segment: np.ndarray, gains: np.ndarray, hold: bool, 
     for c in range(n):
         ctrl[c] = qd[c] / excess if excess > 1.0 else qd[c]
     return off
+
+
+def compile_now() -> None:
+    """Compile (or load from the cache) every function here for the argument types the controllers
+    pass, so the first physical episode after an install does not pay numba's compile time (about
+    6 s on 2 cores). `make install` calls it; tests/test_arm_law.py checks that an episode then
+    adds no signature."""
+    segment = pack_segment([0.0, 0.0, 0.0], [0.1, 0.0, 0.0], 0.0, 0.0, 0.0, 1.0)
+    min_jerk(0.5)
+    reference(segment, 0.5)
+    deviation(segment, 0.0, 0.0, 0.0)
+    rotation, site_mat = np.eye(3), np.eye(3).ravel()
+    orientation_error(0.0, False, rotation, site_mat)
+    track_segment(0.5, segment, np.array([1.0, 1.0, 0.01]), False, rotation, np.zeros(3), site_mat,
+                  np.eye(6, 9), np.arange(6, dtype=np.int64), np.ones(6), np.zeros(6))
+
+
+COMPILED = (min_jerk, reference, deviation, orientation_error, track_segment)

@@ -40,7 +40,6 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from cirl_mujoco.sim import arm_law
 from cirl_mujoco.sim.scene import ARM_JOINTS, FINGER_JOINTS, HAND_PREFIX, Scene, build_arm_model
 
 _DOWN = np.array([0.0, 0.0, -1.0])
@@ -48,7 +47,18 @@ _DOWN = np.array([0.0, 0.0, -1.0])
 MIN_JERK_PEAK = 1.875
 
 
-min_jerk = arm_law.min_jerk  # phase and its rate at normalised time s; compiled, one formula for all
+def _law():
+    """sim/arm_law.py, imported on first use: importing numba costs about 0.4 s, which runs that move
+    the arm pay and abstract ones, importing the scene modules for their plan types, do not."""
+    from cirl_mujoco.sim import arm_law
+
+    return arm_law
+
+
+def min_jerk(s: float) -> tuple[float, float]:
+    """Minimum-jerk phase and its rate at normalised time s (arm_law.min_jerk: one formula for the
+    arm's segments, its joint moves and the hand proxy)."""
+    return _law().min_jerk(s)
 
 
 def min_jerk_second_derivative(t: float, t0: float, duration: float) -> float | None:
@@ -122,18 +132,18 @@ class Segment:
     def __post_init__(self):
         start = [float(v) for v in self.p0]
         axis = [float(b) - a for a, b in zip(start, self.p1, strict=True)]
-        self.packed = arm_law.pack_segment(start, axis, float(self.yaw0), float(self.yaw1) - float(self.yaw0),
+        self.packed = _law().pack_segment(start, axis, float(self.yaw0), float(self.yaw1) - float(self.yaw0),
                                            float(self.t0), float(self.duration))
         self._axis = tuple(axis)
 
     def reference(self, t: float) -> tuple[tuple[float, float, float], tuple[float, float, float], float, float]:
         """(position, velocity, yaw, yaw rate) of the reference at time t."""
-        rx, ry, rz, vx, vy, vz, yaw, yaw_rate = arm_law.reference(self.packed, t)
+        rx, ry, rz, vx, vy, vz, yaw, yaw_rate = _law().reference(self.packed, t)
         return (rx, ry, rz), (vx, vy, vz), yaw, yaw_rate
 
     def deviation(self, point) -> float:
         """Distance of `point` from the segment (the straight line between p0 and p1, clamped)."""
-        return arm_law.deviation(self.packed, float(point[0]), float(point[1]), float(point[2]))
+        return _law().deviation(self.packed, float(point[0]), float(point[1]), float(point[2]))
 
 
 class CartesianArm:
@@ -152,6 +162,7 @@ class CartesianArm:
         self.min_time = float(cfg["min_move_time"])
         self.limits = scene.model.actuator_ctrlrange[scene.arm_actuators, 1].copy()
         self._gains = np.array([self.position_gain, self.orientation_gain, self.damping])
+        self._track, self._orientation = _law().track_segment, _law().orientation_error
         self._jac = np.zeros((6, scene.model.nv))
         self._jacp, self._jacr = self._jac[:3], self._jac[3:]
         d, site = scene.data, scene.ee_site_id
@@ -245,9 +256,9 @@ class CartesianArm:
 
     def apply(self, t_now: float) -> None:
         mujoco.mj_jacSite(self._model, self._data, self._jacp, self._jacr, self._site_id)
-        deviation = arm_law.track_segment(t_now, self.segment.packed, self._gains, self.rotation is not None,
-                                          self._held_rotation, self._site_pos, self._site_mat, self._jac,
-                                          self._arm_columns, self.limits, self._arm_ctrl_view)
+        deviation = self._track(t_now, self.segment.packed, self._gains, self.rotation is not None,
+                                self._held_rotation, self._site_pos, self._site_mat, self._jac,
+                                self._arm_columns, self.limits, self._arm_ctrl_view)
         if deviation > self.max_deviation:
             self.max_deviation = deviation
 
@@ -255,7 +266,7 @@ class CartesianArm:
         """Small-angle rotation vector taking the pinch site's orientation to the tool orientation:
         the fixed `rotation` where one is held, else pointing down with the fingers' closing axis
         (site x) at `yaw` (arm_law.orientation_error)."""
-        return arm_law.orientation_error(yaw, self.rotation is not None, self._held_rotation, self._site_mat)
+        return self._orientation(yaw, self.rotation is not None, self._held_rotation, self._site_mat)
 
 
 class Fingers:
