@@ -4,6 +4,7 @@ numpy (np.linalg.solve, matrix products), and its bits against memory layout."""
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,7 +16,7 @@ from cirl_mujoco.sim.controllers import tool_rotation
 def _random_case(rng):
     nv = 9
     jacobian = rng.normal(size=(6, nv)) * 0.3
-    columns = np.arange(6, dtype=np.int64)
+    columns = np.sort(rng.choice(nv, size=6, replace=False)).astype(np.int64)  # the arm's, among all dofs
     rotation = tool_rotation(rng.uniform(-math.pi, math.pi), rng.uniform(0.0, 1.4))
     site_rotation = tool_rotation(rng.uniform(-math.pi, math.pi), rng.uniform(0.0, 0.1))
     start, axis = rng.normal(size=3) * 0.3, rng.normal(size=3) * 0.2
@@ -78,8 +79,8 @@ def test_the_law_scales_an_excessive_velocity_down_as_a_whole():
 
 
 def test_the_bits_do_not_depend_on_where_the_operands_lie_in_memory():
-    """BLAS gave the same product different last bits at different alignments (docs/physics.md §5);
-    the compiled law's loops do not."""
+    """BLAS gave the same product different last bits at different alignments of the Jacobian
+    (docs/physics.md §5); the compiled law's loops do not."""
     rng = np.random.default_rng(11)
     for _ in range(50):
         t, segment, gains, rotation, site_pos, site_rotation, jacobian, columns, limits = _random_case(rng)
@@ -99,7 +100,7 @@ def test_the_bits_do_not_depend_on_where_the_operands_lie_in_memory():
 def test_a_non_finite_jacobian_gives_non_finite_velocities_for_the_executor_to_report():
     rng = np.random.default_rng(5)
     t, segment, gains, rotation, site_pos, site_rotation, jacobian, columns, limits = _random_case(rng)
-    jacobian[2, 3] = np.nan
+    jacobian[2, columns[3]] = np.nan
     ctrl = np.zeros(6)
     arm_law.track_segment(t, segment, gains, False, rotation, site_pos, site_rotation.ravel().copy(), jacobian,
                           columns, limits, ctrl)
@@ -128,3 +129,21 @@ def test_an_abstract_evaluation_does_not_import_numba(tmp_path):
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip().splitlines()[-1] == "False"
+
+
+def test_a_read_only_install_compiles_the_law_uncached_with_one_warning(tmp_path):
+    """Where neither the package's folder nor the home can be written, numba refuses to cache; the
+    law then compiles per process and says so once, instead of failing at import."""
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    (folder / "arm_law.py").write_text(Path(arm_law.__file__).read_text())
+    script = (f"mount --bind {folder} {folder} && mount -o remount,bind,ro {folder} && "
+              f"env -u NUMBA_CACHE_DIR HOME={folder} {sys.executable} -W default -c "
+              f"\"import sys; sys.path.insert(0, '{folder}'); import arm_law; arm_law.compile_now(); "
+              f"print(len(arm_law._uncached))\"")
+    result = subprocess.run(["unshare", "-m", "sh", "-c", script], capture_output=True, text=True, timeout=300)
+    if result.returncode != 0 and "Traceback" not in result.stderr:  # unshare or mount refused, not Python
+        pytest.skip(f"no private read-only mount here: {result.stderr.strip()[:200]}")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["5"]
+    assert result.stderr.count("no writable cache for the compiled arm law") == 1

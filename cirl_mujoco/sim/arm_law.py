@@ -17,13 +17,34 @@ yaw change, start time, duration, squared length.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from numba import njit
 
 # Indices into a packed segment.
 _YAW0, _DYAW, _T0, _DURATION, _LENGTH2 = 6, 7, 8, 9, 10
-SEGMENT_SIZE = 11
+
+
+def _compiled(function):
+    """`function` compiled, its machine code cached on disk beside this module (or in
+    $NUMBA_CACHE_DIR). Where no cache can be written (a read-only install without a writable home
+    or $NUMBA_CACHE_DIR), numba refuses to cache at all: the law is then compiled in every process
+    (about 6 s), with one warning that says how to avoid it."""
+    try:
+        return njit(cache=True)(function)
+    except RuntimeError as err:
+        if "no locator available" not in str(err):
+            raise
+        if not _uncached:
+            warnings.warn("cirl-mujoco: no writable cache for the compiled arm law; it is compiled in every "
+                          "process. Set NUMBA_CACHE_DIR to a writable folder to compile it once.",
+                          RuntimeWarning, stacklevel=2)
+        _uncached.append(function.__name__)
+        return njit(function)
+
+
+_uncached: list[str] = []  # the functions compiled without a cache (see _compiled)
 
 
 def pack_segment(start, axis, yaw0: float, dyaw: float, t0: float, duration: float) -> np.ndarray:
@@ -32,14 +53,14 @@ def pack_segment(start, axis, yaw0: float, dyaw: float, t0: float, duration: flo
     return np.array([*start, *axis, yaw0, dyaw, t0, duration, length2], dtype=np.float64)
 
 
-@njit(cache=True)
+@_compiled
 def min_jerk(s: float) -> tuple[float, float]:
     """Minimum-jerk phase and its time derivative (per unit of s) at normalised time s in [0, 1]."""
     s = min(max(s, 0.0), 1.0)
     return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s), 30.0 * s * s * (1.0 - s) * (1.0 - s)
 
 
-@njit(cache=True)
+@_compiled
 def reference(segment: np.ndarray, t: float) -> tuple[float, float, float, float, float, float, float, float]:
     """The segment's reference at time t: position (3), velocity (3), yaw, yaw rate."""
     duration = segment[_DURATION]
@@ -50,7 +71,7 @@ def reference(segment: np.ndarray, t: float) -> tuple[float, float, float, float
             segment[_YAW0] + phase * segment[_DYAW], rate * segment[_DYAW])
 
 
-@njit(cache=True)
+@_compiled
 def deviation(segment: np.ndarray, x: float, y: float, z: float) -> float:
     """Distance of the point (x, y, z) from the segment (the straight line from its start along its
     axis, clamped to its ends)."""
@@ -63,7 +84,7 @@ def deviation(segment: np.ndarray, x: float, y: float, z: float) -> float:
     return math.sqrt(ex * ex + ey * ey + ez * ez)
 
 
-@njit(cache=True)
+@_compiled
 def orientation_error(yaw: float, hold: bool, rotation: np.ndarray, site_mat: np.ndarray) -> tuple[float, float, float]:
     """Small-angle rotation vector taking the site's orientation R (`site_mat`, mjData.site_xmat's
     row-major 9) to the target T: the axial part of T · Rᵀ. T is `rotation` (3 × 3, the site's axes
@@ -85,7 +106,7 @@ def orientation_error(yaw: float, hold: bool, rotation: np.ndarray, site_mat: np
     return 0.5 * (e[2, 1] - e[1, 2]), 0.5 * (e[0, 2] - e[2, 0]), 0.5 * (e[1, 0] - e[0, 1])
 
 
-@njit(cache=True)
+@_compiled
 def track_segment(t: float, segment: np.ndarray, gains: np.ndarray, hold: bool, rotation: np.ndarray,
                   site_pos: np.ndarray, site_mat: np.ndarray, jacobian: np.ndarray, columns: np.ndarray,
                   limits: np.ndarray, ctrl: np.ndarray) -> float:

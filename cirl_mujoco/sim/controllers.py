@@ -8,8 +8,8 @@ pinch site's 6x6 Jacobian on the scene's own model (mj_jacSite), forms the twist
 and writes the damped-least-squares joint velocities q̇ = Jᵀ (J Jᵀ + λ I)⁻¹ (v, ω) into the Jaco's
 velocity actuators (kv 500), scaled down as a whole when a joint would exceed its velocity limit so
 the direction of motion is kept. This is the measured recipe of docs/physics.md: it holds the tool
-point within a millimetre or two of the segment, and costs a few numpy operations per update, so
-physics still runs in long chunks between updates. The arm's links are gravity-compensated in the
+point within a millimetre or two of the segment, and runs compiled (sim/arm_law.py), a few
+microseconds an update, so physics still runs in long chunks between updates. The arm's links are gravity-compensated in the
 model, so the servos carry only inertia and payload. With `scene.controller = "osc"` the same
 segments are tracked by operational-space torques instead (sim/osc.py).
 
@@ -17,10 +17,9 @@ A side grasp (sim/side_grasp.py) needs the tool tilted, and turning the tool alo
 drives the Jaco's wrist through its singularity, where differential IK stalls (docs/physics.md §7).
 So the arm also moves in joint space (`move_joints`: a minimum-jerk path from the present joint
 angles to IK-solved ones, ctrl = q̇_ref + k (q_ref − q)), and a Cartesian segment can hold a fixed
-tool orientation (`move_to(..., rotation=R)`) instead of pointing down. Both swap in their own
-per-update functions on the instance (`apply`, `_orientation_error`) only while they run, so the
-top-down segments run the class's own `apply` and `_orientation_error`, the code and floats they
-always had.
+tool orientation (`move_to(..., rotation=R)`) instead of pointing down. A joint move swaps its
+own per-update function in on the instance (`apply`) only while it runs; a held orientation is a
+flag and a matrix the compiled law reads.
 
 Fingers (`Fingers`): the three finger velocity actuators get one command: close (+) or open (−).
 The actuators' force limit is what grips.
