@@ -5,8 +5,10 @@ executor run of R's plans and every mj_step call inside it (the executor's modul
 mujoco is wrapped for this run only). The physics share, CPU in mj_step over CPU in the executor,
 is 1 for an executor that costs nothing beyond physics; being a ratio of two times taken in the same
 control updates, it moves little with the machine's load, where rates a minute apart do not.
-Prints the share, the executor's and mj_step's physics steps per CPU second, and the median CPU
-seconds of a whole episode (scene build included).
+Prints the share, the executor's and mj_step's physics steps per CPU second, the median CPU
+seconds of a whole episode (scene build included), and the median CPU time of one arm update
+(CartesianArm.apply, timed the same way; the median, so the process's first call, which loads the
+compiled law, does not count). Run against another checkout with PYTHONPATH=that checkout.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 
 import cirl_mujoco  # noqa: E402
+from cirl_mujoco.sim import controllers  # noqa: E402
 from cirl_mujoco.sim import executor as executor_module  # noqa: E402
 
 
@@ -60,6 +63,15 @@ def main(argv=None) -> int:
         return result
 
     executor_module.Executor.run = timed_run
+    arm_updates = []
+    apply = controllers.CartesianArm.apply
+
+    def timed_apply(arm, t_now):
+        start = time.thread_time_ns()
+        apply(arm, t_now)
+        arm_updates.append(time.thread_time_ns() - start)
+
+    controllers.CartesianArm.apply = timed_apply
     episodes = []
     for seed in range(args.episodes):
         task = cirl_mujoco.load(args.task, seed=seed)
@@ -70,6 +82,7 @@ def main(argv=None) -> int:
     print(f"{args.task}, {args.episodes} episodes: physics share of the executor's CPU in R's actions {share:.3f}; "
           f"executor {totals['steps'] / totals['executor']:,.0f} steps per CPU second, mj_step alone "
           f"{totals['steps'] / totals['physics']:,.0f}; episode CPU median {statistics.median(episodes):.3f} s; "
+          f"arm update CPU median {statistics.median(arm_updates) / 1000:.1f} µs (n={len(arm_updates):,}); "
           f"load average {os.getloadavg()[0]:.2f}")
     return 0
 

@@ -9,8 +9,8 @@ and writes the damped-least-squares joint velocities q̇ = Jᵀ (J Jᵀ + λ I)�
 velocity actuators (kv 500), scaled down as a whole when a joint would exceed its velocity limit so
 the direction of motion is kept. This is the measured recipe of docs/physics.md: it holds the tool
 point within a millimetre or two of the segment, and runs compiled (sim/arm_law.py), a few
-microseconds an update, so physics still runs in long chunks between updates. The arm's links are gravity-compensated in the
-model, so the servos carry only inertia and payload. With `scene.controller = "osc"` the same
+microseconds an update, so physics still runs in long chunks between updates. The arm's links are
+gravity-compensated in the model, so the servos carry only inertia and payload. With `scene.controller = "osc"` the same
 segments are tracked by operational-space torques instead (sim/osc.py).
 
 A side grasp (sim/side_grasp.py) needs the tool tilted, and turning the tool along a Cartesian path
