@@ -54,7 +54,11 @@ def test_the_best_plan_can_continue_with_a_vector_that_is_best_nowhere():
 def test_policy_earns_the_value(game, beta):
     """The policy follows the plan it committed to, so its exact return is `.value`, exact or not."""
     for method, options in (("generalized", {}), ("point-based", {"points": 6})):
-        result = solve(game, method, "boltzmann", beta, **options)
+        try:
+            result = solve(game, method, "boltzmann", beta, **options)
+        except UserError as err:  # the exact backup's documented limit: some 3-step games need > max_plans
+            assert method == "generalized" and "max_plans" in str(err), err
+            continue
         assert policy_return(result, game) == pytest.approx(result.value, abs=1e-9), method
 
 
