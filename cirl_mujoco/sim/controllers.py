@@ -10,8 +10,9 @@ velocity actuators (kv 500), scaled down as a whole when a joint would exceed it
 the direction of motion is kept. This is the measured recipe of docs/physics.md: it holds the tool
 point within a millimetre or two of the segment, and runs compiled (sim/arm_law.py), a few
 microseconds an update, so physics still runs in long chunks between updates. The arm's links are
-gravity-compensated in the model, so the servos carry only inertia and payload. With `scene.controller = "osc"` the same
-segments are tracked by operational-space torques instead (sim/osc.py).
+gravity-compensated in the model, so the servos carry only inertia and payload. With
+`scene.controller = "osc"` the same segments are tracked by operational-space torques instead
+(sim/osc.py).
 
 A side grasp (sim/side_grasp.py) needs the tool tilted, and turning the tool along a Cartesian path
 drives the Jaco's wrist through its singularity, where differential IK stalls (docs/physics.md §7).
@@ -74,7 +75,7 @@ def min_jerk_acceleration(segment: Segment, t: float) -> tuple[float, float, flo
     scale = min_jerk_second_derivative(t, segment.t0, segment.duration)
     if scale is None:
         return 0.0, 0.0, 0.0
-    ax, ay, az = segment._axis
+    ax, ay, az = segment.packed[3:6].tolist()
     return scale * ax, scale * ay, scale * az
 
 
@@ -133,7 +134,6 @@ class Segment:
         axis = [float(b) - a for a, b in zip(start, self.p1, strict=True)]
         self.packed = _law().pack_segment(start, axis, float(self.yaw0), float(self.yaw1) - float(self.yaw0),
                                            float(self.t0), float(self.duration))
-        self._axis = tuple(axis)
 
     def reference(self, t: float) -> tuple[tuple[float, float, float], tuple[float, float, float], float, float]:
         """(position, velocity, yaw, yaw rate) of the reference at time t."""
@@ -179,7 +179,7 @@ class CartesianArm:
         self.max_deviation = 0.0  # of the tool point from the present segment
         # A fixed tool orientation held instead of pointing down (a side grasp's; None: down).
         self.rotation: np.ndarray | None = None
-        self._held_rotation = np.eye(3)  # what the compiled law reads; used only while rotation is set
+        self._no_rotation = np.eye(3)  # what the compiled law is passed while pointing down (it reads none)
         self._joints: tuple[np.ndarray, np.ndarray, float, float] | None = None  # a joint-space move
 
     def move_to(self, target: np.ndarray, yaw: float | None, speed: float, t_now: float,
@@ -236,8 +236,6 @@ class CartesianArm:
         self.__dict__.pop("apply", None)
         self._joints = None
         self.rotation = None if rotation is None else np.array(rotation, dtype=float)
-        if rotation is not None:
-            self._held_rotation[:, :] = rotation
 
     def joint_reference(self, t_now: float) -> tuple[np.ndarray, np.ndarray]:
         """(q_ref, q̇_ref) of the joint-space move at time t_now."""
@@ -255,9 +253,11 @@ class CartesianArm:
 
     def apply(self, t_now: float) -> None:
         mujoco.mj_jacSite(self._model, self._data, self._jacp, self._jacr, self._site_id)
-        deviation = self._track(t_now, self.segment.packed, self._gains, self.rotation is not None,
-                                self._held_rotation, self._site_pos, self._site_mat, self._jac,
-                                self._arm_columns, self.limits, self._arm_ctrl_view)
+        rotation = self.rotation
+        hold = rotation is not None
+        deviation = self._track(t_now, self.segment.packed, self._gains, hold,
+                                rotation if hold else self._no_rotation, self._site_pos, self._site_mat,
+                                self._jac, self._arm_columns, self.limits, self._arm_ctrl_view)
         if deviation > self.max_deviation:
             self.max_deviation = deviation
 
@@ -265,7 +265,9 @@ class CartesianArm:
         """Small-angle rotation vector taking the pinch site's orientation to the tool orientation:
         the fixed `rotation` where one is held, else pointing down with the fingers' closing axis
         (site x) at `yaw` (arm_law.orientation_error)."""
-        return self._orientation(yaw, self.rotation is not None, self._held_rotation, self._site_mat)
+        rotation = self.rotation
+        hold = rotation is not None
+        return self._orientation(yaw, hold, rotation if hold else self._no_rotation, self._site_mat)
 
 
 class Fingers:
